@@ -1,0 +1,1 @@
+"""The ``physlearn`` command line."""

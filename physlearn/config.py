@@ -1,0 +1,207 @@
+"""Typed configs: dataclasses with defaults and a one-line doc per field, loaded from YAML.
+
+A config class is a (possibly nested) dataclass whose fields carry their doc and bounds in
+``metadata``, made with :func:`option`. :func:`load_config` reads a YAML file, applies
+``--set section.key=value`` overrides, and checks every key and value; anything wrong raises
+:class:`~physlearn.errors.InputError` naming the key and what is allowed. :func:`save_config`
+writes the resolved config with every run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from pathlib import Path
+from typing import Any, Sequence, TypeVar
+
+import yaml
+
+from physlearn.errors import InputError
+
+T = TypeVar("T")
+
+
+def option(default: Any, doc: str, *, min: float | None = None, max: float | None = None, choices: Sequence[Any] | None = None) -> Any:
+    """A config field with its one-line doc and optional bounds or choices."""
+    meta = {"doc": doc, "min": min, "max": max, "choices": tuple(choices) if choices is not None else None}
+    if isinstance(default, (list, dict)) or dataclasses.is_dataclass(default):
+        factory = (lambda d=default: type(d)(d)) if isinstance(default, (list, dict)) else type(default)
+        return dataclasses.field(default_factory=factory, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _coerce(value: Any, tp: Any, key: str) -> Any:
+    """Check ``value`` against the annotation ``tp``; ints are accepted where floats are."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _coerce(value, arg, key)
+            except InputError as exc:
+                errors.append(exc.problem)
+        raise InputError(key, errors[0] if errors else f"got {value!r}")
+    if origin in (list, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise InputError(key, f"must be a list, got {value!r}")
+        (item_type, *_) = typing.get_args(tp) or (Any,)
+        return [_coerce(v, item_type, f"{key}[{k}]") for k, v in enumerate(value)]
+    if tp is Any:
+        return value
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise InputError(key, f"must be a mapping of {tp.__name__} fields, got {value!r}")
+        return _build(tp, value, key)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise InputError(key, f"must be true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(key, f"must be an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(key, f"must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise InputError(key, f"must be finite, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise InputError(key, f"must be a string, got {value!r}")
+        return value
+    raise InputError(key, f"unsupported type {_type_name(tp)}")
+
+
+def _check_bounds(field: dataclasses.Field, value: Any, key: str) -> None:
+    meta = field.metadata
+    choices = meta.get("choices")
+    if choices is not None and value not in choices:
+        raise InputError(key, f"{value!r} is not one of {', '.join(map(repr, choices))}")
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        low, high = meta.get("min"), meta.get("max")
+        if low is not None and value < low:
+            raise InputError(key, f"{value!r} is below the minimum {low}")
+        if high is not None and value > high:
+            raise InputError(key, f"{value!r} is above the maximum {high}")
+
+
+def _build(cls: type[T], values: dict, prefix: str = "") -> T:
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in values:
+        if key not in fields:
+            allowed = ", ".join(sorted(fields))
+            raise InputError(f"{prefix}.{key}" if prefix else str(key), f"unknown key (allowed: {allowed})")
+    kwargs = {}
+    for name, field in fields.items():
+        if name not in values:
+            continue
+        key = f"{prefix}.{name}" if prefix else name
+        value = _coerce(values[name], hints[name], key)
+        _check_bounds(field, value, key)
+        kwargs[name] = value
+    return cls(**kwargs)
+
+
+def _merge(base: dict, update: dict) -> dict:
+    out = dict(base)
+    for key, value in update.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def parse_override(text: str) -> dict:
+    """``section.key=value`` (value in YAML syntax) as a nested dict."""
+    if "=" not in text:
+        raise InputError("--set", f"{text!r} must look like key=value")
+    dotted, raw = text.split("=", 1)
+    if not dotted:
+        raise InputError("--set", f"{text!r} has no key")
+    try:
+        value = yaml.safe_load(raw) if raw != "" else ""
+    except yaml.YAMLError:
+        value = raw
+    nested: dict = {}
+    cursor = nested
+    parts = dotted.split(".")
+    for part in parts[:-1]:
+        cursor = cursor.setdefault(part, {})
+    cursor[parts[-1]] = value
+    return nested
+
+
+def read_yaml(path: str | Path) -> dict:
+    """A YAML mapping from ``path``; a missing file or bad YAML raises :class:`InputError`."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError(str(path), "no such config file") from None
+    except OSError as exc:
+        raise InputError(str(path), f"cannot read: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise InputError(str(path), f"invalid YAML{where}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise InputError(str(path), "must hold a YAML mapping of config keys")
+    return data
+
+
+def load_config(cls: type[T], path: str | Path | None = None, overrides: Sequence[str] = ()) -> T:
+    """Defaults of ``cls``, updated from the YAML at ``path`` and then from ``overrides``."""
+    values = read_yaml(path) if path is not None else {}
+    for text in overrides:
+        values = _merge(values, parse_override(text))
+    return _build(cls, values)
+
+
+def config_to_dict(config: Any) -> dict:
+    return dataclasses.asdict(config)
+
+
+def config_from_dict(cls: type[T], values: dict) -> T:
+    """Rebuild a config saved with a run or a checkpoint, with the same checks."""
+    return _build(cls, values)
+
+
+def save_config(config: Any, path: str | Path) -> None:
+    """Write the resolved config as YAML (written whole to a temporary file, then renamed)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(yaml.safe_dump(config_to_dict(config), sort_keys=False))
+    tmp.replace(path)
+
+
+def describe(cls: type) -> list[str]:
+    """One line per field, ``key (type, default): doc``, nested sections flattened."""
+    lines = []
+    hints = typing.get_type_hints(cls)
+    for field in dataclasses.fields(cls):
+        tp = hints[field.name]
+        if dataclasses.is_dataclass(tp):
+            lines.extend(f"{field.name}.{line}" for line in describe(tp))
+            continue
+        default = field.default if field.default is not dataclasses.MISSING else field.default_factory()
+        lines.append(f"{field.name} ({_type_name(tp)}, default {default!r}): {field.metadata.get('doc', '')}")
+    return lines

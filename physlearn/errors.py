@@ -1,0 +1,17 @@
+"""The one exception type for bad user input.
+
+Every loader (configs, trial specs, start states, data sets, checkpoints) raises
+:class:`InputError` with the path of the offending field, so the CLI can print a
+single line and exit with status 2 instead of a traceback.
+"""
+
+from __future__ import annotations
+
+
+class InputError(ValueError):
+    """Bad input from a user: names where (``field``) and what is wrong."""
+
+    def __init__(self, field: str, problem: str):
+        self.field = field
+        self.problem = problem
+        super().__init__(f"{field}: {problem}" if field else problem)
