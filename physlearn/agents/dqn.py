@@ -1,0 +1,75 @@
+"""Q-learning for the RQN with a target network (dissertation 4.4, 6.3), on minibatches from replay.
+
+Loss: the seed's ``1/2 (Q(s,a) - (r + gamma max_a' Q_target(s',a')))^2`` (semi-gradient), or the
+Huber form of it (``huber: true``, the default: the same gradient for TD errors below 1, clipped
+above, which keeps early updates on the +5 catch from swamping the rest). ``double: true`` picks
+``a'`` with the online network and values it with the target (Double DQN). A catch ends the
+episode (no bootstrap); the 500-action limit is a time limit, so it bootstraps.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+from torch import nn
+
+from physlearn.agents.rqn import RQNetwork
+
+
+class DQNLearner:
+    """Owns the online and target RQN and the optimiser; ``step`` does one minibatch update."""
+
+    def __init__(self, hidden: int = 22, gamma: float = 0.9, lr: float = 1e-3, target_update_every: int = 200, double: bool = True, huber: bool = True, grad_clip: float = 10.0, seed: int = 0):
+        torch.manual_seed(seed)
+        self.network = RQNetwork(hidden)
+        self.target = copy.deepcopy(self.network)
+        self.target.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(self.network.parameters(), lr=lr)
+        self.gamma = gamma
+        self.target_update_every = target_update_every
+        self.double = double
+        self.huber = huber
+        self.grad_clip = grad_clip
+        self.updates = 0
+
+    def step(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
+        """One update on ``batch`` (states, actions, rewards, next_states, terminals); returns metrics."""
+        states = torch.as_tensor(batch["states"], dtype=torch.float32)
+        next_states = torch.as_tensor(batch["next_states"], dtype=torch.float32)
+        actions = torch.as_tensor(batch["actions"], dtype=torch.int64)
+        rewards = torch.as_tensor(batch["rewards"], dtype=torch.float32)
+        terminals = torch.as_tensor(batch["terminals"], dtype=torch.float32)
+        with torch.no_grad():
+            target_q = self.target(next_states)
+            if self.double:
+                best = self.network(next_states).argmax(dim=1, keepdim=True)
+                next_value = target_q.gather(1, best).squeeze(1)
+            else:
+                next_value = target_q.max(dim=1).values
+            target = rewards + self.gamma * (1.0 - terminals) * next_value
+        q = self.network(states).gather(1, actions[:, None]).squeeze(1)
+        error = q - target
+        loss = nn.functional.smooth_l1_loss(q, target) if self.huber else 0.5 * (error**2).mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.grad_clip > 0:
+            nn.utils.clip_grad_norm_(self.network.parameters(), self.grad_clip)
+        self.optimizer.step()
+        self.updates += 1
+        if self.updates % self.target_update_every == 0:
+            self.target.load_state_dict(self.network.state_dict())
+        return {"agent/td_loss": float(loss.detach()), "agent/q_mean": float(q.mean().detach())}
+
+    def get_weights(self) -> dict[str, torch.Tensor]:
+        """The online network's weights (what actors act with), detached copies."""
+        return {k: v.detach().clone() for k, v in self.network.state_dict().items()}
+
+    def get_state(self) -> dict:
+        return {"network": self.network.state_dict(), "target": self.target.state_dict(), "optimizer": self.optimizer.state_dict()}
+
+    def set_state(self, state: dict) -> None:
+        self.network.load_state_dict(state["network"])
+        self.target.load_state_dict(state["target"])
+        self.optimizer.load_state_dict(state["optimizer"])

@@ -1,0 +1,117 @@
+"""A replay buffer that stores every frame once.
+
+An agent's state is the 5 frames of its last action, so the observation that follows action
+``t`` is the state before action ``t + 1``. The buffer keeps one ring of observations
+``obs`` (capacity, 5, 22) float32; slot ``k`` holds the observation written ``k``-th (mod
+capacity). A transition is stored in the slot of its *next* observation together with the slot
+of its state (``state_slot``), its action, reward and whether it ended the episode with a
+catch (``terminal``). An episode's opening observation takes a slot that is no transition
+(``valid`` false). States are thus indices, and a sampled batch gathers them; nothing is
+stored twice. A transition whose state slot has since been overwritten (its ``state_stamp``
+no longer matches the slot's ``stamp``) is never sampled.
+
+Memory: 5 x 22 x 4 = 440 bytes per action plus 22 bytes of bookkeeping, so a million actions
+take about 0.46 GB (:attr:`nbytes`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from physlearn.world.constants import FRAMES_PER_ACTION
+from physlearn.world.layout import FRAME_SIZE
+
+
+class FrameReplay:
+    def __init__(self, capacity: int, seed: int = 0):
+        if capacity < 2:
+            raise ValueError("capacity must be at least 2")
+        self.capacity = int(capacity)
+        self.obs = np.zeros((self.capacity, FRAMES_PER_ACTION, FRAME_SIZE), dtype=np.float32)
+        self.stamp = np.full(self.capacity, -1, dtype=np.int64)  # write counter of the slot's content
+        self.state_slot = np.zeros(self.capacity, dtype=np.int32)
+        self.state_stamp = np.full(self.capacity, -2, dtype=np.int64)
+        self.actions = np.zeros(self.capacity, dtype=np.int8)
+        self.rewards = np.zeros(self.capacity, dtype=np.float32)
+        self.terminal = np.zeros(self.capacity, dtype=bool)
+        self.valid = np.zeros(self.capacity, dtype=bool)
+        self.writes = 0
+        self.transitions_added = 0
+        #: stream id -> (slots (M,), stamps (M,)) of each world's latest observation
+        self._last: dict[object, tuple[np.ndarray, np.ndarray]] = {}
+        self.rng = np.random.default_rng(seed)
+
+    @property
+    def nbytes(self) -> int:
+        arrays = (self.obs, self.stamp, self.state_slot, self.state_stamp, self.actions, self.rewards, self.terminal, self.valid)
+        return int(sum(a.nbytes for a in arrays))
+
+    def __len__(self) -> int:
+        """Transitions that can be sampled now."""
+        return int(self._sampleable().sum())
+
+    def _sampleable(self) -> np.ndarray:
+        return self.valid & (self.stamp[self.state_slot] == self.state_stamp)
+
+    def _write(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = len(observations)
+        stamps = self.writes + np.arange(n)
+        slots = stamps % self.capacity
+        self.obs[slots] = observations
+        self.stamp[slots] = stamps
+        self.valid[slots] = False
+        self.writes += n
+        return slots, stamps
+
+    def start_streams(self, stream, observations: np.ndarray) -> None:
+        """The first observations (M, 5, 22) of the M worlds of ``stream`` (e.g. one worker's worlds)."""
+        self._last[stream] = self._write(observations)
+
+    def add(self, stream, actions: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray, terminal: np.ndarray, transition: np.ndarray | None = None) -> None:
+        """One action of every world of ``stream``: (M,) arrays and ``next_obs`` (M, 5, 22).
+
+        Where ``transition`` is false the world ran its opening action after a restart: its
+        frames become the world's first observation and no transition is stored.
+        """
+        prev_slots, prev_stamps = self._last[stream]
+        slots, stamps = self._write(next_obs)
+        self.state_slot[slots] = prev_slots
+        self.state_stamp[slots] = prev_stamps
+        self.actions[slots] = actions
+        self.rewards[slots] = rewards
+        self.terminal[slots] = terminal
+        self.valid[slots] = True if transition is None else transition
+        self.transitions_added += len(slots) if transition is None else int(transition.sum())
+        self._last[stream] = (slots, stamps)
+
+    def add_chunk(self, stream, chunk: dict) -> None:
+        """A worker's chunk (see :mod:`physlearn.distributed.rollout`)."""
+        if chunk.get("initial_obs") is not None:
+            self.start_streams(stream, chunk["initial_obs"])
+        for t in range(len(chunk["actions"])):
+            self.add(stream, chunk["actions"][t], chunk["rewards"][t], chunk["next_obs"][t], chunk["terminal"][t], chunk["transition"][t])
+
+    def sample(self, batch_size: int) -> dict[str, np.ndarray]:
+        """A uniform minibatch of sampleable transitions (with replacement; rejection sampling)."""
+        filled = min(self.writes, self.capacity)
+        chosen: list[np.ndarray] = []
+        have = 0
+        for _ in range(100):
+            draw = self.rng.integers(0, filled, size=2 * batch_size) if filled else np.zeros(0, dtype=np.int64)
+            ok = draw[self.valid[draw] & (self.stamp[self.state_slot[draw]] == self.state_stamp[draw])]
+            chosen.append(ok)
+            have += len(ok)
+            if have >= batch_size:
+                break
+        if have == 0:
+            raise ValueError("replay holds no transitions")
+        idx = np.concatenate(chosen)[:batch_size]
+        if len(idx) < batch_size:
+            idx = idx[self.rng.integers(0, len(idx), size=batch_size)]
+        return {
+            "states": self.obs[self.state_slot[idx]],
+            "actions": self.actions[idx].astype(np.int64),
+            "rewards": self.rewards[idx],
+            "next_states": self.obs[idx],
+            "terminals": self.terminal[idx].astype(np.float32),
+        }
