@@ -12,7 +12,6 @@ from __future__ import annotations
 from typing import Any, Callable
 
 import numpy as np
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-import physlearn.envs  # noqa: F401 - registers the env
 from physlearn.envs import ENV_ID, PuckWorldEnv, PuckWorldVectorEnv
 from physlearn.envs.rewards import CATCH_REWARD
 from physlearn.errors import InputError
