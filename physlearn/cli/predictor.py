@@ -1,0 +1,67 @@
+"""``physlearn predictor``: pre-train the world predictor and evaluate checkpoints against baselines."""
+
+from __future__ import annotations
+
+import json
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("predictor", help="world predictor: pretrain, evaluate", description="The world predictor.")
+    sub = parser.add_subparsers(dest="predictor_command", metavar="ACTION", parser_class=type(parser))
+    sub.required = True
+
+    pre = sub.add_parser("pretrain", help="pre-train on a trial set", description="Pre-train the world predictor (checkpoints, TensorBoard, progress bar).")
+    pre.add_argument("--config", default="configs/predictor.yaml", help="pretrain config YAML (default configs/predictor.yaml)")
+    pre.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set lr=1e-5 --set model.kind=direct")
+    pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
+    pre.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    pre.set_defaults(handler=_pretrain)
+
+    ev = sub.add_parser("evaluate", help="test losses (Table 6.1 form) and rollout errors", description="Score checkpoints and the baselines on a test set.")
+    ev.add_argument("checkpoints", nargs="+", metavar="CKPT", help="predictor checkpoints (.pt)")
+    ev.add_argument("--data", required=True, help="test set directory")
+    ev.add_argument("--samples", type=int, default=0, help="test windows to score (default 0: all)")
+    ev.add_argument("--rollouts", type=int, default=512, help="open-loop rollouts per model (default 512)")
+    ev.add_argument("--seed", type=int, default=0, help="seed of the sampled windows and the random baseline")
+    ev.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    ev.add_argument("--json", metavar="PATH", help="also write the figures as JSON to PATH")
+    ev.set_defaults(handler=_evaluate)
+
+
+def _pretrain(args) -> int:
+    from physlearn.config import load_config
+    from physlearn.training.predictor import PretrainConfig, pretrain
+
+    config = load_config(PretrainConfig, args.config, args.overrides)
+    result = pretrain(config, resume=args.resume, progress=not args.no_progress)
+    state = "stopped early" if result["stopped"] else "done"
+    print(f"{state}: {result['epochs']} epochs, {result['steps']} steps, test loss {result['test_loss']:.4f}, checkpoint {result['checkpoint']}")
+    return 0
+
+
+def _evaluate(args) -> int:
+    import torch
+
+    from physlearn.data.shards import load_trials
+    from physlearn.errors import InputError
+    from physlearn.evaluation.predictor import compute_test_losses, load_predictor, rollout_errors, rollout_table, table_6_1
+
+    if args.samples < 0 or args.rollouts < 1 or args.threads < 1:
+        raise InputError("--samples/--rollouts/--threads", "samples must be >= 0, rollouts and threads >= 1")
+    torch.set_num_threads(args.threads)
+    predictors = [load_predictor(path) for path in args.checkpoints]
+    trials = load_trials(args.data)
+    losses = compute_test_losses(predictors, trials, samples=args.samples, seed=args.seed)
+    print(f"Test losses on {args.data} ({trials.n_trials} trials)")
+    print("\n".join(table_6_1(predictors, losses)))
+    reference = predictors[0].weights
+    if any(not torch.allclose(p.weights, reference) for p in predictors):
+        print("note: the checkpoints carry different loss weights; baselines use the first checkpoint's")
+    errors = rollout_errors(predictors, trials, starts=args.rollouts, seed=args.seed)
+    print()
+    print(f"Open-loop rollout: mean puck position error (m) after 1, 5, 30, 60 frames, {args.rollouts} rollouts")
+    print("\n".join(rollout_table(predictors, errors)))
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump({"test_loss": losses, "rollout_error_m": errors, "checkpoints": {p.path: {"kind": p.model.config.kind, "lr": p.meta.get("lr"), "epoch": p.meta.get("epoch")} for p in predictors}}, handle, indent=1)
+    return 0

@@ -1,0 +1,1 @@
+"""Evaluation: test losses, baselines and open-loop rollouts."""

@@ -1,0 +1,150 @@
+"""Evaluating world predictors against the baselines: Table 6.1's test losses and open-loop rollouts.
+
+*Test loss*: the weighted loss over test windows. A model is scored with the loss weights stored
+in its checkpoint (those of its training set); the baselines with the first checkpoint's.
+
+*Open-loop rollout*: from a window of 5 true frames, predict the next frame, append it (puck
+values predicted; the cursor and held columns taken from the data, since the cursor is an input
+the predictor does not model), predict again, and so on for 60 frames. The error after h frames
+is the distance between predicted and true puck centres, averaged over pucks and rollouts, in
+metres. Baselines roll out the same way: infinite inertia keeps the pucks where they were,
+constant velocity moves them on with free damping, random takes a random other trial's pucks at
+the same time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from physlearn.data.shards import TrialSet
+from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
+from physlearn.models.baselines import constant_velocity, constant_velocity_step, infinite_inertia, other_trials, random_frames
+from physlearn.models.predictor import WorldPredictor, model_from_checkpoint, weighted_loss
+from physlearn.runs import load_checkpoint
+from physlearn.world.layout import POS, PUCKS, puck_view
+
+HORIZONS = (1, 5, 30, 60)
+BASELINE_LABELS = {"random": "Random baseline", "infinite_inertia": "Infinite inertia baseline", "constant_velocity": "Constant velocity baseline"}
+
+
+@dataclass
+class LoadedPredictor:
+    path: str
+    model: WorldPredictor
+    weights: torch.Tensor
+    meta: dict
+
+    @property
+    def label(self) -> str:
+        return f"{self.model.config.kind.capitalize()} model"
+
+
+def load_predictor(path: str | Path) -> LoadedPredictor:
+    tensors, meta = load_checkpoint(path)
+    model, weights = model_from_checkpoint(str(path), tensors, meta)
+    model.eval()
+    return LoadedPredictor(str(path), model, weights, meta)
+
+
+def _model_fn(model: WorldPredictor):
+    def predict(inputs: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            return model(inputs)
+
+    return predict
+
+
+def compute_test_losses(predictors: list[LoadedPredictor], trials: TrialSet, samples: int = 0, seed: int = 0, batch: int = 8192) -> dict:
+    """Loss of each model and baseline on the same test windows."""
+    windows = WindowedSamples(trials.frames)
+    rng = np.random.default_rng(seed)
+    index = np.sort(windows.epoch_order(rng, samples))
+    base_weights = predictors[0].weights
+    fns = {p.path: (_model_fn(p.model), p.weights) for p in predictors}
+    fns["infinite_inertia"] = (infinite_inertia, base_weights)
+    fns["constant_velocity"] = (constant_velocity, base_weights)
+    totals = {key: 0.0 for key in list(fns) + ["random"]}
+    random_rng = np.random.default_rng(seed + 1)
+    for k in range(0, len(index), batch):
+        part = index[k : k + batch]
+        x, y = windows.batch(part)
+        x_t, y_t = torch.from_numpy(x), torch.from_numpy(y)
+        for key, (fn, w) in fns.items():
+            totals[key] += float(weighted_loss(fn(x_t), y_t, w, reduce=False).sum())
+        trial, start = windows.locate(part)
+        guess = torch.from_numpy(random_frames(trials.frames, trial, start + INPUT_FRAMES, random_rng))
+        totals["random"] += float(weighted_loss(guess, y_t, base_weights, reduce=False).sum())
+    return {key: value / len(index) for key, value in totals.items()}
+
+
+def rollout_errors(predictors: list[LoadedPredictor], trials: TrialSet, starts: int = 512, horizons=HORIZONS, seed: int = 0) -> dict:
+    """Mean puck position error (m) after each horizon of an open-loop rollout, per model and baseline."""
+    frames = trials.frames
+    n, t_len, _ = frames.shape
+    longest = max(horizons)
+    if t_len < INPUT_FRAMES + longest:
+        raise ValueError(f"trials of {t_len} frames are too short for {longest}-frame rollouts")
+    rng = np.random.default_rng(seed)
+    trial = rng.integers(0, n, size=starts)
+    start = rng.integers(0, t_len - INPUT_FRAMES - longest + 1, size=starts)
+    window = frames[trial[:, None], start[:, None] + np.arange(INPUT_FRAMES + longest)]  # (S, 5 + H, 22)
+    truth = torch.from_numpy(puck_view(window[:, INPUT_FRAMES:]).copy())  # (S, H, 4, 4)
+    errors: dict[str, dict[int, float]] = {}
+
+    def record(key: str, predicted: torch.Tensor) -> None:
+        dist = torch.linalg.norm(predicted[:, :, :, POS] - truth[:, :, :, POS], dim=-1).mean(dim=(0, 2))  # (H,)
+        errors[key] = {h: float(dist[h - 1]) for h in horizons}
+
+    base = torch.from_numpy(window.copy())
+    for p in predictors:
+        seq = base.clone()
+        with torch.no_grad():
+            for h in range(longest):
+                seq[:, INPUT_FRAMES + h, PUCKS] = p.model(seq[:, h : h + INPUT_FRAMES])
+        record(p.path, puck_view(seq[:, INPUT_FRAMES:]))
+    last = puck_view(base[:, INPUT_FRAMES - 1])  # (S, 4, 4)
+    record("infinite_inertia", last[:, None].expand(-1, longest, -1, -1))
+    states, state = [], last
+    for _ in range(longest):
+        state = constant_velocity_step(state)
+        states.append(state)
+    record("constant_velocity", torch.stack(states, dim=1))
+    other = other_trials(trial, n, np.random.default_rng(seed + 1))
+    guess = frames[other[:, None], start[:, None] + INPUT_FRAMES + np.arange(longest)]
+    record("random", torch.from_numpy(puck_view(guess).copy()))
+    return errors
+
+
+def _fmt(value: float) -> str:
+    return f"{value:.4f}"
+
+
+def table_6_1(predictors: list[LoadedPredictor], losses: dict) -> list[str]:
+    """Markdown lines: rows model x learning rate, columns epochs; then the baselines."""
+    epochs = sorted({int(p.meta.get("epoch", 0)) for p in predictors})
+    groups: dict[tuple[str, float], dict[int, float]] = {}
+    for p in predictors:
+        groups.setdefault((p.label, float(p.meta.get("lr", float("nan")))), {})[int(p.meta.get("epoch", 0))] = losses[p.path]
+    header = "| Model & baseline | Learning rate | " + " | ".join(f"{e} epochs" for e in epochs) + " |"
+    lines = [header, "|" + " --- |" * (2 + len(epochs))]
+    for (label, lr), by_epoch in sorted(groups.items(), key=lambda kv: (kv[0][0], -kv[0][1])):
+        cells = [_fmt(by_epoch[e]) if e in by_epoch else "" for e in epochs]
+        lines.append(f"| {label} | {lr:g} | " + " | ".join(cells) + " |")
+    for key in ("random", "infinite_inertia", "constant_velocity"):
+        lines.append(f"| {BASELINE_LABELS[key]} | | {_fmt(losses[key])} |" + " |" * (len(epochs) - 1))
+    return lines
+
+
+def rollout_table(predictors: list[LoadedPredictor], errors: dict, horizons=HORIZONS) -> list[str]:
+    lines = ["| Model & baseline | Learning rate | Epochs | " + " | ".join(f"{h} frame{'s' if h > 1 else ''}" for h in horizons) + " |"]
+    lines.append("|" + " --- |" * (3 + len(horizons)))
+    for p in predictors:
+        lines.append(f"| {p.label} | {p.meta.get('lr', float('nan')):g} | {p.meta.get('epoch', '')} | " + " | ".join(f"{errors[p.path][h]:.3f}" for h in horizons) + " |")
+    for key in ("random", "infinite_inertia", "constant_velocity"):
+        lines.append(f"| {BASELINE_LABELS[key]} | | | " + " | ".join(f"{errors[key][h]:.3f}" for h in horizons) + " |")
+    return lines
+

@@ -1,0 +1,95 @@
+"""The world predictor: LSTM(22 -> hidden), tanh, Linear(hidden -> 16), and its weighted loss.
+
+*Additive* adds the network's output to the last input frame's puck values (it predicts the
+change); *Direct* outputs the next frame's puck values themselves (dissertation section 3.2).
+A checkpoint stores the state dict together with the loss weights of the training set, so a model
+and the loss it was trained for travel together.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+from torch import nn
+
+from physlearn.config import option
+from physlearn.errors import InputError
+from physlearn.world.constants import N_PUCKS
+from physlearn.world.layout import FRAME_SIZE, PUCK_FIELDS, PUCK_STATE_SIZE, PUCKS
+
+KINDS = ("additive", "direct")
+CHECKPOINT_FORMAT = "physlearn.predictor"
+
+
+@dataclass
+class ModelConfig:
+    """The predictor's architecture."""
+
+    kind: str = option("additive", "additive: predict the change from the last input frame; direct: predict the frame", choices=KINDS)
+    hidden: int = option(22, "LSTM hidden size (the seed's 22)", min=1)
+    zero_init_output: bool = option(False, "start the output layer at zero (an Additive model then starts as the infinite-inertia baseline)")
+
+
+class WorldPredictor(nn.Module):
+    """Next frame's 16 puck values from the last 5 frames (B, 5, 22)."""
+
+    def __init__(self, config: ModelConfig):
+        super().__init__()
+        self.config = config
+        self.additive = config.kind == "additive"
+        self.lstm = nn.LSTM(FRAME_SIZE, config.hidden, batch_first=True)
+        self.out = nn.Linear(config.hidden, PUCK_STATE_SIZE)
+        if config.zero_init_output:
+            nn.init.zeros_(self.out.weight)
+            nn.init.zeros_(self.out.bias)
+
+    def forward(self, frames: torch.Tensor) -> torch.Tensor:
+        hidden, _ = self.lstm(frames)
+        y = self.out(torch.tanh(hidden[:, -1]))
+        if self.additive:
+            y = y + frames[:, -1, PUCKS]
+        return y
+
+
+def weighted_loss(pred: torch.Tensor, target: torch.Tensor, weights: torch.Tensor, reduce: bool = True) -> torch.Tensor:
+    """Squared error per puck element, mean over the 4 pucks per x, y, vx, vy, weighted sum.
+
+    ``pred``/``target`` (B, 16) in puck-major order; ``weights`` (4,). ``reduce=False`` gives (B,).
+    """
+    sq = (pred - target).pow(2).reshape(-1, N_PUCKS, len(PUCK_FIELDS)).mean(dim=1)
+    per_sample = sq @ weights.to(sq.dtype)
+    return per_sample.mean() if reduce else per_sample
+
+
+def checkpoint_tensors(model: WorldPredictor, weights: torch.Tensor, optimizer: torch.optim.Optimizer | None = None) -> dict[str, Any]:
+    tensors: dict[str, Any] = {"model": model.state_dict(), "loss_weights": weights.detach().clone()}
+    if optimizer is not None:
+        tensors["optimizer"] = optimizer.state_dict()
+    return tensors
+
+
+def model_from_checkpoint(path: str, tensors: dict[str, Any], meta: dict[str, Any]) -> tuple[WorldPredictor, torch.Tensor]:
+    """Rebuild a predictor and its loss weights; another kind of checkpoint raises InputError naming ``path``."""
+    from physlearn.config import config_from_dict
+
+    if meta.get("format") != CHECKPOINT_FORMAT:
+        raise InputError(str(path), f"is a checkpoint of {meta.get('format', 'something else')!r}, not a world predictor ({CHECKPOINT_FORMAT!r})")
+    if "model" not in tensors or "loss_weights" not in tensors or "model" not in meta:
+        raise InputError(str(path), "world predictor checkpoint lacks its model state or loss weights")
+    try:
+        config = config_from_dict(ModelConfig, meta["model"])
+    except InputError as exc:
+        raise InputError(str(path), f"bad model config in checkpoint ({exc})") from None
+    model = WorldPredictor(config)
+    try:
+        model.load_state_dict(tensors["model"])
+    except (RuntimeError, KeyError, TypeError) as exc:
+        first = str(exc).strip().splitlines()
+        detail = first[1].strip() if len(first) > 1 else (first[0] if first else type(exc).__name__)
+        raise InputError(str(path), f"weights do not fit a {config.kind} predictor with hidden size {config.hidden} ({detail})") from None
+    weights = tensors["loss_weights"]
+    if not isinstance(weights, torch.Tensor) or weights.shape != (len(PUCK_FIELDS),):
+        raise InputError(str(path), "loss weights must be 4 numbers (x, y, vx, vy)")
+    return model, weights.float()

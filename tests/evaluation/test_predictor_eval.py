@@ -1,0 +1,53 @@
+"""Evaluation: baselines' rollout errors on constructed data; the Table 6.1 layout."""
+
+import numpy as np
+import pytest
+import torch
+
+from physlearn.data.shards import TrialSet
+from physlearn.evaluation.predictor import LoadedPredictor, compute_test_losses, rollout_errors, table_6_1
+from physlearn.models.predictor import ModelConfig, WorldPredictor
+from physlearn.world.constants import DT, FREE_DAMPING
+from physlearn.world.layout import POS, VEL, puck_view
+
+
+def _free_trials(n=3, t=80):
+    frames = np.zeros((n, t, 22), dtype=np.float32)
+    pucks = puck_view(frames)
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(2, 4, size=(n, 4, 2))
+    vel = rng.uniform(-0.5, 0.5, size=(n, 4, 2))
+    for k in range(t):
+        vel = vel * (1 - DT * FREE_DAMPING)
+        pos = pos + DT * vel
+        pucks[:, k, :, POS], pucks[:, k, :, VEL] = pos, vel
+    return TrialSet(frames, np.zeros(n, bool), np.zeros(n, bool), {}, None)
+
+
+def _zero_additive():
+    model = WorldPredictor(ModelConfig(zero_init_output=True)).eval()
+    return LoadedPredictor("zero.pt", model, torch.full((4,), 0.25), {"lr": 1e-4, "epoch": 10})
+
+
+def test_rollouts_of_baselines_on_free_motion():
+    trials = _free_trials()
+    predictor = _zero_additive()
+    errors = rollout_errors([predictor], trials, starts=32)
+    assert errors["constant_velocity"][60] < 1e-4
+    # Inertia's error grows with the horizon; a zero-init Additive model is inertia exactly.
+    assert errors["infinite_inertia"][1] < errors["infinite_inertia"][60]
+    for h in (1, 5, 30, 60):
+        assert errors["zero.pt"][h] == pytest.approx(errors["infinite_inertia"][h], abs=1e-6)
+    assert errors["random"][1] > errors["infinite_inertia"][60]
+
+
+def test_losses_and_table():
+    trials = _free_trials()
+    predictor = _zero_additive()
+    losses = compute_test_losses([predictor], trials)
+    assert losses["zero.pt"] == pytest.approx(losses["infinite_inertia"], rel=1e-6)
+    assert losses["constant_velocity"] < 1e-10
+    lines = table_6_1([predictor], losses)
+    assert lines[0].startswith("| Model & baseline | Learning rate | 10 epochs")
+    assert any(line.startswith("| Additive model | 0.0001 |") for line in lines)
+    assert any("Infinite inertia baseline" in line for line in lines)
