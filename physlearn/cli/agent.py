@@ -1,0 +1,94 @@
+"""``physlearn agent``: catch pre-training of the RQN agent and its evaluation (Table 6.2)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("agent", help="RQN agent: catch pre-training and evaluation", description="The RQN agent.")
+    sub = parser.add_subparsers(dest="agent_command", metavar="ACTION", parser_class=type(parser))
+    sub.required = True
+
+    pre = sub.add_parser("pretrain-catch", help="pre-train the agent to catch pucks (reward catch + approach)", description="Catch pre-training (dissertation 6.3) with rollout workers on Ray, or --serial.")
+    pre.add_argument("--config", default=None, help="YAML config (e.g. configs/catch.yaml); defaults otherwise")
+    pre.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set rollout.workers=2 (repeatable)")
+    pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
+    pre.add_argument("--serial", action="store_true", help="run workers in this process without Ray")
+    pre.add_argument("--no-progress", action="store_true", help="no progress bar")
+    pre.add_argument("--print-config", action="store_true", help="list the config keys and exit")
+    pre.set_defaults(handler=_pretrain)
+
+    ev = sub.add_parser("evaluate-catch", help="success rate and actions to catch, agent vs random (Table 6.2)", description="Evaluate a catch checkpoint against a random agent on the same test worlds.")
+    ev.add_argument("checkpoint", help="checkpoint .pt written by pretrain-catch (e.g. runs/catch/checkpoints/latest.pt)")
+    ev.add_argument("--episodes", type=int, default=200, help="test episodes (default 200)")
+    ev.add_argument("--seed", type=int, default=12345, help="seed of the test worlds")
+    ev.add_argument("--max-actions", type=int, default=500, help="actions before an episode fails (default 500)")
+    ev.add_argument("--epsilon", type=float, default=0.0, help="exploration while testing (default 0: greedy)")
+    ev.add_argument("--hidden", type=int, default=None, help="expected hidden size (default: the checkpoint's config)")
+    ev.set_defaults(handler=_evaluate)
+
+
+def _pretrain(args) -> int:
+    from physlearn.config import describe
+    from physlearn.training.catch import CatchConfig, CatchTrainer, load_catch_config, prepare_run
+
+    if args.print_config:
+        print("\n".join(describe(CatchConfig)))
+        return 0
+    overrides = list(args.overrides) + (["serial=true"] if args.serial else [])
+    config = load_catch_config(args.config, overrides)
+    run, checkpoint = prepare_run(config, args.resume)
+    from physlearn.runs import graceful_stop
+
+    bar = None
+    if not args.no_progress and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=config.total_actions, unit="act", unit_scale=True, desc="catch")
+    with graceful_stop() as stop:
+        trainer = CatchTrainer(config, run, resume_from=checkpoint)
+
+        def progress(t):
+            if bar is not None:
+                bar.n = t.counters["actions"]
+                bar.set_postfix(eps=f"{t.epsilon():.3f}", upd=t.counters["updates"], refresh=False)
+                bar.refresh()
+
+        result = trainer.train(stop=stop, progress=progress)
+    if bar is not None:
+        bar.close()
+    run.close()
+    result["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
+    print(json.dumps(result))
+    return 0
+
+
+def _evaluate(args) -> int:
+    from physlearn.agents.rqn import shape_of
+    from physlearn.errors import InputError
+    from physlearn.evaluation.catch import evaluate_catch, json_line, table_lines
+    from physlearn.runs import load_checkpoint
+
+    if args.episodes < 1:
+        raise InputError("--episodes", f"must be at least 1, got {args.episodes}")
+    if args.max_actions < 1:
+        raise InputError("--max-actions", f"must be at least 1, got {args.max_actions}")
+    if not 0.0 <= args.epsilon <= 1.0:
+        raise InputError("--epsilon", f"must be in [0, 1], got {args.epsilon}")
+    tensors, meta = load_checkpoint(args.checkpoint)
+    weights = tensors.get("network")
+    if not isinstance(weights, dict) or "head.weight" not in weights:
+        raise InputError(args.checkpoint, "is not a catch-agent checkpoint (no RQN network)")
+    hidden = shape_of(weights)["hidden"]
+    expected = args.hidden if args.hidden is not None else meta.get("hidden", hidden)
+    if hidden != expected:
+        raise InputError(args.checkpoint, f"network has hidden size {hidden}, expected {expected}")
+    try:
+        result = evaluate_catch(weights, hidden, args.episodes, args.seed, args.max_actions, args.epsilon)
+    except RuntimeError as exc:  # load_state_dict: shapes or keys do not match the RQN
+        raise InputError(args.checkpoint, f"does not match the RQN network: {str(exc).splitlines()[0]}") from None
+    print("\n".join(table_lines(result)))
+    print(json_line(result))
+    return 0

@@ -1,0 +1,1 @@
+"""Actor-learner plumbing: rollout workers, a versioned parameter store, serial and Ray runners."""

@@ -1,0 +1,106 @@
+"""Runners that drive rollout workers for a learner: serially in one process, or as Ray actors.
+
+Both expose the same two calls, so the training loop does not know which it has:
+
+- ``submit(worker, n_actions, epsilon, version, handle)`` asks a worker for a chunk;
+- ``collect()`` returns a finished chunk (blocking until one is ready), with ``worker`` set.
+
+The Ray runner keeps one request in flight per worker, so workers simulate while the learner
+updates. Workers are created with ``max_restarts`` (Ray restarts a dead actor, running its
+constructor again); a request that fails because its worker died is counted in ``restarts``
+and sent again, and the restarted worker, holding no weights, pulls the current version with
+that request. Nothing of the learner lives in a worker, so its state is untouched.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import deque
+
+from physlearn.distributed.rollout import RolloutWorker
+
+
+def init_ray(num_cpus: int = 2, address: str = "") -> str:
+    """Start or join Ray: join a cluster under ``ray job submit`` (RAY_ADDRESS set) or when ``address``
+    is given; else start a local runtime on ``num_cpus``. Returns "cluster" or "local"."""
+    import ray
+
+    if ray.is_initialized():
+        return "existing"
+    if address or os.environ.get("RAY_ADDRESS") or os.environ.get("RAY_JOB_ID"):
+        ray.init(address=address or "auto", log_to_driver=False)
+        return "cluster"
+    ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    return "local"
+
+
+class SerialRunner:
+    """The workers as plain objects in this process; chunks come back in request order."""
+
+    mode = "serial"
+
+    def __init__(self, n_workers: int, worker_kwargs: dict):
+        self.workers = [RolloutWorker(worker=i, **worker_kwargs) for i in range(n_workers)]
+        self._queue: deque = deque()
+        self.restarts = 0
+
+    def submit(self, worker: int, n_actions: int, epsilon: float, version: int, handle) -> None:
+        self._queue.append((worker, (n_actions, epsilon, version, handle)))
+
+    def collect(self) -> dict:
+        worker, args = self._queue.popleft()
+        return self.workers[worker].sample(*args)
+
+    def pending(self) -> int:
+        return len(self._queue)
+
+    def shutdown(self) -> None:
+        self.workers = []
+
+
+class RayRunner:
+    """Workers as Ray actors (1 CPU each), restarted by Ray if they die."""
+
+    mode = "ray"
+
+    def __init__(self, n_workers: int, worker_kwargs: dict, max_restarts: int = -1, latest=None):
+        import ray
+
+        #: () -> (version, handle) of the current weights, used when a request is retried
+        self.latest = latest
+        remote = ray.remote(num_cpus=1, max_restarts=max_restarts)(RolloutWorker)
+        self.workers = [remote.remote(worker=i, **worker_kwargs) for i in range(n_workers)]
+        self._pending: dict = {}
+        self.restarts = 0
+
+    def submit(self, worker: int, n_actions: int, epsilon: float, version: int, handle) -> None:
+        args = (n_actions, epsilon, version, handle)
+        ref = self.workers[worker].sample.remote(*args)
+        self._pending[ref] = (worker, args)
+
+    def collect(self) -> dict:
+        import ray
+        from ray.exceptions import RayActorError
+
+        while True:
+            ready, _ = ray.wait(list(self._pending), num_returns=1)
+            ref = ready[0]
+            worker, args = self._pending.pop(ref)
+            try:
+                return ray.get(ref)
+            except RayActorError:
+                # The worker died and Ray restarts it: ask again, with the current weights.
+                self.restarts += 1
+                if self.latest is not None:
+                    args = (args[0], args[1], *self.latest())
+                self._pending[self.workers[worker].sample.remote(*args)] = (worker, args)
+
+    def pending(self) -> int:
+        return len(self._pending)
+
+    def shutdown(self) -> None:
+        import ray
+
+        for w in self.workers:
+            ray.kill(w)
+        self.workers = []
