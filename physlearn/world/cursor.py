@@ -40,7 +40,8 @@ def move_cursors(pos: np.ndarray, vel: np.ndarray, actions: np.ndarray) -> None:
     vel *= _DECAY[actions]
     vel += _PUSH[actions]
     pos += vel * DT
-    np.clip(pos, _LOWER, _UPPER, out=pos)
+    np.maximum(pos, _LOWER, out=pos)
+    np.minimum(pos, _UPPER, out=pos)
 
 
 def validate_actions(actions, field: str = "actions") -> np.ndarray:

@@ -41,7 +41,9 @@ def pack_frames(cursor: np.ndarray, held: np.ndarray, pos: np.ndarray, vel: np.n
         out = np.empty(batch + (FRAME_SIZE,), dtype=np.float64)
     out[..., CURSOR] = cursor
     out[..., HELD] = held
-    pucks = puck_view(out)
+    pucks = out[..., PUCKS].reshape(batch + (N_PUCKS, len(PUCK_FIELDS)))
+    if not np.shares_memory(pucks, out):  # out's layout forced a copy: write through a view instead
+        pucks = puck_view(out)
     pucks[..., POS] = pos
     pucks[..., VEL] = vel
     return out

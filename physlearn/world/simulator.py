@@ -8,8 +8,8 @@ Box2D and Chipmunk order a step differently. Box2D: ``v += dt F/m``; damping; so
 at the current positions; ``x += dt v``. Chipmunk: ``x += dt v``; find contacts there; solve.
 To get Box2D's order from Chipmunk, each frame the bodies are placed at ``x - dt u`` with
 velocity ``u`` (forces and damping already applied), so Chipmunk's own position update lands
-them on ``x`` where it finds and solves the contacts; numpy then performs ``x += dt v`` with the
-solved velocity, bouncing off the walls at the moment of impact.
+them on ``x`` (plus its overlap correction) where it finds and solves the contacts; numpy then
+performs ``x += dt v`` with the solved velocity, bouncing off the walls at the moment of impact.
 
 Per frame: physics step; move the cursor; click handling (first frame of an action); record the
 frame; the drag impulse on the held puck. (DESIGN section 1 lists the record before the click;
@@ -27,7 +27,6 @@ import pymunk.batch
 
 from physlearn.world import walls
 from physlearn.world.constants import (
-    ARENA_WIDTH,
     CURSOR_START,
     DRAG_IMPULSE_GAIN,
     DT,
@@ -37,7 +36,6 @@ from physlearn.world.constants import (
     HELD_DAMPING,
     LINEAR_SLOP,
     N_PUCKS,
-    OPENING_FRAMES,
     PUCK_PUCK_FRICTION,
     PUCK_PUCK_RESTITUTION,
     PUCK_RADIUS,
@@ -48,25 +46,37 @@ from physlearn.world.layout import FRAME_SIZE, pack_frames
 from physlearn.world.setups import WorldSetup, setup_batch_arrays
 from physlearn.world.start_states import StartState
 
-#: Worlds sit this far apart along x so that pucks of different worlds never meet.
-WORLD_SPACING = ARENA_WIDTH + 4.0
+#: Where pymunk places world 0, and how far apart worlds sit (along x, then in rows along y) so
+#: that pucks of different worlds never meet. Every world's pymunk coordinates lie in the same
+#: binade [1024, 2048) and the spacing is a multiple of that binade's ulp, so Chipmunk's
+#: arithmetic is exactly translation-invariant: a world computes bit for bit the same frames
+#: whatever its index and however many worlds share the Space.
+PYMUNK_ORIGIN = 1024.0
+WORLD_SPACING = 8.0
+WORLDS_PER_ROW = 128
+MAX_WORLDS = WORLDS_PER_ROW * WORLDS_PER_ROW
 NOTHING_HELD = -1
+#: Chipmunk's spatial hash (cell size about a puck's diameter) rather than its default tree.
+HASH_CELL = 2 * PUCK_RADIUS
+HASH_CELLS_PER_PUCK = 16
 #: Fraction of a puck overlap Chipmunk leaves uncorrected after one second.
 PUCK_OVERLAP_BIAS = (1.0 - 0.2) ** 60
-_PUCK_COLLISION_TYPE = 1
+#: Chipmunk multiplies the two shapes' friction and elasticity; each puck carries the square root.
+_SHAPE_FRICTION = float(np.sqrt(PUCK_PUCK_FRICTION))
+_SHAPE_ELASTICITY = float(np.sqrt(PUCK_PUCK_RESTITUTION))
 _STATE_FIELDS = pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.ANGULAR_VELOCITY
 _LAYOUT = pymunk.batch.get_body_layout(_STATE_FIELDS)
 _POS_COLS = slice(_LAYOUT[pymunk.batch.BodyFields.POSITION][0], _LAYOUT[pymunk.batch.BodyFields.POSITION][0] + 2)
 _VEL_COLS = slice(_LAYOUT[pymunk.batch.BodyFields.VELOCITY][0], _LAYOUT[pymunk.batch.BodyFields.VELOCITY][0] + 2)
 _SPIN_COL = _LAYOUT[pymunk.batch.BodyFields.ANGULAR_VELOCITY][0]
-
-
-def _inelastic_when_slow(arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
-    """Box2D's restitution threshold: contacts approaching slower than 1 m/s do not bounce."""
-    body_a, body_b = arbiter.bodies
-    approach = -(body_b.velocity - body_a.velocity).dot(arbiter.normal)
-    arbiter.restitution = PUCK_PUCK_RESTITUTION if approach > RESTITUTION_VELOCITY_THRESHOLD else 0.0
-    arbiter.friction = PUCK_PUCK_FRICTION
+_RECORD_SIZE = _LAYOUT.float_stride
+_PAIR_I, _PAIR_J = np.triu_indices(N_PUCKS, 1)
+#: Box2D's linear damping per step: v *= max(0, 1 - dt c).
+_FREE_DAMPING_FACTOR = max(0.0, 1.0 - DT * FREE_DAMPING)
+_HELD_DAMPING_FACTOR = max(0.0, 1.0 - DT * HELD_DAMPING)
+_DIAGONAL = np.arange(N_PUCKS)
+#: Row k is the held flags while puck k is held; the last row (index NOTHING_HELD) is all zero.
+_HELD_ONE_HOT = np.vstack([np.eye(N_PUCKS), np.zeros(N_PUCKS)])
 
 
 class BatchedWorlds:
@@ -78,8 +88,8 @@ class BatchedWorlds:
     """
 
     def __init__(self, n_worlds: int):
-        if n_worlds < 1:
-            raise ValueError("n_worlds must be at least 1")
+        if not 1 <= n_worlds <= MAX_WORLDS:
+            raise ValueError(f"n_worlds must be between 1 and {MAX_WORLDS}")
         self.n_worlds = n_worlds
         self.pos = np.zeros((n_worlds, N_PUCKS, 2))
         self.vel = np.zeros((n_worlds, N_PUCKS, 2))
@@ -90,8 +100,12 @@ class BatchedWorlds:
         self.masses = np.ones((n_worlds, N_PUCKS))
         self.strengths = np.zeros((n_worlds, N_PUCKS, N_PUCKS))
         self.setups: list[WorldSetup | None] = [None] * n_worlds
-        self._offset = np.zeros((n_worlds, 1, 2))
-        self._offset[:, 0, 0] = np.arange(n_worlds) * WORLD_SPACING
+        index = np.arange(n_worlds)
+        self._offset = np.empty((n_worlds, 1, 2))
+        self._offset[:, 0, 0] = PYMUNK_ORIGIN + WORLD_SPACING * (index % WORLDS_PER_ROW)
+        self._offset[:, 0, 1] = PYMUNK_ORIGIN + WORLD_SPACING * (index // WORLDS_PER_ROW)
+        self._elastic = np.ones((n_worlds, N_PUCKS), dtype=bool)
+        self._all_elastic = True
         self._build_space()
 
     # -- construction -------------------------------------------------------------------
@@ -101,30 +115,44 @@ class BatchedWorlds:
         space.damping = 1.0
         space.collision_slop = LINEAR_SLOP
         space.collision_bias = PUCK_OVERLAP_BIAS
-        space.on_collision(_PUCK_COLLISION_TYPE, _PUCK_COLLISION_TYPE, pre_solve=_inelastic_when_slow)
-        self._bodies: list[pymunk.Body] = []
-        self._shapes: list[pymunk.Circle] = []
-        for m in range(self.n_worlds):
-            for k in range(N_PUCKS):
-                body = pymunk.Body(1.0, pymunk.moment_for_circle(1.0, 0, PUCK_RADIUS))
-                body.position = (m * WORLD_SPACING + 1.0 + k, 1.0)
-                shape = pymunk.Circle(body, PUCK_RADIUS)
-                shape.collision_type = _PUCK_COLLISION_TYPE
-                shape.friction = np.sqrt(PUCK_PUCK_FRICTION)
-                space.add(body, shape)
-                self._bodies.append(body)
-                self._shapes.append(shape)
+        # The spatial hash finds a world's contacts in the same order whatever else is in the
+        # Space (Chipmunk's default tree does not), so batched and lone worlds agree exactly.
+        space.use_spatial_hash(HASH_CELL, HASH_CELLS_PER_PUCK * N_PUCKS * self.n_worlds)
         self.space = space
-        ids = pymunk.batch.Buffer()
-        pymunk.batch.get_space_bodies(space, pymunk.batch.BodyFields.BODY_ID, ids)
-        native_ids = np.frombuffer(ids.int_buf(), dtype=np.uintp)
-        index_of_id = {body.id: k for k, body in enumerate(self._bodies)}
-        #: native_order[r] = flat puck index (world * 4 + puck) of the r-th record pymunk iterates.
-        self._native_order = np.array([index_of_id[int(i)] for i in native_ids])
-        self._records = np.zeros((len(self._bodies), _LAYOUT.float_stride))
+        self._bodies: list[pymunk.Body] = [None] * (self.n_worlds * N_PUCKS)  # type: ignore[list-item]
+        self._shapes: list[pymunk.Circle] = [None] * (self.n_worlds * N_PUCKS)  # type: ignore[list-item]
+        for m in range(self.n_worlds):
+            self._add_pucks(m)
+        self._records = np.zeros((len(self._bodies), _RECORD_SIZE))
         self._set_buffer = pymunk.batch.Buffer()
         self._set_buffer.set_float_buf(self._records)
         self._get_buffer = pymunk.batch.Buffer()
+        self._refresh_native_order()
+
+    def _add_pucks(self, m: int) -> None:
+        """Create world ``m``'s four bodies and add them to the Space."""
+        for k in range(N_PUCKS):
+            body = pymunk.Body(1.0, pymunk.moment_for_circle(1.0, 0, PUCK_RADIUS))
+            body.position = tuple(self._offset[m, 0] + (1.0 + k, 1.0))
+            shape = pymunk.Circle(body, PUCK_RADIUS)
+            shape.friction = _SHAPE_FRICTION
+            shape.elasticity = _SHAPE_ELASTICITY
+            self.space.add(body, shape)
+            self._bodies[m * N_PUCKS + k] = body
+            self._shapes[m * N_PUCKS + k] = shape
+
+    def _refresh_native_order(self) -> None:
+        """Map pymunk's body iteration order to flat puck indices."""
+        ids = pymunk.batch.Buffer()
+        pymunk.batch.get_space_bodies(self.space, pymunk.batch.BodyFields.BODY_ID, ids)
+        native_ids = np.frombuffer(ids.int_buf(), dtype=np.uintp)
+        index_of_id = {body.id: k for k, body in enumerate(self._bodies)}
+        #: _native_order[r] = flat puck index (world * 4 + puck) of the r-th record pymunk iterates.
+        self._native_order = np.array([index_of_id[int(i)] for i in native_ids])
+        #: _native_rank[flat puck index] = where that puck's record sits in pymunk's order.
+        self._native_rank = np.argsort(self._native_order)
+        #: Fresh Spaces iterate bodies in insertion order; then no reordering is needed.
+        self._native_is_identity = bool((self._native_order == np.arange(len(self._bodies))).all())
 
     # -- resetting ----------------------------------------------------------------------
 
@@ -147,45 +175,95 @@ class BatchedWorlds:
         for m, setup in zip(worlds, setups):
             self.setups[m] = setup
             for k in range(N_PUCKS):
-                body = self._bodies[m * N_PUCKS + k]
-                body.mass = float(self.masses[m, k])
-                body.moment = pymunk.moment_for_circle(body.mass, 0, PUCK_RADIUS)
+                self._forget_history(self._bodies[m * N_PUCKS + k], self._shapes[m * N_PUCKS + k], float(self.masses[m, k]))
+            self._elastic[m] = True
+        self._all_elastic = bool(self._elastic.all())
+
+    def _forget_history(self, body: pymunk.Body, shape: pymunk.Circle, mass: float) -> None:
+        """Clear the per-body state Chipmunk keeps between steps, so a new episode never depends on the last.
+
+        Chipmunk applies a body's overlap-correction bias velocity at the next step; a position
+        update of zero length applies (and zeroes) it. Bodies and shapes stay in the Space, so
+        the order Chipmunk finds contacts in, and with it exact agreement between a world in a
+        batch and the same world alone, is kept. (Chipmunk also warm-starts a contact from the
+        impulses of the same pair during the last 3 steps; that matters only if a reset world's
+        pucks were touching when it ended and touch again within 3 steps of the new start.)
+        """
+        pymunk.Body.update_position(body, 0.0)
+        body.mass = mass
+        body.moment = pymunk.moment_for_circle(mass, 0, PUCK_RADIUS)
+        shape.elasticity = _SHAPE_ELASTICITY
 
     # -- one frame ----------------------------------------------------------------------
 
-    def _accelerations(self) -> np.ndarray:
+    def _accelerations(self, delta: np.ndarray, dist_sq: np.ndarray) -> np.ndarray:
         """Pairwise force accelerations (M, 4, 2): a_i = sum_j G_ij M_j (p_j - p_i) / r^3."""
-        delta = self.pos[:, None, :, :] - self.pos[:, :, None, :]
-        dist_sq = np.einsum("mijc,mijc->mij", delta, delta)
-        idx = np.arange(N_PUCKS)
-        dist_sq[:, idx, idx] = 1.0
         scale = self.strengths * self.masses[:, None, :] / (dist_sq * np.sqrt(dist_sq))
-        return np.einsum("mij,mijc->mic", scale, delta)
+        terms = scale[..., None] * delta
+        # Summed term by term in a fixed order: numpy's reductions may group terms differently
+        # for different batch shapes, and a world must not depend on its batch's size.
+        return terms[:, :, 0] + terms[:, :, 1] + terms[:, :, 2] + terms[:, :, 3]
+
+    def _update_elasticity(self, delta: np.ndarray, dist_sq: np.ndarray, vel: np.ndarray) -> None:
+        """Box2D's restitution threshold for puck contacts, without a per-contact Python callback.
+
+        A pair in contact this step that approaches slower than 1 m/s must not bounce. Chipmunk
+        multiplies the shapes' elasticities, so both pucks of such a pair get elasticity 0 for
+        the step (a puck with a slow and a fast contact at once makes both inelastic: rare, and
+        only for that step). Only shapes whose state changes are touched.
+        """
+        pair_dist_sq = dist_sq[:, _PAIR_I, _PAIR_J]
+        worlds, pairs = np.nonzero(pair_dist_sq < (2 * PUCK_RADIUS) ** 2)
+        if len(worlds) == 0 and self._all_elastic:
+            return
+        elastic = np.ones((self.n_worlds, N_PUCKS), dtype=bool)
+        if len(worlds):
+            first, second = _PAIR_I[pairs], _PAIR_J[pairs]
+            rel_vel = vel[worlds, second] - vel[worlds, first]
+            pair_delta = delta[worlds, first, second]
+            approach = -(rel_vel[:, 0] * pair_delta[:, 0] + rel_vel[:, 1] * pair_delta[:, 1]) / np.sqrt(pair_dist_sq[worlds, pairs])
+            slow = approach <= RESTITUTION_VELOCITY_THRESHOLD
+            elastic[worlds[slow], first[slow]] = False
+            elastic[worlds[slow], second[slow]] = False
+        for m, k in zip(*np.nonzero(elastic != self._elastic)):
+            self._shapes[m * N_PUCKS + k].elasticity = _SHAPE_ELASTICITY if elastic[m, k] else 0.0
+        self._elastic = elastic
+        self._all_elastic = bool(elastic.all())
+
+    def _to_native(self, values: np.ndarray) -> np.ndarray:
+        """Rows (flat puck index order) rearranged into pymunk's body iteration order."""
+        return values if self._native_is_identity else values[self._native_order]
 
     def _physics_step(self) -> None:
         """One Box2D-ordered physics step of all worlds."""
-        vel = self.vel + DT * self._accelerations()
-        damping = np.full((self.n_worlds, N_PUCKS), 1.0 - DT * FREE_DAMPING)
+        delta = self.pos[:, None, :, :] - self.pos[:, :, None, :]
+        dist_sq = delta[..., 0] ** 2 + delta[..., 1] ** 2
+        dist_sq[:, _DIAGONAL, _DIAGONAL] = 1.0
+        vel = self.vel + DT * self._accelerations(delta, dist_sq)
         holding = np.nonzero(self.held != NOTHING_HELD)[0]
-        damping[holding, self.held[holding]] = max(0.0, 1.0 - DT * HELD_DAMPING)
-        vel *= damping[..., None]
+        if len(holding):
+            damping = np.full((self.n_worlds, N_PUCKS, 1), _FREE_DAMPING_FACTOR)
+            damping[holding, self.held[holding]] = _HELD_DAMPING_FACTOR
+            vel *= damping
+        else:
+            vel *= _FREE_DAMPING_FACTOR
         walls.resolve_discrete_contacts(self.pos, vel, self.spin)
-        # Place bodies at x - dt*u so Chipmunk's position update lands them on x (see module doc).
+        self._update_elasticity(delta, dist_sq, vel)
+        # Place bodies at x - dt*u so Chipmunk's position update lands them on x (module doc).
         records = self._records
-        flat = self._native_order
-        records[:, _POS_COLS] = (self.pos + self._offset - DT * vel).reshape(-1, 2)[flat]
-        records[:, _VEL_COLS] = vel.reshape(-1, 2)[flat]
-        records[:, _SPIN_COL] = self.spin.reshape(-1)[flat]
+        records[:, _POS_COLS] = self._to_native((self.pos + self._offset - DT * vel).reshape(-1, 2))
+        records[:, _VEL_COLS] = self._to_native(vel.reshape(-1, 2))
+        records[:, _SPIN_COL] = self._to_native(self.spin.reshape(-1))
         pymunk.batch.set_space_bodies(self.space, _STATE_FIELDS, self._set_buffer)
         self.space.step(DT)
         self._get_buffer.clear()
         pymunk.batch.get_space_bodies(self.space, _STATE_FIELDS, self._get_buffer)
-        solved = np.frombuffer(self._get_buffer.float_buf(), dtype=np.float64).reshape(-1, _LAYOUT.float_stride)
-        unordered = np.empty_like(solved)
-        unordered[flat] = solved
-        solved_pos = unordered[:, _POS_COLS].reshape(self.n_worlds, N_PUCKS, 2) - self._offset
-        self.vel = np.ascontiguousarray(unordered[:, _VEL_COLS]).reshape(self.n_worlds, N_PUCKS, 2)
-        self.spin = np.ascontiguousarray(unordered[:, _SPIN_COL]).reshape(self.n_worlds, N_PUCKS)
+        solved = np.frombuffer(self._get_buffer.float_buf(), dtype=np.float64).reshape(-1, _RECORD_SIZE)
+        if not self._native_is_identity:
+            solved = solved[self._native_rank]
+        solved_pos = solved[:, _POS_COLS].reshape(self.n_worlds, N_PUCKS, 2) - self._offset
+        self.vel = np.ascontiguousarray(solved[:, _VEL_COLS]).reshape(self.n_worlds, N_PUCKS, 2)
+        self.spin = np.ascontiguousarray(solved[:, _SPIN_COL]).reshape(self.n_worlds, N_PUCKS)
         self.pos = walls.advance_with_impacts(solved_pos, self.vel, self.spin)
 
     def _click(self, clicking: np.ndarray) -> None:
@@ -210,10 +288,7 @@ class BatchedWorlds:
 
     def frame(self, out: np.ndarray | None = None) -> np.ndarray:
         """The current frames (M, 22) in the design's layout."""
-        held = np.zeros((self.n_worlds, N_PUCKS))
-        holding = np.nonzero(self.held != NOTHING_HELD)[0]
-        held[holding, self.held[holding]] = 1.0
-        return pack_frames(self.cursor_pos, held, self.pos, self.vel, out)
+        return pack_frames(self.cursor_pos, _HELD_ONE_HOT[self.held], self.pos, self.vel, out)
 
     def step_frame(self, actions: np.ndarray, first_of_action: bool, out: np.ndarray | None = None) -> np.ndarray:
         """Run one frame of ``actions`` (M,) in every world; returns the recorded frames (M, 22)."""

@@ -107,17 +107,30 @@ def validate_start(pos: np.ndarray, vel: np.ndarray, field: str = "start") -> No
                 raise InputError(f"{field}.pos[{k}]", f"overlaps puck {j} (centres {np.linalg.norm(pos[k] - pos[j]):.3f} m apart, need {2 * PUCK_RADIUS})")
 
 
+def sample_starts(rng: np.random.Generator, n: int, speed_limit: float = START_SPEED_LIMIT) -> list[StartState]:
+    """``n`` start states: centres uniform over non-overlapping placements in the free interior,
+    velocity components U(-limit, limit).
+
+    Whole placements are drawn at once and those with an overlap are drawn again, which is
+    exactly uniform over valid placements (placing pucks one by one is not) and vectorises.
+    """
+    low, high = (CENTRE_X_MIN, CENTRE_Y_MIN), (CENTRE_X_MAX, CENTRE_Y_MAX)
+    pos = np.empty((n, N_PUCKS, 2))
+    pending = np.arange(n)
+    pair_i, pair_j = np.triu_indices(N_PUCKS, 1)
+    while len(pending):
+        candidates = rng.uniform(low, high, size=(len(pending), N_PUCKS, 2))
+        gaps = np.linalg.norm(candidates[:, pair_i] - candidates[:, pair_j], axis=-1)
+        valid = (gaps >= 2 * PUCK_RADIUS).all(axis=-1)
+        pos[pending[valid]] = candidates[valid]
+        pending = pending[~valid]
+    vel = rng.uniform(-speed_limit, speed_limit, size=(n, N_PUCKS, 2))
+    return [StartState(p, v) for p, v in zip(pos, vel)]
+
+
 def sample_start(rng: np.random.Generator, speed_limit: float = START_SPEED_LIMIT) -> StartState:
-    """Centres uniform in the free interior without overlap; velocity components U(-limit, limit)."""
-    pos = np.empty((N_PUCKS, 2))
-    k = 0
-    while k < N_PUCKS:
-        candidate = rng.uniform((CENTRE_X_MIN, CENTRE_Y_MIN), (CENTRE_X_MAX, CENTRE_Y_MAX))
-        if all(np.linalg.norm(candidate - pos[j]) >= 2 * PUCK_RADIUS for j in range(k)):
-            pos[k] = candidate
-            k += 1
-    vel = rng.uniform(-speed_limit, speed_limit, size=(N_PUCKS, 2))
-    return StartState(pos, vel)
+    """One start state, as :func:`sample_starts`."""
+    return sample_starts(rng, 1, speed_limit)[0]
 
 
 def load_start_states(path: str | Path, skip_invalid: bool = False) -> tuple[list[StartState], list[str]]:

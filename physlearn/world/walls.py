@@ -35,7 +35,6 @@ from physlearn.world.constants import (
 #: Lowest and highest centre coordinate per axis: the faces, offset by one radius.
 _CENTRE_LOW = np.array([CENTRE_X_MIN, CENTRE_Y_MIN])
 _CENTRE_HIGH = np.array([CENTRE_X_MAX, CENTRE_Y_MAX])
-_MID = (_CENTRE_LOW + _CENTRE_HIGH) / 2
 #: Sign of (omega x r) along the tangent for each axis's contact, r = -normal * arm.
 _SPIN_SIGN = np.array([-1.0, 1.0])
 #: Distance from a puck's centre to its wall contact point. Box2D puts the contact point
@@ -49,19 +48,12 @@ _INERTIA_PER_MASS = PUCK_RADIUS**2 / 2
 _TANGENT_MASS_FRACTION = 1.0 / (1.0 + CONTACT_ARM**2 / _INERTIA_PER_MASS)
 
 
-def _normals_and_gaps(pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per axis, the normal sign of the nearer wall (+1 pushes towards higher values) and the centre's gap beyond contact."""
-    normal = np.where(pos < _MID, 1.0, -1.0)
-    gap = np.where(normal > 0, pos - _CENTRE_LOW, _CENTRE_HIGH - pos)
-    return normal, gap
-
-
 def _bounce(vel: np.ndarray, spin: np.ndarray, normal: np.ndarray, active: np.ndarray) -> None:
-    """Apply wall contact impulses in place where ``active`` (..., 2) and the puck approaches.
+    """Apply wall contact impulses in place to pucks (n, 2) where ``active`` and approaching.
 
     Normal: the approach speed is reversed times restitution, or stopped when slower than the
-    threshold. Tangent: friction drives the rim's slip towards zero, bounded by mu times the
-    normal impulse; it changes both the tangential velocity and the spin.
+    threshold. Tangent: friction drives the contact point's slip towards zero, bounded by mu
+    times the normal impulse; it changes both the tangential velocity and the spin.
     Impulses are per unit mass, so masses cancel.
     """
     normal_speed = vel * normal
@@ -70,62 +62,66 @@ def _bounce(vel: np.ndarray, spin: np.ndarray, normal: np.ndarray, active: np.nd
         return
     new_normal_speed = np.where(-normal_speed > RESTITUTION_VELOCITY_THRESHOLD, -PUCK_WALL_RESTITUTION * normal_speed, 0.0)
     normal_impulse = np.where(active, new_normal_speed - normal_speed, 0.0)
-    tangent_vel = vel[..., ::-1]
-    slip = tangent_vel + _SPIN_SIGN * spin[..., None] * normal * CONTACT_ARM
+    slip = vel[:, ::-1] + _SPIN_SIGN * spin[:, None] * normal * CONTACT_ARM
     limit = PUCK_WALL_FRICTION * normal_impulse
-    tangent_impulse = np.clip(-slip * _TANGENT_MASS_FRACTION, -limit, limit)
-    vel += normal_impulse * normal + tangent_impulse[..., ::-1]
-    spin += (_SPIN_SIGN * normal * tangent_impulse).sum(axis=-1) * (CONTACT_ARM / _INERTIA_PER_MASS)
+    tangent_impulse = np.minimum(np.maximum(-slip * _TANGENT_MASS_FRACTION, -limit), limit)
+    vel += normal_impulse * normal + tangent_impulse[:, ::-1]
+    spin_kick = _SPIN_SIGN * normal * tangent_impulse
+    spin += (spin_kick[:, 0] + spin_kick[:, 1]) * (CONTACT_ARM / _INERTIA_PER_MASS)
 
 
 def resolve_discrete_contacts(pos: np.ndarray, vel: np.ndarray, spin: np.ndarray) -> None:
-    """Contacts at the start of a step: pucks within the walls' skin lose their approach (in place)."""
-    normal, gap = _normals_and_gaps(pos)
-    _bounce(vel, spin, normal, gap < POLYGON_SKIN)
+    """Contacts at the start of a step: pucks within the walls' skin lose their approach.
+
+    ``vel`` (..., 2) and ``spin`` (...) must be contiguous; they are updated in place for the
+    few pucks in contact.
+    """
+    flat_pos = pos.reshape(-1, 2)
+    near_low = flat_pos < _CENTRE_LOW + POLYGON_SKIN
+    near_high = flat_pos > _CENTRE_HIGH - POLYGON_SKIN
+    in_contact = near_low | near_high
+    touching = np.nonzero(in_contact[:, 0] | in_contact[:, 1])[0]
+    if len(touching) == 0:
+        return
+    flat_vel, flat_spin = vel.reshape(-1, 2), spin.reshape(-1)
+    v, w = flat_vel[touching], flat_spin[touching]
+    _bounce(v, w, np.where(near_low[touching], 1.0, -1.0), in_contact[touching])
+    flat_vel[touching] = v
+    flat_spin[touching] = w
 
 
 def advance_with_impacts(start: np.ndarray, vel: np.ndarray, spin: np.ndarray, max_impacts: int = 3) -> np.ndarray:
     """Move pucks from ``start`` for one step at ``vel``, bouncing at the moment they touch a face.
 
-    ``vel`` and ``spin`` are updated in place for the pucks that hit; returns the end positions.
-    A puck that starts beyond a face (pushed there by a puck contact) is put back on it.
+    ``vel`` and ``spin`` (contiguous) are updated in place for the pucks that hit; returns the
+    end positions. A puck that starts beyond a face (pushed there by a puck contact) is put back
+    on it. Only the few pucks that hit a wall this step are worked on.
     """
     end = start + vel * DT
-    below, above = end < _CENTRE_LOW, end > _CENTRE_HIGH
-    if not (below.any() or above.any()):
-        return end
-    end = end.copy()
-    hit_pucks = np.nonzero((below | above).any(axis=-1).reshape(-1))[0]
     flat_end = end.reshape(-1, 2)
-    flat_vel = vel.reshape(-1, 2)
-    flat_spin = spin.reshape(-1)
-    pos = np.clip(start.reshape(-1, 2)[hit_pucks], _CENTRE_LOW, _CENTRE_HIGH)
-    v = flat_vel[hit_pucks]
-    w = flat_spin[hit_pucks]
-    remaining = np.ones(len(hit_pucks))
+    outside = (flat_end < _CENTRE_LOW) | (flat_end > _CENTRE_HIGH)
+    hit_pucks = np.nonzero(outside[:, 0] | outside[:, 1])[0]
+    if len(hit_pucks) == 0:
+        return end
+    flat_vel, flat_spin = vel.reshape(-1, 2), spin.reshape(-1)
+    pos = np.minimum(np.maximum(start.reshape(-1, 2)[hit_pucks], _CENTRE_LOW), _CENTRE_HIGH)
+    v, w = flat_vel[hit_pucks], flat_spin[hit_pucks]
+    remaining = np.ones((len(hit_pucks), 1))
     for _ in range(max_impacts):
-        travel = v * (DT * remaining[:, None])
+        travel = v * (DT * remaining)
         target = pos + travel
-        crossing = (target < _CENTRE_LOW) | (target > _CENTRE_HIGH)
+        below, above = target < _CENTRE_LOW, target > _CENTRE_HIGH
+        crossing = below | above
         if not crossing.any():
-            pos = target
-            remaining[:] = 0.0
             break
-        face = np.where(target < _CENTRE_LOW, _CENTRE_LOW, _CENTRE_HIGH)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            fraction = np.where(crossing, (face - pos) / travel, np.inf)
-        first = fraction.min(axis=-1)
-        impacting = np.isfinite(first)
-        first = np.where(impacting, np.clip(first, 0.0, 1.0), 1.0)
-        pos = pos + travel * first[:, None]
-        hit_axis = crossing & (fraction <= first[:, None])
-        pos = np.where(hit_axis, face, pos)
+        face = np.where(below, _CENTRE_LOW, _CENTRE_HIGH)
+        fraction = np.divide(face - pos, travel, out=np.full_like(travel, np.inf), where=crossing)
+        first = np.minimum(np.maximum(np.minimum(fraction[:, :1], fraction[:, 1:]), 0.0), 1.0)
+        hit_axis = crossing & (fraction <= first)
+        pos = np.where(hit_axis, face, pos + travel * first)
         remaining = remaining * (1.0 - first)
-        normal = np.where(face == _CENTRE_LOW, 1.0, -1.0)
-        _bounce(v, w, normal, hit_axis)
-    else:
-        pos = np.clip(pos + v * (DT * remaining[:, None]), _CENTRE_LOW, _CENTRE_HIGH)
-    flat_end[hit_pucks] = pos
+        _bounce(v, w, np.where(below, 1.0, -1.0), hit_axis)
+    flat_end[hit_pucks] = np.minimum(np.maximum(pos + v * (DT * remaining), _CENTRE_LOW), _CENTRE_HIGH)
     flat_vel[hit_pucks] = v
     flat_spin[hit_pucks] = w
     return end
