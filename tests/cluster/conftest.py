@@ -1,0 +1,12 @@
+"""The cluster test starts and stops its own Ray head (`ray stop` ends every Ray process on the
+machine, the session's included), so it runs after every other test."""
+
+
+def pytest_collection_modifyitems(session, config, items):
+    last = [item for item in items if item.get_closest_marker("ray_cluster")]
+    rest = [item for item in items if not item.get_closest_marker("ray_cluster")]
+    items[:] = rest + last
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "ray_cluster: starts its own Ray head node; runs last")

@@ -1,0 +1,66 @@
+"""Start a local Ray head, submit a tiny catch pre-training with `ray job submit`, wait for SUCCEEDED."""
+
+import json
+import os
+import re
+import secrets
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+BIN = Path(sys.executable).parent
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _ray(*args, timeout=60, env=None):
+    return subprocess.run([str(BIN / "ray"), *args], capture_output=True, text=True, timeout=timeout, env=env, cwd=REPO)
+
+
+@pytest.mark.ray_cluster
+def test_ray_job_submit_pretrain_catch():
+    if shutil.which("ray", path=str(BIN)) is None:
+        pytest.skip("ray CLI not installed")
+    port, dash = _free_port(), _free_port()
+    temp = tempfile.mkdtemp(prefix="rj", dir="/tmp")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_ADDRESS")}
+    env["PATH"] = f"{BIN}:{env.get('PATH', '')}"
+    # Ray >= 2.59 turns token authentication on for local clusters: give this head and its client
+    # a throw-away token of their own instead of whatever token file the machine holds.
+    env["RAY_AUTH_MODE"] = "token"
+    env["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
+    started = _ray("start", "--head", "--num-cpus=2", f"--port={port}", f"--dashboard-port={dash}", "--include-dashboard=true",
+                   "--dashboard-host=127.0.0.1", f"--temp-dir={temp}", "--disable-usage-stats", timeout=90, env=env)
+    assert started.returncode == 0, started.stderr[-2000:]
+    address = f"http://127.0.0.1:{dash}"
+    try:
+        runtime_env = json.dumps({"excludes": [".venv", "runs", ".git", "*.pt", "*.mp4", "data"]})
+        run_dir = Path(temp) / "catch_run"
+        submit = _ray(
+            "job", "submit", "--address", address, "--working-dir", ".", "--runtime-env-json", runtime_env, "--",
+            "physlearn", "agent", "pretrain-catch", "--config", "configs/catch.yaml",
+            "--set", "total_actions=2000", "--set", "learn_start=200", "--set", "agent.batch_size=32",
+            "--set", "rollout.worlds_per_worker=8", "--set", "rollout.chunk_actions=25", "--set", "max_minutes=0",
+            "--set", f"run_dir={run_dir}",
+            timeout=150, env=env,
+        )
+        assert submit.returncode == 0, (submit.stdout[-3000:], submit.stderr[-3000:])
+        job_id = re.search(r"raysubmit_\w+", submit.stdout + submit.stderr).group(0)
+        status = _ray("job", "status", "--address", address, job_id, timeout=60, env=env)
+        assert f"Job '{job_id}' succeeded" in status.stdout + status.stderr, status.stdout + status.stderr  # JobStatus.SUCCEEDED
+        assert '"reason": "budget"' in submit.stdout
+        assert (run_dir / "checkpoints" / "latest.pt").exists()
+    finally:
+        _ray("stop", "--force", timeout=60, env=env)
+        shutil.rmtree(temp, ignore_errors=True)
