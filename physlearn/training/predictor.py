@@ -94,6 +94,8 @@ def pretrain(config: PretrainConfig, resume: bool = False, progress: bool = True
             for group in optimizer.param_groups:
                 group["lr"] = config.lr
         start_epoch, step = int(meta["epoch"]), int(meta["step"])
+        if start_epoch >= config.epochs:
+            return {"epochs": start_epoch, "steps": step, "test_loss": float(meta.get("test_loss", float("nan"))), "checkpoint": str(latest), "stopped": False}
     save_config(config, Path(config.run_dir) / CONFIG_FILE)
 
     def checkpoint(epoch: int, test_loss: float) -> Path:
