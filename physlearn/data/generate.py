@@ -11,6 +11,7 @@ or the order they finish in. ``workers: 0`` runs the same shards in this process
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -136,7 +137,10 @@ def _run_ray(plans: list[ShardPlan], workers: int, on_done: Callable[[dict], Non
     import ray
 
     if not ray.is_initialized():
-        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, configure_logging=False)
+        if os.environ.get("RAY_ADDRESS"):  # under `ray job submit`: join the running cluster
+            ray.init(log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, configure_logging=False)
     task = ray.remote(num_cpus=1)(simulate_shard)
     pending = list(plans)
     running = []

@@ -22,7 +22,8 @@ def tiny_sets(tmp_path_factory):
 
 
 def _config(root, run, **kw):
-    return PretrainConfig(run_dir=str(run), train_data=str(root / "train"), test_data=str(root / "test"), batch_size=50, epoch_samples=100, checkpoint_every=2, **kw)
+    values = dict(run_dir=str(run), train_data=str(root / "train"), test_data=str(root / "test"), batch_size=50, epoch_samples=100, checkpoint_every=2)
+    return PretrainConfig(**{**values, **kw})
 
 
 def test_checkpoints_and_resume_continue_counters(tiny_sets, tmp_path):
@@ -36,6 +37,8 @@ def test_checkpoints_and_resume_continue_counters(tiny_sets, tmp_path):
     assert second["epochs"] == 3 and second["steps"] == 6
     _, meta = load_checkpoint(Run(run).latest_checkpoint())
     assert meta["epoch"] == 3 and meta["step"] == 6
+    again = pretrain(_config(tiny_sets, run, epochs=2), resume=True, progress=False)
+    assert again["epochs"] == 3 and again["steps"] == 6 and again["checkpoint"].endswith("epoch_0003.pt")
     steps = [line["step"] for line in Run(run).read_metrics()]
     assert steps == [2, 4, 6]
     assert (run / "config.yaml").exists()
@@ -52,3 +55,29 @@ def test_resume_needs_a_checkpoint_and_the_same_model(tiny_sets, tmp_path):
     config.model.hidden = 5
     with pytest.raises(InputError, match="trained with model"):
         pretrain(config, resume=True, progress=False)
+
+
+def test_a_stop_request_checkpoints_and_resume_finishes(tiny_sets, tmp_path, monkeypatch):
+    import contextlib
+
+    import physlearn.training.predictor as training
+
+    class StopAfter:
+        """Truthy from the 10th check on (4 checks per epoch of 2 steps): a Ctrl-C in the third epoch."""
+
+        def __init__(self):
+            self.checks = 0
+
+        def __bool__(self):
+            self.checks += 1
+            return self.checks >= 10
+
+    monkeypatch.setattr(training, "graceful_stop", lambda: contextlib.nullcontext(StopAfter()))
+    run = tmp_path / "stop"
+    result = pretrain(_config(tiny_sets, run, epochs=5, checkpoint_every=10), progress=False)
+    assert result["stopped"] and result["epochs"] == 2
+    _, meta = load_checkpoint(Run(run).latest_checkpoint())
+    assert meta["epoch"] == 2
+    monkeypatch.undo()
+    final = pretrain(_config(tiny_sets, run, epochs=5, checkpoint_every=10), resume=True, progress=False)
+    assert final["epochs"] == 5 and not final["stopped"]
