@@ -1,9 +1,12 @@
 """Rollout workers: M batched worlds, a CPU copy of the agent, chunks of many actions per call.
 
 A worker runs :class:`~physlearn.world.simulator.BatchedWorlds` directly with its own episode
-bookkeeping for catch training: an episode ends on a catch or after ``max_episode_actions``
-actions, and the world restarts at once with a new random setup and start state (its first
-observation is the 5 opening frames of one NONE action). Every action is one batched forward
+bookkeeping. For catch training an episode ends on a catch or after ``max_episode_actions``
+actions; for active learning (``end_on_catch=False``, a fixed ``setup``) it ends only at the
+action limit (a trial). Then the world restarts at once with a new start state (and a new random
+setup unless one is fixed); its first observation is the 5 opening frames of one NONE action.
+Policies: ``rqn`` (epsilon-greedy over the published weights), ``random``, and ``passive`` (the
+cursor never moves: NONE every action, so nothing is ever held). Every action is one batched forward
 pass over all M worlds. ``sample(n_actions, epsilon, version, handle)`` first pulls weights if
 ``version`` is newer than the ones it holds, then runs ``n_actions`` actions of all worlds and
 returns a chunk (numpy arrays, time-major):
@@ -30,9 +33,12 @@ from physlearn.agents.random_agent import RandomAgent
 from physlearn.agents.rqn import RQNActor
 from physlearn.distributed.params import VariableClient
 from physlearn.envs.rewards import extrinsic_reward
-from physlearn.world.setups import random_setup
+from physlearn.world.cursor import Action
+from physlearn.world.setups import WorldSetup, random_setup
 from physlearn.world.simulator import BatchedWorlds
-from physlearn.world.start_states import sample_start
+from physlearn.world.start_states import sample_starts
+
+POLICIES = ("rqn", "random", "passive")
 
 
 def worker_seed(seed: int, worker: int, incarnation: int = 0) -> np.random.SeedSequence:
@@ -43,7 +49,17 @@ def worker_seed(seed: int, worker: int, incarnation: int = 0) -> np.random.SeedS
 class RolloutWorker:
     """M catch worlds and an actor; ``sample`` returns one chunk (see the module doc)."""
 
-    def __init__(self, worker: int = 0, n_worlds: int = 64, seed: int = 0, hidden: int = 22, max_episode_actions: int = 500, policy: str = "rqn"):
+    def __init__(
+        self,
+        worker: int = 0,
+        n_worlds: int = 64,
+        seed: int = 0,
+        hidden: int = 22,
+        max_episode_actions: int = 500,
+        policy: str = "rqn",
+        setup: list | None = None,
+        end_on_catch: bool = True,
+    ):
         import torch
 
         torch.set_num_threads(1)
@@ -54,7 +70,12 @@ class RolloutWorker:
         self.rng = np.random.default_rng(world_seed)
         self.n_worlds = n_worlds
         self.max_episode_actions = max_episode_actions
-        if policy == "random":
+        self.end_on_catch = end_on_catch
+        self.setup = WorldSetup.parse(setup) if setup else None
+        if policy not in POLICIES:
+            raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
+        self.policy = policy
+        if policy in ("random", "passive"):
             self.agent = RandomAgent(int(agent_seed.generate_state(1)[0]))
         else:
             self.agent = RQNActor(hidden, seed=int(agent_seed.generate_state(1)[0]), client=VariableClient())
@@ -68,7 +89,13 @@ class RolloutWorker:
         self.total_actions = 0
 
     def _reset(self, idx: np.ndarray) -> None:
-        self.worlds.reset_worlds(idx, [random_setup(self.rng) for _ in idx], [sample_start(self.rng) for _ in idx])
+        setups = [self.setup or random_setup(self.rng) for _ in idx]
+        self.worlds.reset_worlds(idx, setups, sample_starts(self.rng, len(idx)))
+
+    def _act(self, epsilon: float) -> np.ndarray:
+        if self.policy == "passive":
+            return np.full(self.n_worlds, Action.NONE, dtype=np.int64)
+        return self.agent.select_action(self.obs, epsilon)
 
     def get_info(self) -> dict:
         return {"worker": self.worker, "incarnation": self.incarnation, "version": self.agent.version, "total_actions": self.total_actions}
@@ -86,18 +113,19 @@ class RolloutWorker:
         episodes: list[tuple[int, bool]] = []
         frames = np.empty((m, 5, 22))
         for t in range(n_actions):
-            act = self.agent.select_action(self.obs, epsilon)
-            act[self.opening] = 0  # Action.NONE: the opening of a restarted world
+            act = self._act(epsilon)
+            act[self.opening] = Action.NONE  # the opening of a restarted world
             self.worlds.step_action(act, out=frames)
             reward, caught = extrinsic_reward(self.obs[:, -1].astype(np.float64), frames[:, -1])
             playing = ~self.opening
             caught &= playing
             self.episode_actions += playing
-            done = playing & (caught | (self.episode_actions >= self.max_episode_actions))
+            ended_by_catch = caught & self.end_on_catch
+            done = playing & (ended_by_catch | (self.episode_actions >= self.max_episode_actions))
             next_obs[t] = frames
             actions[t] = act
             rewards[t] = np.where(playing, reward, 0.0)
-            terminal[t] = caught
+            terminal[t] = ended_by_catch
             transition[t] = playing
             self.obs = next_obs[t]
             for w in np.flatnonzero(done):

@@ -1,0 +1,132 @@
+"""The predictor's side of active learning: windows from played actions, online updates, intrinsic rewards.
+
+Play arrives as chunks of T actions of M worlds, each action 5 frames (DESIGN section 3). Every
+new frame is one training sample for the predictor: its input is the 5 frames before it (which
+reach back into the previous action), its target the frame itself. :class:`OnlinePredictor`
+trains on minibatches of these samples and measures each sample's loss right before and right
+after the update that uses it, so that every action still gets its own reward:
+
+* *loss* (separate framework): ``lambda_r x`` mean loss over the action's 5 frames;
+* *loss drop* (concurrent framework): ``lambda_r x`` mean over the 5 frames of (loss before the
+  update - loss after it);
+
+with ``lambda_r`` 1 while nothing is held and 1.5 while holding (dissertation 4.3.2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from physlearn.config import option
+from physlearn.data.windows import INPUT_FRAMES
+from physlearn.envs.rewards import is_holding
+from physlearn.models.predictor import WorldPredictor, weighted_loss
+from physlearn.world.constants import FRAMES_PER_ACTION
+from physlearn.world.layout import PUCKS
+
+
+@dataclass
+class IntrinsicConfig:
+    """How predictor losses become the agent's reward."""
+
+    kind: str = option("loss_drop", "loss_drop: concurrent framework (5.2); loss: separate framework (5.1)", choices=("loss_drop", "loss"))
+    lambda_free: float = option(1.0, "lambda_r while nothing is held (the seed's 1; chapter 7 suggests >= 1e3 for loss_drop)", min=0.0)
+    lambda_held: float = option(1.5, "lambda_r while a puck is held (the seed's 1.5)", min=0.0)
+
+
+def action_windows(previous: np.ndarray, actions: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples from T actions of M worlds: inputs (N, 5, 22), targets (N, 16) and their (t, m) action index (N, 2).
+
+    ``previous`` (M, 5, 22) is every world's observation before the chunk, ``actions``
+    (T, M, 5, 22) the frames of each action, ``valid`` (T, M) false where an action's frames
+    start a new episode (its windows would reach into the last one), so it gives no samples.
+    Samples are gathered from one (M, 5 (T + 1), 22) frame sequence per world, frame by frame.
+    """
+    n_actions, n_worlds = valid.shape
+    sequence = np.concatenate([previous[None], actions], axis=0)  # (T + 1, M, 5, 22)
+    sequence = sequence.transpose(1, 0, 2, 3).reshape(n_worlds, (n_actions + 1) * FRAMES_PER_ACTION, -1)
+    t_index, m_index = np.nonzero(valid)
+    # Frame f of action t sits at position 5 (t + 1) + f of its world's sequence.
+    target_pos = (FRAMES_PER_ACTION * (t_index + 1))[:, None] + np.arange(FRAMES_PER_ACTION)
+    target_pos = target_pos.reshape(-1)
+    world = np.repeat(m_index, FRAMES_PER_ACTION)
+    window = sequence[world[:, None], target_pos[:, None] + np.arange(-INPUT_FRAMES, 1)]
+    owner = np.repeat(np.stack([t_index, m_index], axis=1), FRAMES_PER_ACTION, axis=0)
+    return window[:, :INPUT_FRAMES], window[:, INPUT_FRAMES, PUCKS], owner
+
+
+class OnlinePredictor:
+    """A world predictor trained online on played frames, reporting each sample's loss before and after."""
+
+    def __init__(self, model: WorldPredictor, loss_weights: torch.Tensor, lr: float, batch_size: int, seed: int = 0):
+        self.model = model
+        self.weights = loss_weights.float()
+        self.optimizer = torch.optim.Adam(model.parameters(), lr=lr)
+        self.batch_size = batch_size
+        self.rng = np.random.default_rng(seed)
+        self.updates = 0
+        self.samples_seen = 0
+
+    @torch.no_grad()
+    def losses(self, inputs: np.ndarray, targets: np.ndarray, batch: int = 8192) -> np.ndarray:
+        """Per-sample weighted loss (N,) of the current model, without training."""
+        out = np.empty(len(inputs), dtype=np.float64)
+        for start in range(0, len(inputs), batch):
+            x = torch.as_tensor(inputs[start : start + batch], dtype=torch.float32)
+            y = torch.as_tensor(targets[start : start + batch], dtype=torch.float32)
+            out[start : start + batch] = weighted_loss(self.model(x), y, self.weights, reduce=False).numpy()
+        return out
+
+    def train(self, inputs: np.ndarray, targets: np.ndarray, measure: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """One pass over the samples in random minibatches; returns (loss before, loss after) per sample.
+
+        Each minibatch's losses are measured with the model just before and just after the
+        update that uses it. With ``measure=False`` the after-losses are not computed (NaN).
+        """
+        n = len(inputs)
+        before = np.empty(n)
+        after = np.full(n, np.nan)
+        order = self.rng.permutation(n)
+        for start in range(0, n, self.batch_size):
+            idx = order[start : start + self.batch_size]
+            x = torch.as_tensor(inputs[idx], dtype=torch.float32)
+            y = torch.as_tensor(targets[idx], dtype=torch.float32)
+            per_sample = weighted_loss(self.model(x), y, self.weights, reduce=False)
+            before[idx] = per_sample.detach().numpy()
+            self.optimizer.zero_grad(set_to_none=True)
+            per_sample.mean().backward()
+            self.optimizer.step()
+            if measure:
+                with torch.no_grad():
+                    after[idx] = weighted_loss(self.model(x), y, self.weights, reduce=False).numpy()
+            self.updates += 1
+        self.samples_seen += n
+        return before, after
+
+    def get_state(self) -> dict:
+        return {"model": self.model.state_dict(), "optimizer": self.optimizer.state_dict(), "loss_weights": self.weights}
+
+    def set_state(self, state: dict) -> None:
+        self.model.load_state_dict(state["model"])
+        self.optimizer.load_state_dict(state["optimizer"])
+
+
+def per_action_mean(values: np.ndarray, owner: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Mean of per-sample ``values`` over each action's samples: (T, M), zero for actions without samples."""
+    total = np.zeros(shape)
+    count = np.zeros(shape)
+    np.add.at(total, (owner[:, 0], owner[:, 1]), values)
+    np.add.at(count, (owner[:, 0], owner[:, 1]), 1)
+    return np.divide(total, count, out=np.zeros(shape), where=count > 0)
+
+
+def intrinsic_rewards(config: IntrinsicConfig, before: np.ndarray, after: np.ndarray, owner: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """The intrinsic reward (T, M) of every action from its samples' losses; ``actions`` (T, M, 5, 22)."""
+    shape = actions.shape[:2]
+    signal = before - after if config.kind == "loss_drop" else before
+    mean = per_action_mean(signal, owner, shape)
+    holding = is_holding(actions[:, :, 0])
+    return mean * np.where(holding, config.lambda_held, config.lambda_free)
