@@ -1,0 +1,186 @@
+"""The report of a comparison run: ``report.md`` with its plots, and ``summary.json``.
+
+:func:`write_report` is what the experiment runner calls at the end of a run (DESIGN section 4:
+``runs/<name>/`` holds plots, videos and a ``report.md``). The report says what was run, gives
+the table of :func:`physlearn.evaluation.compare.summarise` with 95% intervals, states the
+verdict in sentences and embeds the plots; ``summary.json`` holds the same numbers unrounded for
+anything that wants to read them back. Every file is written atomically, so a report is either
+the previous complete one or the new complete one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import yaml
+
+from physlearn.evaluation.compare import BASELINE, Curve, fmt, fmt_stats, summarise, verdict_lines
+from physlearn.viz.atomic import atomic_output
+from physlearn.viz.plots import plot_concurrent, plot_learning_curves, plot_per_world
+
+TABLE_HEADER = (
+    "method",
+    "n",
+    "final loss mean [95% CI]",
+    "AUC mean [95% CI]",
+    f"frames to reach {BASELINE}'s final loss (median; reached)",
+    f"final loss minus {BASELINE} [95% CI]",
+    f"AUC minus {BASELINE} [95% CI]",
+    f"wins vs {BASELINE} (final / AUC)",
+)
+
+
+def write_text_atomic(path: Path, text: str) -> Path:
+    with atomic_output(path) as temp:
+        temp.write_text(text)
+    return path
+
+
+# --------------------------------------------------------------------------------------------
+# Sections
+# --------------------------------------------------------------------------------------------
+
+
+def _config_block(config: Mapping[str, Any]) -> str:
+    """The config as YAML; a JSON round trip first turns tuples, paths and the like into plain values."""
+    plain = json.loads(json.dumps(config, default=str))
+    return "```yaml\n" + yaml.safe_dump(plain, sort_keys=False, default_flow_style=None).rstrip() + "\n```"
+
+
+def _what_was_run(summary: Mapping[str, Any], config: Mapping[str, Any]) -> str:
+    worlds = "\n".join(f"  - `{json.dumps(w)}`" for w in summary["worlds"])
+    first, last = summary["frames"]
+    lines = [
+        f"- methods: {', '.join(summary['methods'])}",
+        f"- worlds ({len(summary['worlds'])}):\n{worlds}",
+        f"- seeds: {', '.join(str(s) for s in summary['seeds'])}",
+        f"- units (world x seed): {summary['n_units']}",
+        f"- frames budget: {fmt(first)} to {fmt(last)} frames of experience (the span the AUC averages over)",
+    ]
+    return "## What was run\n\n" + "\n".join(lines) + "\n\n" + _config_block(config)
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def _reach_cell(reach: Mapping[str, Any]) -> str:
+    median = "not reached" if reach["median"] is None else fmt(reach["median"])
+    return f"{median}; {reach['reached']}/{reach['n']}"
+
+
+def _versus_cells(method: str, summary: Mapping[str, Any]) -> list[str]:
+    """The paired columns: blank for random itself, n/a when there is no random to pair with."""
+    if method == BASELINE:
+        return ["(baseline)", "(baseline)", "-"]
+    versus = summary["vs_random"].get(method)
+    if versus is None:
+        return ["n/a", "n/a", "n/a"]
+    final, area = versus["final_loss"], versus["auc"]
+    wins = f"{final['wins']}/{versus['n']} / {area['wins']}/{versus['n']}"
+    return [fmt_stats(final["difference"]), fmt_stats(area["difference"]), wins]
+
+
+def _table_row(method: str, summary: Mapping[str, Any]) -> str:
+    stats = summary["per_method"][method]
+    cells = [
+        method,
+        str(stats["n"]),
+        fmt_stats(stats["final_loss"]),
+        fmt_stats(stats["auc"]),
+        _reach_cell(stats["frames_to_reach"]),
+        *_versus_cells(method, summary),
+    ]
+    return "| " + " | ".join(_cell(c) for c in cells) + " |"
+
+
+def results_table(summary: Mapping[str, Any]) -> str:
+    """The markdown table: one row per method, paired columns against random."""
+    header = "| " + " | ".join(TABLE_HEADER) + " |"
+    rule = "|" + "|".join("---" for _ in TABLE_HEADER) + "|"
+    rows = [_table_row(method, summary) for method in summary["methods"]]
+    return "\n".join([header, rule, *rows])
+
+
+def _results(summary: Mapping[str, Any]) -> str:
+    explain = (
+        f"Intervals: {summary['interval']}; n is the number of units. AUC is the mean test loss over "
+        f"the frame span (normalised area under the curve). Differences are paired by (world, seed): "
+        f"method minus {BASELINE}, so negative is better; a win is a unit where the method is lower. "
+        f"Frames to reach counts a run that never reaches {BASELINE}'s final loss as not reached."
+    )
+    warnings = "".join(f"\n\n> Note: {w}" for w in summary["warnings"])
+    return "## Results\n\n" + results_table(summary) + "\n\n" + explain + warnings
+
+
+def _verdict(summary: Mapping[str, Any]) -> str:
+    return "## Verdict\n\n" + "\n".join(f"- {line}" for line in verdict_lines(summary))
+
+
+def _make_plots(out_dir: Path, curves: Sequence[Curve], methods: Sequence[str], title: str) -> list[tuple[str, str]]:
+    """Draw the report's figures into ``out_dir``; returns (caption, file name) pairs."""
+    figures = [("Test loss vs frames of experience, all methods", plot_learning_curves(curves, out_dir / "curves.png", title=title))]
+    if "separate" in methods and BASELINE in methods:
+        path = plot_learning_curves(curves, out_dir / "separate_vs_random.png", title="Separate framework vs random agent", methods=("separate", BASELINE))
+        figures.append(("Separate framework vs random agent (Figure 6.3's counterpart)", path))
+    if "concurrent" in methods and BASELINE in methods:
+        figures.append(("Concurrent framework vs random agent (Figure 6.4's counterpart)", plot_concurrent(curves, out_dir / "concurrent.png")))
+    figures.append(("Per world", plot_per_world(curves, out_dir / "per_world.png")))
+    return [(caption, path.name) for caption, path in figures]
+
+
+def _plots_section(figures: Sequence[tuple[str, str]]) -> str:
+    return "## Plots\n\n" + "\n\n".join(f"![{caption}]({name})" for caption, name in figures)
+
+
+def _video_section(out_dir: Path, video: str | Path) -> str:
+    """A link to the video, relative to the report when it sits under ``out_dir``."""
+    target = Path(video)
+    if target.is_absolute():
+        try:
+            target = target.relative_to(out_dir.resolve())
+        except ValueError:
+            pass
+    return f"## Video\n\n[Episode video]({target.as_posix()})"
+
+
+def _notes_section(notes: Sequence[str]) -> str:
+    return "## Notes\n\n" + "\n".join(f"- {note}" for note in notes)
+
+
+# --------------------------------------------------------------------------------------------
+# Entry point
+# --------------------------------------------------------------------------------------------
+
+
+def write_report(
+    out_dir: str | Path,
+    curves: Sequence[Curve],
+    *,
+    title: str,
+    config: Mapping[str, Any],
+    notes: Sequence[str] = (),
+    video: str | Path | None = None,
+    extra_sections: Sequence[tuple[str, str]] = (),
+) -> Path:
+    """Write ``report.md``, ``summary.json`` and the plots into ``out_dir``; returns the report path.
+
+    ``extra_sections`` are (heading, markdown body) pairs appended before the notes, for whatever
+    the runner wants to add (timings, a catch-rate table, ...). ``video`` is linked, not copied.
+    """
+    out_dir = Path(out_dir)
+    os.makedirs(out_dir, exist_ok=True)
+    curves = list(curves)
+    summary = summarise(curves)
+    write_text_atomic(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    figures = _make_plots(out_dir, curves, summary["methods"], title)
+    sections = [f"# {title}", _what_was_run(summary, config), _results(summary), _verdict(summary), _plots_section(figures)]
+    if video is not None:
+        sections.append(_video_section(out_dir, video))
+    sections.extend(f"## {heading}\n\n{body.strip()}" for heading, body in extra_sections)
+    if notes:
+        sections.append(_notes_section(notes))
+    return write_text_atomic(out_dir / "report.md", "\n\n".join(sections) + "\n")
