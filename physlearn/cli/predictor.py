@@ -10,12 +10,17 @@ def register(subparsers) -> None:
     sub = parser.add_subparsers(dest="predictor_command", metavar="ACTION", parser_class=type(parser))
     sub.required = True
 
-    pre = sub.add_parser("pretrain", help="pre-train on a trial set", description="Pre-train the world predictor (checkpoints, TensorBoard, progress bar).")
+    pre = sub.add_parser(
+        "pretrain",
+        help="pre-train on a trial set",
+        description="Pre-train the world predictor (checkpoints, TensorBoard, progress bar).",
+    )
     pre.add_argument("--config", default="configs/predictor.yaml", help="pretrain config YAML (default configs/predictor.yaml)")
-    pre.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set lr=1e-5 --set model.kind=direct")
+    pre.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set lr=1.0e-5 --set model.kind=direct")
     pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
     pre.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     pre.set_defaults(handler=_pretrain)
+    _add_config_help(pre)
 
     ev = sub.add_parser("evaluate", help="test losses (Table 6.1 form) and rollout errors", description="Score checkpoints and the baselines on a test set.")
     ev.add_argument("checkpoints", nargs="+", metavar="CKPT", help="predictor checkpoints (.pt)")
@@ -26,6 +31,19 @@ def register(subparsers) -> None:
     ev.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
     ev.add_argument("--json", metavar="PATH", help="also write the figures as JSON to PATH")
     ev.set_defaults(handler=_evaluate)
+
+
+def _add_config_help(parser) -> None:
+    """Append the config keys to ``--help``, importing the config (and torch) only when asked."""
+    plain = parser.format_help
+
+    def format_help() -> str:
+        from physlearn.config import describe
+        from physlearn.training.predictor import PretrainConfig
+
+        return plain() + "\nconfig keys (--set KEY=VALUE):\n  " + "\n  ".join(describe(PretrainConfig)) + "\n"
+
+    parser.format_help = format_help
 
 
 def _pretrain(args) -> int:

@@ -10,7 +10,6 @@ or the order they finish in. ``workers: 0`` runs the same shards in this process
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -209,7 +208,3 @@ def generate(config: DataConfig, out: str | Path, progress: bool = True) -> dict
     }
     write_manifest(out, manifest)
     return manifest
-
-
-def config_fields() -> list[str]:
-    return [f.name for f in dataclasses.fields(DataConfig)]
