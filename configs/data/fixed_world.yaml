@@ -5,7 +5,7 @@ trials: 200
 frames_per_trial: 1800
 interactive_fraction: 0.5
 no_force_fraction: 0.0
-setup: [3, 0, -3, 0, 3, 0, A]
+setup: [3, 3, 3, 3, 0, -3, A]
 seed: 3
 trials_per_shard: 50
 workers: 2
