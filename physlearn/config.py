@@ -72,6 +72,12 @@ def _coerce(value: Any, tp: Any, key: str) -> Any:
             raise InputError(key, f"must be an integer, got {value!r}")
         return value
     if tp is float:
+        if isinstance(value, str):
+            # YAML 1.1 reads "1e-4" (no dot) as a string; take it as the number it spells.
+            try:
+                value = float(value)
+            except ValueError:
+                raise InputError(key, f"must be a number, got {value!r}") from None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(key, f"must be a number, got {value!r}")
         if not math.isfinite(value):
