@@ -4,8 +4,9 @@
 ``runs/<name>/`` holds plots, videos and a ``report.md``). The report says what was run, gives
 the table of :func:`physlearn.evaluation.compare.summarise` with 95% intervals, states the
 verdict in sentences and embeds the plots; ``summary.json`` holds the same numbers unrounded for
-anything that wants to read them back. Every file is written atomically, so a report is either
-the previous complete one or the new complete one.
+anything that wants to read them back. Every file is written atomically and ``report.md`` last,
+so bad curves (found by :func:`summarise` before anything is written) leave an earlier report
+untouched, and a report never links a plot that was not written.
 """
 
 from __future__ import annotations
@@ -169,14 +170,16 @@ def write_report(
     """Write ``report.md``, ``summary.json`` and the plots into ``out_dir``; returns the report path.
 
     ``extra_sections`` are (heading, markdown body) pairs appended before the notes, for whatever
-    the runner wants to add (timings, a catch-rate table, ...). ``video`` is linked, not copied.
+    the runner wants to add (timings, a catch-rate table, ...). ``video`` is linked, not copied:
+    an absolute path under ``out_dir`` becomes relative to the report, anything else is used as
+    given (so a relative path should be relative to ``out_dir``).
     """
     out_dir = Path(out_dir)
     os.makedirs(out_dir, exist_ok=True)
     curves = list(curves)
     summary = summarise(curves)
-    write_text_atomic(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     figures = _make_plots(out_dir, curves, summary["methods"], title)
+    write_text_atomic(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     sections = [f"# {title}", _what_was_run(summary, config), _results(summary), _verdict(summary), _plots_section(figures)]
     if video is not None:
         sections.append(_video_section(out_dir, video))

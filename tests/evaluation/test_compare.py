@@ -1,0 +1,246 @@
+"""Comparing learning curves: measures, intervals, the paired comparison, verdicts and the JSON-lines format."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from physlearn.errors import InputError
+from physlearn.evaluation.compare import (
+    Curve,
+    auc,
+    common_grid,
+    fmt,
+    frames_to_reach,
+    mean_interval,
+    read_curves,
+    summarise,
+    t_quantile_975,
+    verdict_lines,
+    write_curves,
+)
+
+WORLDS = ([0, 3, 0, 3, -3, 0, "B"], [0, 0, 0, 0, 0, 0, "same"], [3, -3, 0, 0, 3, 0, "A"])
+FRAMES = [0, 100, 200, 300, 400]
+
+
+def curve(losses, frames=FRAMES, method="separate", world=WORLDS[0], seed=0) -> Curve:
+    return Curve(method, list(world), seed, list(frames), [float(v) for v in losses])
+
+
+def comparison(offsets: dict[str, list[float]], noise: float = 0.0) -> list[Curve]:
+    """One curve per method and unit; method loss = random's + that unit's offset."""
+    rng = np.random.default_rng(1)
+    curves = []
+    units = [(w, s) for w in WORLDS for s in (0, 1)]
+    for k, (world, seed) in enumerate(units):
+        base = 0.3 + 0.05 * k - 0.0002 * np.array(FRAMES) + rng.normal(0, noise, len(FRAMES))
+        curves.append(curve(base, method="random", world=world, seed=seed))
+        for method, unit_offsets in offsets.items():
+            curves.append(curve(base + unit_offsets[k], method=method, world=world, seed=seed))
+    return curves
+
+
+# --- per-curve measures -----------------------------------------------------------------------
+
+
+def test_auc_of_constant_curve_is_the_constant():
+    assert auc(curve([0.37] * 5)) == pytest.approx(0.37)
+
+
+def test_auc_of_linear_decay_is_its_midpoint_value():
+    # 1.0 at frame 0 down to 0.2 at frame 400: the mean over the span is 0.6.
+    assert auc(curve(np.linspace(1.0, 0.2, 5))) == pytest.approx(0.6)
+
+
+def test_auc_weights_by_frame_spacing():
+    # Falls linearly 1 -> 0 over [0, 100], then stays 0 to 400: area 50 over a span of 400.
+    c = curve([1.0, 0.0, 0.0], frames=[0, 100, 400])
+    assert auc(c) == pytest.approx(50 / 400)
+
+
+def test_common_grid_truncates_to_shared_span_and_keeps_all_points():
+    long = curve([1, 1, 1, 1, 1], frames=[0, 100, 200, 300, 400])
+    short = curve([1, 1, 1], frames=[0, 150, 300], method="random")
+    assert common_grid([long, short]).tolist() == [0, 100, 150, 200, 300]
+    # On the common grid the long curve is only averaged up to frame 300.
+    ramp = curve([0, 1, 2, 3, 4], frames=[0, 100, 200, 300, 400])
+    assert auc(ramp, common_grid([ramp, short])) == pytest.approx(1.5)
+
+
+def test_different_grids_are_warned_about():
+    summary = summarise([curve([1, 0.5, 0.4, 0.3, 0.2], method="random"), curve([1, 0.5, 0.2], frames=[0, 150, 300])])
+    assert summary["frames"] == [0.0, 300.0]
+    assert any("common grid over frames 0-300" in w for w in summary["warnings"])
+    assert any("end at different frames" in w for w in summary["warnings"])
+
+
+def test_disjoint_frame_ranges_are_an_error():
+    with pytest.raises(InputError, match="do not overlap"):
+        common_grid([curve([1, 1], frames=[0, 10]), curve([1, 1], frames=[20, 30])])
+
+
+def test_frames_to_reach_interpolates_between_evaluations():
+    c = curve([1.0, 1.0, 0.5, 0.4, 0.3])
+    assert frames_to_reach(c, 0.75) == pytest.approx(150.0)
+    assert frames_to_reach(c, 0.5) == pytest.approx(200.0)
+    assert frames_to_reach(c, 2.0) == 0.0
+
+
+def test_frames_to_reach_takes_the_first_crossing():
+    c = curve([1.0, 0.4, 0.9, 0.3, 0.2])
+    assert frames_to_reach(c, 0.7) == pytest.approx(50.0)
+
+
+def test_never_reached_is_none_and_counted():
+    curves = [curve([1.0, 0.9, 0.8, 0.7, 0.6], method="random"), curve([1.0, 0.95, 0.9, 0.85, 0.8])]
+    assert frames_to_reach(curves[1], 0.6) is None
+    reach = summarise(curves)["per_method"]["separate"]["frames_to_reach"]
+    assert reach == {"n": 1, "reached": 0, "median": None}
+    assert "reached random's final loss in 0/1" in " ".join(verdict_lines(summarise(curves)))
+
+
+# --- intervals --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "df, expected",
+    [(1, 12.706), (2, 4.303), (9, 2.262), (19, 2.093), (30, 2.042), (40, 2.021), (60, 2.000), (120, 1.980), (10**6, 1.960)],
+)
+def test_t_quantile_matches_tables(df, expected):
+    assert t_quantile_975(df) == pytest.approx(expected, abs=1e-3)
+
+
+def test_t_expansion_joins_the_table_smoothly():
+    assert t_quantile_975(30) > t_quantile_975(31) > t_quantile_975(32)
+
+
+def test_t_interval_by_hand():
+    values = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+    stats = mean_interval(values)
+    sd = math.sqrt(sum((v - 5.5) ** 2 for v in values) / 9)  # 3.02765
+    half = 2.2622 * sd / math.sqrt(10)  # 2.16585
+    assert stats["mean"] == pytest.approx(5.5)
+    assert stats["ci"] == pytest.approx([5.5 - half, 5.5 + half])
+    assert stats["ci"][0] == pytest.approx(3.334, abs=1e-3)
+
+
+def test_interval_needs_two_units():
+    assert mean_interval([0.3])["ci"] is None
+    assert mean_interval([])["mean"] is None
+
+
+# --- paired comparison and verdicts ---------------------------------------------------------
+
+
+def test_method_better_in_every_unit_wins_everywhere_with_ci_below_zero():
+    offsets = [-0.01, -0.02, -0.015, -0.03, -0.012, -0.025]
+    summary = summarise(comparison({"separate": offsets}, noise=0.01))
+    versus = summary["vs_random"]["separate"]
+    assert versus["n"] == 6
+    for measure in ("final_loss", "auc"):
+        assert versus[measure]["wins"] == 6 and versus[measure]["losses"] == 0
+        assert versus[measure]["difference"]["mean"] == pytest.approx(np.mean(offsets))
+        assert versus[measure]["difference"]["ci"][1] < 0
+    lines = verdict_lines(summary)
+    assert any("excludes 0" in line and "learns faster with separate" in line for line in lines)
+    assert not any("includes 0" in line for line in lines)
+    assert summary["per_method"]["separate"]["frames_to_reach"]["reached"] == 6
+
+
+def test_worse_method_is_called_worse():
+    summary = summarise(comparison({"passive": [0.02, 0.03, 0.025, 0.02, 0.04, 0.03]}))
+    assert summary["vs_random"]["passive"]["final_loss"]["wins"] == 0
+    lines = verdict_lines(summary)
+    assert any("excludes 0: passive is worse than random" in line for line in lines)
+
+
+def test_mixed_differences_include_zero():
+    summary = summarise(comparison({"concurrent": [0.01, -0.01, 0.02, -0.02, 0.005, -0.006]}))
+    versus = summary["vs_random"]["concurrent"]["final_loss"]
+    assert versus["wins"] == 3 and versus["losses"] == 3
+    lines = [line for line in verdict_lines(summary) if line.startswith("concurrent: final loss")]
+    assert len(lines) == 1
+    assert "includes 0: no evidence of a difference" in lines[0]
+    assert "lower in 3/6 worlds x seeds" in lines[0]
+
+
+def test_ties_are_not_wins():
+    summary = summarise(comparison({"passive": [0.0, 0.0, -0.01, 0.0, 0.01, 0.0]}))
+    versus = summary["vs_random"]["passive"]["final_loss"]
+    assert (versus["wins"], versus["ties"], versus["losses"]) == (1, 4, 1)
+
+
+def test_summary_is_json_and_reports_units():
+    summary = summarise(comparison({"separate": [-0.01] * 6}))
+    assert json.loads(json.dumps(summary)) == summary
+    assert summary["n_units"] == 6 and summary["seeds"] == [0, 1]
+    assert summary["methods"] == ["separate", "random"]
+    assert len(summary["per_unit"]) == 12
+
+
+def test_missing_random_is_reported_not_crashed():
+    summary = summarise([curve([0.3, 0.2, 0.1, 0.1, 0.1])])
+    assert summary["vs_random"] == {}
+    assert "no method can be compared" in verdict_lines(summary)[0]
+    assert any("no \"random\" curves" in w for w in summary["warnings"])
+
+
+def test_duplicate_curve_for_a_unit_is_an_error():
+    with pytest.raises(InputError, match="two curves"):
+        summarise([curve([1] * 5), curve([2] * 5)])
+
+
+def test_fmt_gives_four_significant_digits():
+    assert [fmt(v) for v in (0.123456, 35530.4, 50000, -0.0004303, None)] == ["0.1235", "35530", "50000", "-0.0004303", "n/a"]
+
+
+# --- the JSON lines format ---------------------------------------------------------------------
+
+
+def test_curves_round_trip(tmp_path):
+    curves = comparison({"separate": [-0.01] * 6})
+    curves[0].meta["run"] = "demo"
+    path = write_curves(tmp_path / "curves.jsonl", curves)
+    assert read_curves(path) == curves
+    assert len(path.read_text().splitlines()) == len(curves)
+
+
+def test_world_is_stored_canonically():
+    assert curve([1] * 5, world=[0.0, 3.0, 0, 3, -3, 0, "B"]).world == [0, 3, 0, 3, -3, 0, "B"]
+
+
+def _write_lines(path, lines):
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+GOOD = json.dumps({"method": "random", "world": WORLDS[0], "seed": 0, "frames": [0, 1], "test_loss": [1.0, 0.5]})
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ('{"method": "random", "world": [0,3,0,3,-3,0,"B"], "seed": 0, "frames": [0, 1]}', 'line 3: missing "test_loss"'),
+        ('{"method": "random", "world": [0,3,0,3,-3,0,"B"], "seed": 0, "frames": [0, 1], "test_loss": [1]}', "line 3: test_loss: must have as many"),
+        ('{"method": "random", "world": [0,3,0,3,-3,0,"B"], "seed": 0, "frames": [0, 0], "test_loss": [1, 1]}', "line 3: frames: must be strictly increasing"),
+        ('{"method": "random", "world": [0,3,0,3,-3,0,"X"], "seed": 0, "frames": [0], "test_loss": [1]}', "line 3: world.heavy"),
+        ('{"method": "random", "world": [0,3,0,3,-3,0,"B"], "seed": 0, "frames": [0], "test_loss": [NaN]}', "line 3: invalid JSON"),
+        ('{"method": "random", "world": [0,3,0,3,-3,0,"B"], "seed": 0, "frames": [0], "test_loss": [1], "tset_loss": 1}', 'line 3: unknown key "tset_loss"'),
+        ("[1, 2", "line 3: invalid JSON"),
+    ],
+)
+def test_malformed_line_names_file_and_line(tmp_path, bad, message):
+    path = _write_lines(tmp_path / "curves.jsonl", [GOOD, "", bad])
+    with pytest.raises(InputError) as error:
+        read_curves(path)
+    assert str(error.value).startswith(f"{path} line 3")
+    assert message in str(error.value)
+
+
+def test_missing_file_is_an_input_error(tmp_path):
+    with pytest.raises(InputError, match="no such file"):
+        read_curves(tmp_path / "absent.jsonl")
