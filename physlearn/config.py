@@ -9,6 +9,7 @@ writes the resolved config with every run.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import types
@@ -27,8 +28,8 @@ def option(default: Any, doc: str, *, min: float | None = None, max: float | Non
     """A config field with its one-line doc and optional bounds or choices."""
     meta = {"doc": doc, "min": min, "max": max, "choices": tuple(choices) if choices is not None else None}
     if isinstance(default, (list, dict)) or dataclasses.is_dataclass(default):
-        factory = (lambda d=default: type(d)(d)) if isinstance(default, (list, dict)) else type(default)
-        return dataclasses.field(default_factory=factory, metadata=meta)
+        # Each instance gets its own copy of a mutable default, with the values given here.
+        return dataclasses.field(default_factory=lambda d=default: copy.deepcopy(d), metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
 
 

@@ -38,6 +38,7 @@ class DataConfig:
     interactive_fraction: float = option(0.3, "fraction of trials with the random interactor (the rest are passive)", min=0.0, max=1.0)
     no_force_fraction: float = option(0.3, "fraction of trials whose pair strengths are all zero, drawn independently of interaction", min=0.0, max=1.0)
     setup: list[Any] = option([], "a fixed world setup [AB, AC, AD, BC, BD, CD, heavy] for every trial; empty: a random setup per trial")
+    exclude_setups: list[Any] = option([], "setups random trials must not use (the held-out worlds of the active-learning experiments)")
     seed: int = option(0, "seed of everything random in the set")
     trials_per_shard: int = option(50, "trials per shard file and per Ray task", min=1)
     workers: int = option(2, "Ray tasks run at once (CPUs asked of Ray); 0 runs serially in this process", min=0)
@@ -47,6 +48,8 @@ class DataConfig:
             raise InputError("frames_per_trial", f"{self.frames_per_trial} is not {OPENING_FRAMES} + {FRAMES_PER_ACTION} x actions (e.g. {TRIAL_FRAMES})")
         if self.setup:
             WorldSetup.parse(self.setup, "setup")
+        for k, excluded in enumerate(self.exclude_setups):
+            WorldSetup.parse(excluded, f"exclude_setups[{k}]")
 
     @property
     def n_actions(self) -> int:
@@ -82,12 +85,16 @@ def plan_shards(config: DataConfig) -> list[ShardPlan]:
     interactive = _exact_flags(rng, n, config.interactive_fraction)
     no_force = _exact_flags(rng, n, config.no_force_fraction)
     fixed = WorldSetup.parse(config.setup, "setup") if config.setup else None
+    excluded = {WorldSetup.parse(x) for x in config.exclude_setups}
     setups, starts = [], []
     for k in range(n):
         if fixed is not None:
             setups.append(fixed)
         else:
-            setups.append(random_setup(rng, with_forces=not no_force[k]))
+            setup = random_setup(rng, with_forces=not no_force[k])
+            while setup in excluded:
+                setup = random_setup(rng, with_forces=not no_force[k])
+            setups.append(setup)
         starts.append(sample_start(rng).to_dict())
     n_shards = -(-n // config.trials_per_shard)
     shard_seeds = np.random.SeedSequence([config.seed, 1]).generate_state(n_shards)

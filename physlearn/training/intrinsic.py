@@ -123,10 +123,18 @@ def per_action_mean(values: np.ndarray, owner: np.ndarray, shape: tuple[int, int
     return np.divide(total, count, out=np.zeros(shape), where=count > 0)
 
 
-def intrinsic_rewards(config: IntrinsicConfig, before: np.ndarray, after: np.ndarray, owner: np.ndarray, actions: np.ndarray) -> np.ndarray:
-    """The intrinsic reward (T, M) of every action from its samples' losses; ``actions`` (T, M, 5, 22)."""
+def intrinsic_rewards(config: IntrinsicConfig, before: np.ndarray, after: np.ndarray | None, owner: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """The intrinsic reward (T, M) of every action from its samples' losses; ``actions`` (T, M, 5, 22).
+
+    ``after`` (the losses after the update) is needed for ``loss_drop`` only.
+    """
     shape = actions.shape[:2]
-    signal = before - after if config.kind == "loss_drop" else before
+    if config.kind == "loss_drop":
+        if after is None:
+            raise ValueError("loss_drop needs each sample's loss after the update")
+        signal = before - after
+    else:
+        signal = before
     mean = per_action_mean(signal, owner, shape)
     holding = is_holding(actions[:, :, 0])
     return mean * np.where(holding, config.lambda_held, config.lambda_free)

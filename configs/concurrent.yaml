@@ -1,0 +1,28 @@
+# The concurrent framework (dissertation 5.2): `physlearn train concurrent --config configs/concurrent.yaml`.
+# Every key: `physlearn train concurrent --print-config`; override with --set key=value.
+# The predictor and agent checkpoints come from `physlearn predictor pretrain` and
+# `physlearn agent pretrain-catch` (or from `physlearn run`, which makes small ones).
+run_dir: runs/concurrent
+setup: [0, 3, 0, 3, -3, 0, B]     # the seed's concurrent-training world
+frames: 200000
+eval_every: 20000
+predictor:
+  checkpoint: runs/predictor/checkpoints/latest.pt
+  lr: 1.0e-4
+  batch_size: 1024
+agent_checkpoint: runs/catch/checkpoints/latest.pt
+intrinsic:
+  kind: loss_drop
+  lambda_free: 1000.0             # chapter 7: loss drops are tiny, so lambda_r >= 1e3
+  lambda_held: 1500.0
+epsilon:
+  start: 0.5
+  decay: 0.99
+  every_episodes: 1
+  floor: 0.05
+epsilon_restart:
+  below: 0.0                      # > 0 restarts epsilon when the intrinsic reward fades (chapter 7)
+rollout:
+  workers: 1
+  worlds_per_worker: 64
+  chunk_actions: 16

@@ -1,0 +1,59 @@
+"""``physlearn train METHOD``: a pre-trained predictor keeps learning in one new world, fed by a method.
+
+``concurrent`` and ``separate`` are the dissertation's frameworks (5.2, 5.1); ``random`` and
+``passive`` are the baselines on the same budget of frames. See :mod:`physlearn.training.active`.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from physlearn.training.active import METHODS
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("train", help="active learning in one new world (concurrent, separate, random, passive)", description=__doc__)
+    parser.add_argument("method", choices=METHODS, help="who feeds the predictor")
+    parser.add_argument("--config", default=None, help="YAML config (configs/concurrent.yaml, configs/separate.yaml); defaults otherwise")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set frames=100000 (repeatable)")
+    parser.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
+    parser.add_argument("--serial", action="store_true", help="run the rollout workers in this process without Ray")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--print-config", action="store_true", help="list the config keys and exit")
+    parser.set_defaults(handler=_train)
+
+
+def _train(args) -> int:
+    from physlearn.config import describe, load_config
+    from physlearn.runs import graceful_stop
+    from physlearn.training.active import ActiveConfig, ActiveTrainer, prepare_run
+
+    if args.print_config:
+        print("\n".join(describe(ActiveConfig)))
+        return 0
+    overrides = [f"method={args.method}"] + list(args.overrides) + (["serial=true"] if args.serial else [])
+    config = load_config(ActiveConfig, args.config, overrides)
+    run, checkpoint = prepare_run(config, args.resume)
+    bar = None
+    if not args.no_progress and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=config.frames, unit="frame", unit_scale=True, desc=f"{config.method}")
+    with graceful_stop() as stop:
+        trainer = ActiveTrainer(config, run, resume_from=checkpoint)
+
+        def progress(t: ActiveTrainer) -> None:
+            if bar is not None:
+                bar.n = min(t.counters["frames"], config.frames)
+                bar.set_postfix(test_loss=f"{t.curve['test_loss'][-1]:.4f}", phase=t.counters["phase"], refresh=False)
+                bar.refresh()
+
+        result = trainer.train(stop=stop, progress=progress)
+    if bar is not None:
+        bar.close()
+    run.close()
+    result.pop("curve")
+    result["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
+    print(json.dumps(result))
+    return 0

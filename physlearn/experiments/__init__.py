@@ -1,0 +1,1 @@
+"""Experiments that answer the mission's question, and the main job."""
