@@ -131,7 +131,21 @@ def pretrain_agent(config: CompareConfig, progress: bool) -> str:
     catch.agent.hidden = config.active.agent.hidden
     catch.rollout.worlds_per_worker = p.catch_worlds
     run, checkpoint = prepare_run(catch, resume=latest.exists())
-    result = CatchTrainer(catch, run, resume_from=checkpoint).train()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(p.catch_minutes * 60), desc="catch pre-training", unit="s")
+
+    def show(trainer) -> None:
+        if bar is not None:
+            bar.n = min(bar.total, round(trainer.counters["seconds"]))
+            bar.set_postfix(eps=f"{trainer.epsilon():.2f}", caught=trainer.counters["caught"], refresh=False)
+            bar.refresh()
+
+    result = CatchTrainer(catch, run, resume_from=checkpoint).train(progress=show)
+    if bar is not None:
+        bar.close()
     run.close()
     done_marker.write_text(json.dumps({k: v for k, v in result.items() if isinstance(v, (int, float, str))}))
     return str(latest)
@@ -281,9 +295,21 @@ def compare(config: CompareConfig, progress: bool = True, stop=None, log: Callab
     write_curves(root / "curves.jsonl", as_curves)
     video_unit = next((u for u in units if u.method in ("concurrent", "separate")), None)
     video = record_video(config, video_unit, root / "episode.mp4") if video_unit is not None else None
+    extra = [("Loss relative to the start", _relative_plot(root, as_curves))]
     notes = [
         f"Pre-trained predictor: {predictor}; catch agent: {agent}.",
         "Frames of experience count the fresh frames each predictor trained on (one pass each); the separate framework's agent-training frames are not counted (they teach the agent, not the predictor).",
         "Intervals are 95% t-intervals over (world, seed) units; differences against random are paired within a unit.",
     ]
-    return write_report(root, as_curves, title=f"Active learning comparison: {config.name}", config=config_to_dict(config), notes=notes, video=str(video) if video else None)
+    return write_report(root, as_curves, title=f"Active learning comparison: {config.name}", config=config_to_dict(config), notes=notes, video=str(video) if video else None, extra_sections=extra)
+
+
+def _relative_plot(root: Path, curves: list) -> str:
+    """Each curve divided by its own first point: every method starts from the same predictor in the
+    same world, so this removes the (large) differences between worlds and shows learning speed."""
+    from physlearn.evaluation.compare import Curve
+    from physlearn.viz.plots import plot_learning_curves
+
+    relative = [Curve(method=c.method, world=c.world, seed=c.seed, frames=c.frames, test_loss=[v / c.test_loss[0] for v in c.test_loss]) for c in curves]
+    plot_learning_curves(relative, root / "relative.png", title="test loss / test loss before learning")
+    return "Every method starts from the same pre-trained predictor in each world; dividing by that starting loss removes the differences between worlds.\n\n![relative learning curves](relative.png)"

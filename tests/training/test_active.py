@@ -1,0 +1,158 @@
+"""The four ways to feed a predictor in a new world, on the same components as the actor-learner."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from physlearn.config import load_config
+from physlearn.errors import InputError
+from physlearn.runs import Run, load_checkpoint
+from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer, prepare_run
+
+WORLD = [0, 3, 0, 3, -3, 0, "B"]
+
+
+def _config(tmp_path, predictor, method, **extra):
+    overrides = [
+        f"method={method}",
+        f"run_dir={tmp_path / method}",
+        f"predictor.checkpoint={predictor}",
+        "predictor.batch_size=256",
+        "predictor.lr=1e-3",
+        "agent.hidden=8",
+        "agent.batch_size=64",
+        "frames=6000",
+        "eval_every=3000",
+        "test_trials=1",
+        "test_samples=500",
+        "learn_start=100",
+        "serial=true",
+        "rollout.worlds_per_worker=8",
+        "rollout.chunk_actions=8",
+        "checkpoint_every_s=0",
+    ] + [f"{k}={v}" for k, v in extra.items()]
+    return load_config(ActiveConfig, None, overrides)
+
+
+@pytest.mark.parametrize("method", ["concurrent", "random", "passive"])
+def test_methods_learn_on_equal_frame_budgets(tmp_path, predictor_checkpoint, method):
+    config = _config(tmp_path, predictor_checkpoint, method)
+    run, _ = prepare_run(config, resume=False)
+    result = ActiveTrainer(config, run).train()
+    curve = json.loads((tmp_path / method / CURVE_FILE).read_text())
+    assert curve["method"] == method and curve["world"] == WORLD
+    chunk_frames = 8 * 8 * 5  # evaluations fall on the first chunk boundary past each eval_every
+    assert curve["frames"][0] == 0 and 3000 <= curve["frames"][1] < 3000 + chunk_frames and curve["frames"][-1] >= 6000
+    assert result["frames"] >= 6000 and result["agent_frames"] == 0
+    assert curve["test_loss"][-1] < curve["test_loss"][0]  # an untrained predictor improves on any play
+    assert (result["updates"] > 0) == (method == "concurrent")  # only the curious agent's RQN learns
+    metrics = Run(tmp_path / method, tensorboard=False).read_metrics()
+    assert any("predictor/test_loss" in m for m in metrics) and any("perf/env_frames_per_s" in m for m in metrics)
+
+
+def test_concurrent_rewards_include_the_loss_drop(tmp_path, predictor_checkpoint):
+    config = _config(tmp_path, predictor_checkpoint, "concurrent", frames=2000)
+    trainer = ActiveTrainer(config, run=None)
+    seen = []
+    original = trainer.process
+
+    def spy(chunk):
+        extrinsic = chunk["rewards"].copy()
+        metrics = original(chunk)
+        seen.append((chunk["rewards"] - extrinsic)[chunk["transition"]])
+        return metrics
+
+    trainer.process = spy
+    trainer.train()
+    intrinsic = np.concatenate(seen)
+    assert intrinsic.mean() > 0  # training on a frame lowers its loss, on average
+    assert np.abs(intrinsic).max() > 0
+
+
+def test_passive_play_never_moves_the_cursor_or_holds(tmp_path, predictor_checkpoint):
+    config = _config(tmp_path, predictor_checkpoint, "passive", frames=1000)
+    trainer = ActiveTrainer(config, run=None)
+    chunk = trainer.runner.workers[0].sample(4, 0.0)
+    assert (chunk["actions"] == 0).all()
+    assert (chunk["next_obs"][..., 0] == 3.0).all() and (chunk["next_obs"][..., 1] == 2.0).all()
+    assert (chunk["next_obs"][..., 2:6] == 0).all()
+
+
+def test_separate_framework_alternates_agent_training_and_recording(tmp_path, predictor_checkpoint):
+    config = _config(tmp_path, predictor_checkpoint, "separate", **{"intrinsic.kind": "loss", "separate.agent_actions_per_loop": 200, "separate.frames_per_loop": 2000})
+    run, _ = prepare_run(config, resume=False)
+    result = ActiveTrainer(config, run).train()
+    assert result["frames"] >= 6000
+    assert result["agent_frames"] >= 3 * 200 * 5  # three loops trained the agent on frames the predictor did not learn from
+    assert result["loops"] >= 2 and result["updates"] > 0
+
+
+def test_separate_framework_needs_the_loss_reward(tmp_path, predictor_checkpoint):
+    with pytest.raises(InputError) as err:
+        ActiveTrainer(_config(tmp_path, predictor_checkpoint, "separate"), run=None)
+    assert err.value.field == "intrinsic.kind"
+
+
+def _train_command(tmp_path, predictor, *extra):
+    return [sys.executable, "-m", "physlearn", "train", "concurrent", "--serial", "--no-progress",
+            "--set", f"run_dir={tmp_path / 'run'}", "--set", f"predictor.checkpoint={predictor}", "--set", "agent.hidden=8",
+            "--set", "rollout.worlds_per_worker=8", "--set", "rollout.chunk_actions=4", "--set", "test_trials=1", "--set", "test_samples=200",
+            "--set", "eval_every=2000", "--set", "predictor.batch_size=128", "--set", "learn_start=100", "--set", "agent.batch_size=32", *extra]
+
+
+def test_sigterm_writes_a_last_checkpoint_and_resume_continues_the_counters(tmp_path, predictor_checkpoint):
+    proc = subprocess.Popen(_train_command(tmp_path, predictor_checkpoint, "--set", "frames=100000000", "--set", "checkpoint_every_s=0"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    curve_path = tmp_path / "run" / CURVE_FILE
+    deadline = time.time() + 90
+    while time.time() < deadline and not (curve_path.exists() and len(json.loads(curve_path.read_text())["frames"]) >= 2):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    stopped = json.loads(out.strip().splitlines()[-1])
+    assert stopped["reason"] == "stopped"
+    _, meta = load_checkpoint(tmp_path / "run" / "checkpoints" / "latest.pt")
+    assert meta["counters"]["frames"] == stopped["frames"] > 0
+    target = stopped["frames"] + 3000
+    resumed = subprocess.run(_train_command(tmp_path, predictor_checkpoint, "--set", f"frames={target}", "--resume"), capture_output=True, text=True, timeout=120)
+    assert resumed.returncode == 0, resumed.stderr
+    final = json.loads(resumed.stdout.strip().splitlines()[-1])
+    assert final["frames"] >= target and final["chunks"] > stopped["chunks"]
+    curve = json.loads(curve_path.read_text())
+    assert curve["frames"][: len(meta["curve"]["frames"])] == meta["curve"]["frames"]  # the old curve is kept and extended
+    assert curve["frames"] == sorted(curve["frames"])
+
+
+def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path, predictor_checkpoint):
+    proc = subprocess.Popen(_train_command(tmp_path, predictor_checkpoint, "--set", "frames=100000000", "--set", "checkpoint_every_s=0.5"), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    checkpoint = tmp_path / "run" / "checkpoints" / "latest.json"
+    deadline = time.time() + 90
+    while time.time() < deadline and not checkpoint.exists():
+        time.sleep(0.2)
+    time.sleep(1.0)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    saved = json.loads(checkpoint.read_text())["counters"]
+    resumed = subprocess.run(_train_command(tmp_path, predictor_checkpoint, "--set", f"frames={saved['frames'] + 1000}", "--resume"), capture_output=True, text=True, timeout=120)
+    assert resumed.returncode == 0, resumed.stderr
+    final = json.loads(resumed.stdout.strip().splitlines()[-1])
+    assert final["frames"] >= saved["frames"] + 1000
+    assert final["chunks"] > saved["chunks"]
+
+
+def test_resume_refuses_a_checkpoint_of_another_method(tmp_path, predictor_checkpoint):
+    config = _config(tmp_path, predictor_checkpoint, "random", frames=1000)
+    run, _ = prepare_run(config, resume=False)
+    ActiveTrainer(config, run).train()
+    other = _config(tmp_path, predictor_checkpoint, "passive", frames=1000, run_dir=str(tmp_path / "random"))
+    with pytest.raises(InputError) as err:
+        ActiveTrainer(other, run, resume_from=run.latest_checkpoint())
+    assert "method 'random'" in err.value.problem
