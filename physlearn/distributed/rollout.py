@@ -59,6 +59,7 @@ class RolloutWorker:
         policy: str = "rqn",
         setup: list | None = None,
         end_on_catch: bool = True,
+        stagger_episodes: bool = False,
     ):
         import torch
 
@@ -84,7 +85,10 @@ class RolloutWorker:
         self.obs = self.worlds.run_opening().astype(np.float32)
         self._initial = self.obs.copy()
         self.opening = np.zeros(n_worlds, dtype=bool)
-        self.episode_actions = np.zeros(n_worlds, dtype=np.int64)
+        # Staggered: each world's first episode is cut short at a random point, so the worlds are
+        # spread over the phases of a trial (fast starts, slow ends) instead of all restarting at
+        # once; a learner fed by them then sees a steady mix rather than waves.
+        self.episode_actions = self.rng.integers(0, max_episode_actions, n_worlds) if stagger_episodes else np.zeros(n_worlds, dtype=np.int64)
         self._initial_pending = True
         self.total_actions = 0
 

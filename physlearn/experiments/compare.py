@@ -292,10 +292,15 @@ def compare(config: CompareConfig, progress: bool = True, stop=None, log: Callab
     if len(curves) < len(units):
         raise KeyboardInterrupt
     as_curves = [Curve(method=c["method"], world=c["world"], seed=c["seed"], frames=c["frames"], test_loss=c["test_loss"]) for c in curves]
+    free_curves = [Curve(method=c["method"], world=c["world"], seed=c["seed"], frames=c["frames"], test_loss=c["free_flight_loss"]) for c in curves if _finite(c.get("free_flight_loss"))]
     write_curves(root / "curves.jsonl", as_curves)
+    if free_curves:
+        write_curves(root / "curves_free_flight.jsonl", free_curves)
     video_unit = next((u for u in units if u.method in ("concurrent", "separate")), None)
     video = record_video(config, video_unit, root / "episode.mp4") if video_unit is not None else None
-    extra = [("Loss relative to the start", _relative_plot(root, as_curves))]
+    extra = [("Loss relative to the start", _relative_plot(root, as_curves, "relative.png", "test loss / test loss before learning"))]
+    if free_curves:
+        extra.append(("Free-flight windows", _free_flight_section(root, free_curves)))
     notes = [
         f"Pre-trained predictor: {predictor}; catch agent: {agent}.",
         "Frames of experience count the fresh frames each predictor trained on (one pass each); the separate framework's agent-training frames are not counted (they teach the agent, not the predictor).",
@@ -304,12 +309,41 @@ def compare(config: CompareConfig, progress: bool = True, stop=None, log: Callab
     return write_report(root, as_curves, title=f"Active learning comparison: {config.name}", config=config_to_dict(config), notes=notes, video=str(video) if video else None, extra_sections=extra)
 
 
-def _relative_plot(root: Path, curves: list) -> str:
+def _finite(values) -> bool:
+    return bool(values) and bool(np.isfinite(values).all())
+
+
+def _relative(curves: list) -> list:
+    from physlearn.evaluation.compare import Curve
+
+    return [Curve(method=c.method, world=c.world, seed=c.seed, frames=c.frames, test_loss=[v / c.test_loss[0] for v in c.test_loss]) for c in curves]
+
+
+def _relative_plot(root: Path, curves: list, name: str, title: str) -> str:
     """Each curve divided by its own first point: every method starts from the same predictor in the
     same world, so this removes the (large) differences between worlds and shows learning speed."""
-    from physlearn.evaluation.compare import Curve
     from physlearn.viz.plots import plot_learning_curves
 
-    relative = [Curve(method=c.method, world=c.world, seed=c.seed, frames=c.frames, test_loss=[v / c.test_loss[0] for v in c.test_loss]) for c in curves]
-    plot_learning_curves(relative, root / "relative.png", title="test loss / test loss before learning")
-    return "Every method starts from the same pre-trained predictor in each world; dividing by that starting loss removes the differences between worlds.\n\n![relative learning curves](relative.png)"
+    plot_learning_curves(_relative(curves), root / name, title=title)
+    return f"Every method starts from the same pre-trained predictor in each world; dividing by that starting loss removes the differences between worlds.\n\n![relative learning curves]({name})"
+
+
+def _free_flight_section(root: Path, curves: list) -> str:
+    """The same comparison on the test windows without contacts or drags (see physlearn.training.active.free_flight)."""
+    from physlearn.evaluation.compare import summarise, verdict_lines
+    from physlearn.evaluation.report import results_table
+
+    summary = summarise(curves)
+    (root / "summary_free_flight.json").write_text(json.dumps(summary, indent=2, default=str))
+    _relative_plot(root, curves, "relative_free_flight.png", "free-flight test loss / its value before learning")
+    return "\n".join(
+        [
+            "On all test windows the loss is dominated by collisions. On the *free-flight* windows (no puck within 5 cm of touching another puck or a wall, nothing held, over the 5 input frames and the target) only damping and the world's hidden pair forces change velocities, so this is where learning a new world's masses and forces shows.",
+            "",
+            results_table(summary),
+            "",
+            *[f"- {line}" for line in verdict_lines(summary)],
+            "",
+            "![free-flight loss relative to its start](relative_free_flight.png)",
+        ]
+    )

@@ -13,7 +13,9 @@ Four ways to feed it, on equal budgets of fresh frames (``frames``), all on the 
 
 The predictor's learning curve (its loss on the world's held-out test set against frames of
 experience) is evaluated every ``eval_every`` frames and written to ``curve.json``; it is what
-:mod:`physlearn.experiments.compare` gathers. Deviation from the seed, for equal budgets: every
+:mod:`physlearn.experiments.compare` gathers. Beside the loss on all test windows it records the
+loss on the *free-flight* windows (no contact, nothing held), where only the world's hidden
+forces and damping change velocities. Deviation from the seed, for equal budgets: every
 method trains the predictor online, one pass over each fresh frame (the seed re-trained 50
 epochs on the separate framework's recorded episodes).
 
@@ -111,7 +113,8 @@ class ActiveConfig:
 
 
 def world_test_set(config: ActiveConfig, directory: Path):
-    """The world's held-out test set (generated once into ``directory``): windows and a fixed sample of them."""
+    """The world's held-out test set (generated once into ``directory``): its windows, a fixed random
+    sample of them, and the sample's *free-flight* subset (see :func:`free_flight`)."""
     from physlearn.data.generate import DataConfig, generate
     from physlearn.data.shards import MANIFEST, load_trials
     from physlearn.data.windows import WindowedSamples
@@ -121,8 +124,34 @@ def world_test_set(config: ActiveConfig, directory: Path):
         generate(data, directory, progress=False)
     samples = WindowedSamples(load_trials(directory).frames)
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, 17]))
-    index = rng.choice(len(samples), size=min(config.test_samples, len(samples)), replace=False)
-    return samples, np.sort(index)
+    index = np.sort(rng.choice(len(samples), size=min(config.test_samples, len(samples)), replace=False))
+    inputs, targets = samples.batch(index)
+    return samples, index, index[free_flight(inputs, targets)]
+
+
+#: A window is free flight when every puck stays this far beyond touching another puck or a wall.
+FREE_FLIGHT_MARGIN = 0.05
+
+
+def free_flight(inputs: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Which windows (B,) have no contact and no held puck in their 5 input frames and target.
+
+    There a puck's velocity changes only by damping and the world's hidden pair forces, so the
+    loss on these windows is where learning a world's masses and forces shows; on all windows it
+    is dominated by collisions.
+    """
+    from physlearn.world.constants import CENTRE_X_MAX, CENTRE_X_MIN, CENTRE_Y_MAX, CENTRE_Y_MIN, PUCK_RADIUS
+    from physlearn.world.layout import HELD, POS, puck_view
+
+    pos = np.concatenate([puck_view(inputs)[..., POS], targets.reshape(len(targets), 1, -1, 4)[..., :2]], axis=1)
+    low = np.array([CENTRE_X_MIN, CENTRE_Y_MIN]) + FREE_FLIGHT_MARGIN
+    high = np.array([CENTRE_X_MAX, CENTRE_Y_MAX]) - FREE_FLIGHT_MARGIN
+    clear_of_walls = ((pos >= low) & (pos <= high)).all(axis=(1, 2, 3))
+    i, j = np.triu_indices(pos.shape[2], 1)
+    gaps = np.linalg.norm(pos[:, :, i] - pos[:, :, j], axis=-1)
+    clear_of_pucks = (gaps > 2 * PUCK_RADIUS + FREE_FLIGHT_MARGIN).all(axis=(1, 2))
+    nothing_held = ~inputs[..., HELD].any(axis=(1, 2))
+    return clear_of_walls & clear_of_pucks & nothing_held
 
 
 class ActiveTrainer:
@@ -172,11 +201,11 @@ class ActiveTrainer:
             "seconds": 0.0,
             "restarts_of_epsilon": 0,
         }
-        self.curve: dict[str, list] = {"frames": [], "test_loss": []}
+        self.curve: dict[str, list] = {"frames": [], "test_loss": [], "free_flight_loss": []}
         if resume_from is not None:
             self._load(resume_from)
         test_dir = Path(run.root if run is not None else config.run_dir) / "world_test"
-        self.test_samples, self.test_index = world_test_set(config, test_dir)
+        self.test_samples, self.test_index, self.free_index = world_test_set(config, test_dir)
         self.store = ParameterStore(use_ray=not config.serial)
         if self.learner is not None:
             self.store.version = self.counters["version"] - 1
@@ -190,6 +219,7 @@ class ActiveTrainer:
             "policy": _POLICY[config.method],
             "setup": list(config.setup),
             "end_on_catch": False,
+            "stagger_episodes": True,
         }
         if config.serial:
             from physlearn.distributed.runner import SerialRunner
@@ -273,16 +303,17 @@ class ActiveTrainer:
             return self.config.separate.play_epsilon
         return self.schedule.value(self.counters["episodes"] - self.counters["epsilon_episodes_offset"])
 
-    def test_loss(self) -> float:
+    def test_loss(self, index: np.ndarray | None = None) -> float:
         from physlearn.training.predictor import evaluate_loss
 
-        return evaluate_loss(self.predictor.model, self.test_samples, self.test_index, self.predictor.weights)
+        return evaluate_loss(self.predictor.model, self.test_samples, self.test_index if index is None else index, self.predictor.weights)
 
     def _evaluate(self) -> None:
         self.curve["frames"].append(int(self.counters["frames"]))
         self.curve["test_loss"].append(self.test_loss())
+        self.curve["free_flight_loss"].append(self.test_loss(self.free_index) if len(self.free_index) else float("nan"))
         if self.run is not None:
-            self.run.log(self.counters["frames"], {"predictor/test_loss": self.curve["test_loss"][-1]})
+            self.run.log(self.counters["frames"], {"predictor/test_loss": self.curve["test_loss"][-1], "predictor/test_loss_free_flight": self.curve["free_flight_loss"][-1]})
         self._write_curve()
 
     def _windows(self, chunk: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -16,6 +16,7 @@ def test_killed_worker_restarts_with_current_weights(ray_session, tmp_path):
         if chunk["worker"] == 0 and not seen["killed"] and trainer.counters["chunks"] >= 6:
             seen["killed"] = True
             seen["updates_at_kill"] = trainer.learner.updates
+            seen["version_at_kill"] = trainer.store.version
             seen["learner"] = id(trainer.learner.network)
             ray.kill(trainer.runner.workers[0], no_restart=False)
         elif seen["killed"] and chunk["worker"] == 0:
@@ -27,7 +28,9 @@ def test_killed_worker_restarts_with_current_weights(ray_session, tmp_path):
     assert seen["after"], "the killed worker never came back"
     incarnation, fresh, acted, current, updates = seen["after"][0]
     assert incarnation != 0 and fresh  # a new actor, starting new episodes
-    assert acted >= 0 and current - acted <= 2  # it pulled (nearly) the current weights, not nothing
+    # It pulled weights at least as new as those published when it died (not none, not stale ones);
+    # the learner may have published more while it restarted, so `current` can be further ahead.
+    assert acted >= seen["version_at_kill"] >= 0 and acted <= current
     # the learner went on: same object, more updates, the whole budget run
     assert id(trainer.learner.network) == seen["learner"]
     assert updates >= seen["updates_at_kill"]
