@@ -1,0 +1,64 @@
+"""The comparison end to end at a tiny scale: held-out worlds, units, resume, report."""
+
+from __future__ import annotations
+
+import json
+
+from physlearn.config import load_config
+from physlearn.errors import InputError
+from physlearn.experiments.compare import SEED_EXPERIMENT_WORLDS, CompareConfig, compare, held_out_worlds, validate
+from physlearn.world.setups import WorldSetup
+
+import pytest
+
+
+def test_held_out_worlds_start_with_the_seeds_and_are_distinct_worlds_with_forces():
+    worlds = held_out_worlds(10, seed=1)
+    assert worlds[:2] == [list(w) for w in SEED_EXPERIMENT_WORLDS]
+    assert len({json.dumps(w) for w in worlds}) == 10
+    assert all(WorldSetup.parse(w).has_forces for w in worlds[2:])
+    assert held_out_worlds(10, seed=1) == worlds and held_out_worlds(10, seed=2) != worlds
+
+
+def test_unknown_method_is_named():
+    with pytest.raises(InputError) as err:
+        validate(load_config(CompareConfig, None, ["methods=[random, curious]"]))
+    assert err.value.field == "methods[1]"
+
+
+def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_session, tmp_path, predictor_checkpoint):
+    overrides = [
+        f"run_dir={tmp_path / 'cmp'}",
+        "worlds=2",
+        "seeds=1",
+        "parallel_units=2",
+        "video_actions=10",
+        f"pretrain.predictor_checkpoint={predictor_checkpoint}",
+        "pretrain.catch_minutes=0.05",
+        "pretrain.catch_worlds=8",
+        "active.agent.hidden=22",
+        "active.frames=1500",
+        "active.eval_every=750",
+        "active.test_trials=1",
+        "active.test_samples=300",
+        "active.learn_start=50",
+        "active.agent.batch_size=32",
+        "active.predictor.batch_size=128",
+        "active.rollout.worlds_per_worker=8",
+        "active.rollout.chunk_actions=4",
+        "active.separate.agent_actions_per_loop=64",
+        "active.separate.frames_per_loop=750",
+    ]
+    config = load_config(CompareConfig, None, overrides)
+    report = compare(config, progress=False, log=lambda line: None)
+    text = report.read_text()
+    for method in ("separate", "concurrent", "random", "passive"):
+        assert f"| {method} |" in text
+    assert "## Verdict" in text and "Free-flight windows" in text and "episode.mp4" in text
+    curves = [json.loads(line) for line in (tmp_path / "cmp" / "curves.jsonl").read_text().splitlines()]
+    assert len(curves) == 2 * 4 and {tuple(c["world"]) for c in curves} == {tuple(w) for w in SEED_EXPERIMENT_WORLDS}
+    assert all(c["frames"][-1] >= 1500 for c in curves)
+    unit_curves = sorted((tmp_path / "cmp" / "units").glob("*/*/curve.json"))
+    stamps = [p.stat().st_mtime_ns for p in unit_curves]
+    compare(config, progress=False, log=lambda line: None)  # everything done: nothing runs again
+    assert [p.stat().st_mtime_ns for p in unit_curves] == stamps
