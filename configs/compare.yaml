@@ -10,17 +10,21 @@ parallel_units: 2
 pretrain:
   train_trials: 200
   test_trials: 40
-  epochs: 4
+  hidden: 128                 # the seed's 22 barely beats infinite inertia at this budget (README, Table 6.1)
+  lr: 1.0e-3
+  batch_size: 256
+  epochs: 10
+  epoch_samples: 100000
   catch_minutes: 4.0
 active:
   frames: 100000
   eval_every: 10000
   test_trials: 10
   predictor:
-    lr: 1.0e-4
+    lr: 3.0e-4
     batch_size: 256
   separate:
-    agent_actions_per_loop: 10000
+    agent_actions_per_loop: 5000
     frames_per_loop: 25000
   rollout:
     worlds_per_worker: 64
