@@ -1,8 +1,9 @@
 """The batched simulator: M pucks worlds side by side in one pymunk Space.
 
-One frame of all worlds costs one Chipmunk step plus a few dozen numpy operations, whatever M
-is. pymunk resolves only puck-puck contacts; forces, damping, the cursor, dragging and the walls
-are computed in numpy over all worlds at once (see :mod:`physlearn.world.walls`).
+One frame of all worlds costs one Chipmunk step plus a few numpy operations and compiled loops,
+whatever M is. pymunk resolves only puck-puck contacts; forces, damping, the cursor, dragging and
+the walls are computed over all worlds at once (see :mod:`physlearn.world.forces` and
+:mod:`physlearn.world.walls`).
 
 Box2D and Chipmunk order a step differently. Box2D: ``v += dt F/m``; damping; solve contacts
 at the current positions; ``x += dt v``. Chipmunk: ``x += dt v``; find contacts there; solve.
@@ -24,8 +25,10 @@ from typing import Sequence
 import numpy as np
 import pymunk
 import pymunk.batch
+from numba import njit
 
 from physlearn.world import walls
+from physlearn.world.forces import pair_accelerations
 from physlearn.world.constants import (
     CURSOR_START,
     DRAG_IMPULSE_GAIN,
@@ -50,7 +53,10 @@ from physlearn.world.start_states import StartState
 #: that pucks of different worlds never meet. Every world's pymunk coordinates lie in the same
 #: binade [1024, 2048) and the spacing is a multiple of that binade's ulp, so Chipmunk's
 #: arithmetic is exactly translation-invariant: a world computes bit for bit the same frames
-#: whatever its index and however many worlds share the Space.
+#: whatever its index and however many worlds share the Space. One exception remains: when three
+#: or more pucks of a world touch at once, Chipmunk solves their contacts in the order its
+#: spatial index finds them, which can depend on the other worlds; the results then differ in the
+#: last bits (seen in 3 of 192 worlds over 1800 frames, from frame 1525 on) and chaos grows that.
 PYMUNK_ORIGIN = 1024.0
 WORLD_SPACING = 8.0
 WORLDS_PER_ROW = 128
@@ -70,13 +76,33 @@ _POS_COLS = slice(_LAYOUT[pymunk.batch.BodyFields.POSITION][0], _LAYOUT[pymunk.b
 _VEL_COLS = slice(_LAYOUT[pymunk.batch.BodyFields.VELOCITY][0], _LAYOUT[pymunk.batch.BodyFields.VELOCITY][0] + 2)
 _SPIN_COL = _LAYOUT[pymunk.batch.BodyFields.ANGULAR_VELOCITY][0]
 _RECORD_SIZE = _LAYOUT.float_stride
-_PAIR_I, _PAIR_J = np.triu_indices(N_PUCKS, 1)
+_PARKED = np.array([[1.5, 1.2], [4.5, 1.2], [1.5, 2.8], [4.5, 2.8]])
 #: Box2D's linear damping per step: v *= max(0, 1 - dt c).
 _FREE_DAMPING_FACTOR = max(0.0, 1.0 - DT * FREE_DAMPING)
 _HELD_DAMPING_FACTOR = max(0.0, 1.0 - DT * HELD_DAMPING)
-_DIAGONAL = np.arange(N_PUCKS)
 #: Row k is the held flags while puck k is held; the last row (index NOTHING_HELD) is all zero.
 _HELD_ONE_HOT = np.vstack([np.eye(N_PUCKS), np.zeros(N_PUCKS)])
+
+
+@njit(cache=True)
+def _mark_slow_contacts(pos, vel, elastic) -> bool:
+    """Clear ``elastic`` (M, 4) for pucks in a contact approaching at <= 1 m/s; returns whether any pair touches."""
+    touching = False
+    contact = (2 * PUCK_RADIUS) ** 2
+    for m in range(pos.shape[0]):
+        for i in range(N_PUCKS):
+            for j in range(i + 1, N_PUCKS):
+                dx = pos[m, j, 0] - pos[m, i, 0]
+                dy = pos[m, j, 1] - pos[m, i, 1]
+                r2 = dx * dx + dy * dy
+                if r2 >= contact:
+                    continue
+                touching = True
+                approach = -((vel[m, j, 0] - vel[m, i, 0]) * dx + (vel[m, j, 1] - vel[m, i, 1]) * dy) / np.sqrt(r2)
+                if approach <= RESTITUTION_VELOCITY_THRESHOLD:
+                    elastic[m, i] = False
+                    elastic[m, j] = False
+    return touching
 
 
 class BatchedWorlds:
@@ -91,7 +117,8 @@ class BatchedWorlds:
         if not 1 <= n_worlds <= MAX_WORLDS:
             raise ValueError(f"n_worlds must be between 1 and {MAX_WORLDS}")
         self.n_worlds = n_worlds
-        self.pos = np.zeros((n_worlds, N_PUCKS, 2))
+        #: Until a world is reset its pucks rest apart in the middle (an all-zero state would divide by zero).
+        self.pos = np.tile(_PARKED, (n_worlds, 1, 1))
         self.vel = np.zeros((n_worlds, N_PUCKS, 2))
         self.spin = np.zeros((n_worlds, N_PUCKS))
         self.cursor_pos = np.tile(CURSOR_START, (n_worlds, 1)).astype(float)
@@ -115,8 +142,8 @@ class BatchedWorlds:
         space.damping = 1.0
         space.collision_slop = LINEAR_SLOP
         space.collision_bias = PUCK_OVERLAP_BIAS
-        # The spatial hash finds a world's contacts in the same order whatever else is in the
-        # Space (Chipmunk's default tree does not), so batched and lone worlds agree exactly.
+        # The spatial hash finds a world's contacts in the same order whatever else is in the Space
+        # far more often than Chipmunk's default tree (see PYMUNK_ORIGIN for the exception).
         space.use_spatial_hash(HASH_CELL, HASH_CELLS_PER_PUCK * N_PUCKS * self.n_worlds)
         self.space = space
         self._bodies: list[pymunk.Body] = [None] * (self.n_worlds * N_PUCKS)  # type: ignore[list-item]
@@ -196,15 +223,7 @@ class BatchedWorlds:
 
     # -- one frame ----------------------------------------------------------------------
 
-    def _accelerations(self, delta: np.ndarray, dist_sq: np.ndarray) -> np.ndarray:
-        """Pairwise force accelerations (M, 4, 2): a_i = sum_j G_ij M_j (p_j - p_i) / r^3."""
-        scale = self.strengths * self.masses[:, None, :] / (dist_sq * np.sqrt(dist_sq))
-        terms = scale[..., None] * delta
-        # Summed term by term in a fixed order: numpy's reductions may group terms differently
-        # for different batch shapes, and a world must not depend on its batch's size.
-        return terms[:, :, 0] + terms[:, :, 1] + terms[:, :, 2] + terms[:, :, 3]
-
-    def _update_elasticity(self, delta: np.ndarray, dist_sq: np.ndarray, vel: np.ndarray) -> None:
+    def _update_elasticity(self, vel: np.ndarray) -> None:
         """Box2D's restitution threshold for puck contacts, without a per-contact Python callback.
 
         A pair in contact this step that approaches slower than 1 m/s must not bounce. Chipmunk
@@ -212,19 +231,9 @@ class BatchedWorlds:
         the step (a puck with a slow and a fast contact at once makes both inelastic: rare, and
         only for that step). Only shapes whose state changes are touched.
         """
-        pair_dist_sq = dist_sq[:, _PAIR_I, _PAIR_J]
-        worlds, pairs = np.nonzero(pair_dist_sq < (2 * PUCK_RADIUS) ** 2)
-        if len(worlds) == 0 and self._all_elastic:
+        elastic = np.ones((self.n_worlds, N_PUCKS), dtype=np.bool_)
+        if not _mark_slow_contacts(self.pos, vel, elastic) and self._all_elastic:
             return
-        elastic = np.ones((self.n_worlds, N_PUCKS), dtype=bool)
-        if len(worlds):
-            first, second = _PAIR_I[pairs], _PAIR_J[pairs]
-            rel_vel = vel[worlds, second] - vel[worlds, first]
-            pair_delta = delta[worlds, first, second]
-            approach = -(rel_vel[:, 0] * pair_delta[:, 0] + rel_vel[:, 1] * pair_delta[:, 1]) / np.sqrt(pair_dist_sq[worlds, pairs])
-            slow = approach <= RESTITUTION_VELOCITY_THRESHOLD
-            elastic[worlds[slow], first[slow]] = False
-            elastic[worlds[slow], second[slow]] = False
         for m, k in zip(*np.nonzero(elastic != self._elastic)):
             self._shapes[m * N_PUCKS + k].elasticity = _SHAPE_ELASTICITY if elastic[m, k] else 0.0
         self._elastic = elastic
@@ -236,10 +245,7 @@ class BatchedWorlds:
 
     def _physics_step(self) -> None:
         """One Box2D-ordered physics step of all worlds."""
-        delta = self.pos[:, None, :, :] - self.pos[:, :, None, :]
-        dist_sq = delta[..., 0] ** 2 + delta[..., 1] ** 2
-        dist_sq[:, _DIAGONAL, _DIAGONAL] = 1.0
-        vel = self.vel + DT * self._accelerations(delta, dist_sq)
+        vel = self.vel + DT * pair_accelerations(self.pos, self.strengths, self.masses)
         holding = np.nonzero(self.held != NOTHING_HELD)[0]
         if len(holding):
             damping = np.full((self.n_worlds, N_PUCKS, 1), _FREE_DAMPING_FACTOR)
@@ -248,7 +254,7 @@ class BatchedWorlds:
         else:
             vel *= _FREE_DAMPING_FACTOR
         walls.resolve_discrete_contacts(self.pos, vel, self.spin)
-        self._update_elasticity(delta, dist_sq, vel)
+        self._update_elasticity(vel)
         # Place bodies at x - dt*u so Chipmunk's position update lands them on x (module doc).
         records = self._records
         records[:, _POS_COLS] = self._to_native((self.pos + self._offset - DT * vel).reshape(-1, 2))
