@@ -1,5 +1,5 @@
-"""The cluster test starts and stops its own Ray head (`ray stop` ends every Ray process on the
-machine, the session's included), so it runs after every other test."""
+"""The cluster test starts and stops its own Ray head; it runs after every other test so that its
+start-up (which briefly loads both cores) does not slow the timed tests."""
 
 
 def pytest_collection_modifyitems(session, config, items):
