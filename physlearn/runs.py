@@ -142,6 +142,19 @@ def load_checkpoint(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     return tensors, meta
 
 
+def prepare_run(config: Any, resume: bool) -> tuple[Run, Path | None]:
+    """The run directory of ``config.run_dir`` (with the resolved config saved in it) and, with
+    ``resume``, its latest checkpoint; resuming a directory without one is an :class:`InputError`."""
+    from physlearn.config import save_config
+
+    run = Run(config.run_dir)
+    checkpoint = run.latest_checkpoint() if resume else None
+    if resume and checkpoint is None:
+        raise InputError(config.run_dir, "--resume: no checkpoint in this run directory")
+    save_config(config, Path(config.run_dir) / CONFIG_FILE)
+    return run, checkpoint
+
+
 class StopRequested:
     """Set by SIGINT/SIGTERM inside :func:`graceful_stop`; long loops poll it and checkpoint before leaving."""
 

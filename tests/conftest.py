@@ -18,3 +18,22 @@ def ray_session():
         ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
     yield ray
     ray.shutdown()
+
+
+def make_predictor_checkpoint(directory, hidden: int = 8) -> str:
+    """An untrained world predictor saved as a checkpoint (active learning needs one to start from)."""
+    import torch
+
+    from physlearn.config import config_to_dict
+    from physlearn.models.predictor import CHECKPOINT_FORMAT, ModelConfig, WorldPredictor, checkpoint_tensors
+    from physlearn.runs import save_checkpoint
+
+    torch.manual_seed(0)
+    config = ModelConfig(hidden=hidden)
+    meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(config), "step": 0}
+    return str(save_checkpoint(directory / "predictor", checkpoint_tensors(WorldPredictor(config), torch.full((4,), 0.25)), meta))
+
+
+@pytest.fixture(scope="session")
+def predictor_checkpoint(tmp_path_factory) -> str:
+    return make_predictor_checkpoint(tmp_path_factory.mktemp("predictor"))

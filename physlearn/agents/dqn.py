@@ -73,3 +73,26 @@ class DQNLearner:
         self.network.load_state_dict(state["network"])
         self.target.load_state_dict(state["target"])
         self.optimizer.load_state_dict(state["optimizer"])
+
+
+def load_learner_checkpoint(learner: DQNLearner, path, hidden: int) -> dict:
+    """Load a catch-agent (or any RQN learner) checkpoint into ``learner``; returns its metadata.
+
+    A file that is not such a checkpoint, or one whose network has another hidden size than the
+    config's ``agent.hidden``, raises :class:`~physlearn.errors.InputError` naming the file.
+    """
+    from physlearn.agents.rqn import shape_of
+    from physlearn.errors import InputError
+    from physlearn.runs import load_checkpoint
+
+    tensors, meta = load_checkpoint(path)
+    if "network" not in tensors:
+        raise InputError(str(path), "is not a catch-agent checkpoint (no network)")
+    got = shape_of(tensors["network"])["hidden"]
+    if got != hidden:
+        raise InputError(str(path), f"network has hidden size {got}, the config asks for agent.hidden={hidden}")
+    try:
+        learner.set_state(tensors)
+    except (RuntimeError, KeyError, ValueError) as exc:
+        raise InputError(str(path), f"does not match the network ({type(exc).__name__})") from None
+    return meta

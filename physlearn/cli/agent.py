@@ -32,7 +32,8 @@ def register(subparsers) -> None:
 
 def _pretrain(args) -> int:
     from physlearn.config import describe
-    from physlearn.training.catch import CatchConfig, CatchTrainer, load_catch_config, prepare_run
+    from physlearn.runs import prepare_run
+    from physlearn.training.catch import CatchConfig, CatchTrainer, load_catch_config
 
     if args.print_config:
         print("\n".join(describe(CatchConfig)))

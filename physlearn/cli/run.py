@@ -10,8 +10,6 @@ random agent and passive observation on equal frame budgets, and writes ``runs/m
 
 from __future__ import annotations
 
-import sys
-
 #: The built-in default: the comparison, scaled to one world, one seed and a few minutes.
 MAIN_DEFAULTS = (
     "name=main",

@@ -27,7 +27,8 @@ def register(subparsers) -> None:
 def _train(args) -> int:
     from physlearn.config import describe, load_config
     from physlearn.runs import graceful_stop
-    from physlearn.training.active import ActiveConfig, ActiveTrainer, prepare_run
+    from physlearn.runs import prepare_run
+    from physlearn.training.active import ActiveConfig, ActiveTrainer
 
     if args.print_config:
         print("\n".join(describe(ActiveConfig)))

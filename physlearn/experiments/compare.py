@@ -117,7 +117,8 @@ def pretrain_predictor(config: CompareConfig, excluded: list[list[Any]], progres
 
 def pretrain_agent(config: CompareConfig, progress: bool) -> str:
     """A catch agent trained for ``catch_minutes`` (catch + approach reward only)."""
-    from physlearn.training.catch import CatchConfig, CatchTrainer, prepare_run
+    from physlearn.runs import prepare_run
+    from physlearn.training.catch import CatchConfig, CatchTrainer
 
     p = config.pretrain
     if p.agent_checkpoint:
@@ -184,7 +185,8 @@ def finished_curve(unit: ActiveConfig) -> dict | None:
 def run_unit(unit_dict: dict) -> dict:
     """Run one unit to its budget (resuming a partial one) and return its curve."""
     from physlearn.config import config_from_dict
-    from physlearn.training.active import ActiveTrainer, prepare_run
+    from physlearn.runs import prepare_run
+    from physlearn.training.active import ActiveTrainer
 
     unit = config_from_dict(ActiveConfig, unit_dict)
     done = finished_curve(unit)

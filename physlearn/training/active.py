@@ -236,19 +236,9 @@ class ActiveTrainer:
     # -- checkpoints ----------------------------------------------------------------------
 
     def _load_agent(self, path: str) -> None:
-        from physlearn.agents.rqn import shape_of
-        from physlearn.runs import load_checkpoint
+        from physlearn.agents.dqn import load_learner_checkpoint
 
-        tensors, _ = load_checkpoint(path)
-        if "network" not in tensors:
-            raise InputError(str(path), "is not a catch-agent checkpoint (no network)")
-        got = shape_of(tensors["network"])["hidden"]
-        if got != self.config.agent.hidden:
-            raise InputError(str(path), f"network has hidden size {got}, the config asks for agent.hidden={self.config.agent.hidden}")
-        try:
-            self.learner.set_state(tensors)
-        except (RuntimeError, KeyError, ValueError) as exc:
-            raise InputError(str(path), f"does not match the network ({type(exc).__name__})") from None
+        load_learner_checkpoint(self.learner, path, self.config.agent.hidden)
 
     def _load(self, path) -> None:
         from physlearn.runs import load_checkpoint
@@ -464,16 +454,3 @@ class ActiveTrainer:
             }
         )
         self.run.log(self.counters["frames"] + self.counters["agent_frames"], metrics)
-
-
-def prepare_run(config: ActiveConfig, resume: bool):
-    """The run directory (with its saved config) and the checkpoint to resume from, or None."""
-    from physlearn.config import save_config
-    from physlearn.runs import CONFIG_FILE, Run
-
-    run = Run(config.run_dir)
-    checkpoint = run.latest_checkpoint() if resume else None
-    if resume and checkpoint is None:
-        raise InputError(config.run_dir, "--resume: no checkpoint in this run directory")
-    save_config(config, Path(config.run_dir) / CONFIG_FILE)
-    return run, checkpoint

@@ -24,8 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from physlearn.config import config_from_dict, config_to_dict, option, save_config
-from physlearn.errors import InputError
+from physlearn.config import config_from_dict, config_to_dict, option
 
 
 @dataclass
@@ -118,19 +117,9 @@ class CatchTrainer:
     # -- checkpoints --------------------------------------------------------------------
 
     def _load(self, path) -> None:
-        from physlearn.agents.rqn import shape_of
-        from physlearn.runs import load_checkpoint
+        from physlearn.agents.dqn import load_learner_checkpoint
 
-        tensors, meta = load_checkpoint(path)
-        if "network" not in tensors:
-            raise InputError(str(path), "is not a catch-agent checkpoint (no network)")
-        got = shape_of(tensors["network"])["hidden"]
-        if got != self.config.agent.hidden:
-            raise InputError(str(path), f"network has hidden size {got}, the config asks for agent.hidden={self.config.agent.hidden}")
-        try:
-            self.learner.set_state(tensors)
-        except (RuntimeError, KeyError, ValueError) as exc:
-            raise InputError(str(path), f"does not match the network ({type(exc).__name__})") from None
+        meta = load_learner_checkpoint(self.learner, path, self.config.agent.hidden)
         self.counters.update(meta.get("counters", {}))
         self.learner.updates = int(self.counters["updates"])
 
@@ -243,16 +232,4 @@ def load_catch_config(path, overrides) -> CatchConfig:
     return load_config(CatchConfig, path, overrides)
 
 
-def prepare_run(config: CatchConfig, resume: bool):
-    """The run directory, its saved config and the checkpoint to resume from (or None)."""
-    from physlearn.runs import CONFIG_FILE, Run
-
-    run = Run(config.run_dir)
-    checkpoint = run.latest_checkpoint() if resume else None
-    if resume and checkpoint is None:
-        raise InputError(config.run_dir, "--resume: no checkpoint in this run directory")
-    save_config(config, Path(config.run_dir) / CONFIG_FILE)
-    return run, checkpoint
-
-
-__all__ = ["CatchConfig", "CatchTrainer", "config_from_dict", "load_catch_config", "prepare_run", "field"]
+__all__ = ["CatchConfig", "CatchTrainer", "config_from_dict", "load_catch_config", "field"]

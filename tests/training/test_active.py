@@ -14,8 +14,8 @@ import pytest
 
 from physlearn.config import load_config
 from physlearn.errors import InputError
-from physlearn.runs import Run, load_checkpoint
-from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer, prepare_run
+from physlearn.runs import Run, load_checkpoint, prepare_run
+from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer
 
 WORLD = [0, 3, 0, 3, -3, 0, "B"]
 

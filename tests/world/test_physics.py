@@ -20,7 +20,7 @@ from physlearn.world.layout import POS, VEL, puck_view
 from physlearn.world.setups import WorldSetup
 from physlearn.world.walls import CONTACT_ARM
 
-from .helpers import NO_FORCES, PARKED, run_frames, world
+from .helpers import PARKED, run_frames, world
 
 
 def test_free_flight_matches_damped_closed_form():

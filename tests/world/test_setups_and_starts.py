@@ -10,7 +10,7 @@ import pytest
 from physlearn.errors import InputError
 from physlearn.paths import SEED_STARTING_STATES, SEED_WORLD_SETUPS
 from physlearn.world.constants import CENTRE_X_MAX, CENTRE_X_MIN, CENTRE_Y_MAX, CENTRE_Y_MIN, PUCK_RADIUS
-from physlearn.world.setups import WorldSetup, all_setups, load_setups, random_setup
+from physlearn.world.setups import WorldSetup, all_setups, load_setups
 from physlearn.world.start_states import StartState, load_start_states, sample_starts
 
 needs_shared = pytest.mark.skipif(not SEED_WORLD_SETUPS.exists(), reason="shared/reference is not beside the checkout")

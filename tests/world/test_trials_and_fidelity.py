@@ -10,7 +10,6 @@ import pytest
 from physlearn.errors import InputError
 from physlearn.paths import BOX2D_TRAJECTORIES
 from physlearn.world.fidelity import agreement_horizon, compare_cases, load_reference_cases
-from physlearn.world.layout import HELD
 from physlearn.world.trials import TrialSpec, parse_specs, replay
 
 SPEC = {
