@@ -182,8 +182,11 @@ def finished_curve(unit: ActiveConfig) -> dict | None:
     return curve if curve["frames"] and curve["frames"][-1] >= unit.frames else None
 
 
-def run_unit(unit_dict: dict) -> dict:
-    """Run one unit to its budget (resuming a partial one) and return its curve."""
+def run_unit(unit_dict: dict, stop=None) -> dict:
+    """Run one unit to its budget (resuming a partial one) and return its curve.
+
+    With ``stop`` set (Ctrl-C, SIGTERM) the unit writes a checkpoint and returns early.
+    """
     from physlearn.config import config_from_dict
     from physlearn.runs import prepare_run
     from physlearn.training.active import ActiveTrainer
@@ -194,7 +197,7 @@ def run_unit(unit_dict: dict) -> dict:
         return done
     run, checkpoint = prepare_run(unit, resume=(Path(unit.run_dir) / "checkpoints").exists() and any((Path(unit.run_dir) / "checkpoints").glob("*.pt")))
     trainer = ActiveTrainer(unit, run, resume_from=checkpoint)
-    result = trainer.train()
+    result = trainer.train(stop=stop)
     run.close()
     return {"method": unit.method, "world": list(unit.setup), "seed": unit.seed, **result["curve"]}
 
@@ -210,7 +213,9 @@ def run_units(units: list[ActiveConfig], parallel: int, on_done: Callable[[dict]
         for unit in pending:
             if stop:
                 return
-            on_done(run_unit(config_to_dict(unit)))
+            curve = run_unit(config_to_dict(unit), stop)
+            if not stop:
+                on_done(curve)
         return
     import ray
 
