@@ -1,16 +1,17 @@
 # The concurrent framework (dissertation 5.2): `physlearn train concurrent --config configs/concurrent.yaml`.
 # Every key: `physlearn train concurrent --print-config`; override with --set key=value.
-# The predictor and agent checkpoints come from `physlearn predictor pretrain` and
-# `physlearn agent pretrain-catch` (or from `physlearn run`, which makes small ones).
+# The predictor and agent checkpoints are the small ones `physlearn run` makes; point them at
+# runs/predictor/checkpoints/latest.pt and runs/catch/checkpoints/latest.pt after
+# `physlearn predictor pretrain` and `physlearn agent pretrain-catch`.
 run_dir: runs/concurrent
 setup: [0, 3, 0, 3, -3, 0, B]     # the seed's concurrent-training world
 frames: 200000
 eval_every: 20000
 predictor:
-  checkpoint: runs/predictor/checkpoints/latest.pt
+  checkpoint: runs/main/pretrain/predictor/checkpoints/latest.pt
   lr: 1.0e-4
   batch_size: 1024
-agent_checkpoint: runs/catch/checkpoints/latest.pt
+agent_checkpoint: runs/main/pretrain/catch/checkpoints/latest.pt
 intrinsic:
   kind: loss_drop
   lambda_free: 1000.0             # chapter 7: loss drops are tiny, so lambda_r >= 1e3

@@ -6,10 +6,10 @@ setup: [0, 3, 0, 3, -3, 0, B]
 frames: 200000
 eval_every: 20000
 predictor:
-  checkpoint: runs/predictor/checkpoints/latest.pt
+  checkpoint: runs/main/pretrain/predictor/checkpoints/latest.pt
   lr: 1.0e-4
   batch_size: 1024
-agent_checkpoint: runs/catch/checkpoints/latest.pt
+agent_checkpoint: runs/main/pretrain/catch/checkpoints/latest.pt
 intrinsic:
   kind: loss
   lambda_free: 1.0

@@ -45,6 +45,10 @@ class PretrainConfig:
     threads: int = option(1, "torch threads", min=1)
 
 
+#: The newest checkpoint is also written under this name (``checkpoints/latest.pt``).
+LATEST = "latest"
+
+
 def _epoch_rng(seed: int, epoch: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, epoch]))
 
@@ -113,7 +117,9 @@ def pretrain(config: PretrainConfig, resume: bool = False, progress: bool = True
             "train_data": {"dir": str(train.directory), "name": train.manifest.get("name"), "trials": train.n_trials},
             "test_data": {"dir": str(test.directory), "name": test.manifest.get("name"), "trials": test.n_trials},
         }
-        return run.save_checkpoint(f"epoch_{epoch:04d}", checkpoint_tensors(model, weights, optimizer), meta)
+        tensors = checkpoint_tensors(model, weights, optimizer)
+        run.save_checkpoint(LATEST, tensors, meta)  # a fixed name for the next stage's config
+        return run.save_checkpoint(f"epoch_{epoch:04d}", tensors, meta)
 
     per_epoch = config.epoch_samples if config.epoch_samples and config.epoch_samples < len(train_samples) else len(train_samples)
     steps_per_epoch = -(-per_epoch // config.batch_size)
