@@ -140,11 +140,10 @@ def _plots_section(figures: Sequence[tuple[str, str]]) -> str:
 def _video_section(out_dir: Path, video: str | Path) -> str:
     """A link to the video, relative to the report when it sits under ``out_dir``."""
     target = Path(video)
-    if target.is_absolute():
-        try:
-            target = target.relative_to(out_dir.resolve())
-        except ValueError:
-            pass
+    try:
+        target = target.resolve().relative_to(Path(out_dir).resolve())
+    except ValueError:
+        pass  # outside the report's directory: keep the path as given
     return f"## Video\n\n[Episode video]({target.as_posix()})"
 
 
