@@ -154,13 +154,10 @@ def parse_override(text: str) -> dict:
 
 def read_yaml(path: str | Path) -> dict:
     """A YAML mapping from ``path``; a missing file or bad YAML raises :class:`InputError`."""
+    from physlearn.userfiles import read_text
+
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(str(path), "no such config file") from None
-    except OSError as exc:
-        raise InputError(str(path), f"cannot read: {exc.strerror}") from None
+    text = read_text(path, "config file")
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -17,7 +17,22 @@ from __future__ import annotations
 import os
 from collections import deque
 
+from dataclasses import dataclass
+
+from physlearn.config import option
 from physlearn.distributed.rollout import RolloutWorker
+
+
+@dataclass
+class WorkerPoolConfig:
+    """The rollout workers a trainer drives (catch and active-learning configs extend it)."""
+
+    workers: int = option(1, "rollout workers (Ray actors, 1 CPU each)", min=1, max=1024)
+    worlds_per_worker: int = option(64, "batched worlds per worker", min=1, max=4096)
+    chunk_actions: int = option(32, "actions of every world per worker call", min=1, max=10000)
+    max_restarts: int = option(-1, "Ray restarts of a dead worker (-1: unlimited)", min=-1)
+    num_cpus: int = option(2, "CPUs of the local Ray runtime (ignored when joining a cluster)", min=1)
+    address: str = option("", "Ray address to join ('' = local runtime, or the cluster under ray job submit)")
 
 
 def init_ray(num_cpus: int = 2, address: str = "") -> str:

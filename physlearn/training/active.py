@@ -41,6 +41,7 @@ import torch
 
 from physlearn.config import config_to_dict, option
 from physlearn.errors import InputError
+from physlearn.distributed.runner import WorkerPoolConfig
 from physlearn.training.catch import AgentConfig, EpsilonConfig
 from physlearn.training.intrinsic import IntrinsicConfig, OnlinePredictor, action_windows, intrinsic_rewards
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES, TRIAL_FRAMES
@@ -74,14 +75,9 @@ class EpsilonRestartConfig:
 
 
 @dataclass
-class ActiveRolloutConfig:
-    workers: int = option(1, "rollout workers (Ray actors, 1 CPU each)", min=1, max=1024)
-    worlds_per_worker: int = option(64, "batched worlds of the one setup per worker", min=1, max=4096)
+class ActiveRolloutConfig(WorkerPoolConfig):
     chunk_actions: int = option(16, "actions of every world per worker call", min=1, max=10000)
     episode_actions: int = option((TRIAL_FRAMES - OPENING_FRAMES) // FRAMES_PER_ACTION, "actions per episode (a trial of 1800 frames); a world then restarts from a new start state", min=1)
-    max_restarts: int = option(-1, "Ray restarts of a dead worker (-1: unlimited)", min=-1)
-    num_cpus: int = option(2, "CPUs of the local Ray runtime (ignored when joining a cluster)", min=1)
-    address: str = option("", "Ray address to join ('' = local runtime, or the cluster under ray job submit)")
 
 
 @dataclass

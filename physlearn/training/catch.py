@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from physlearn.config import config_from_dict, config_to_dict, option
+from physlearn.distributed.runner import WorkerPoolConfig
 
 
 @dataclass
@@ -48,14 +49,8 @@ class EpsilonConfig:
 
 
 @dataclass
-class RolloutConfig:
-    workers: int = option(1, "rollout workers (Ray actors, 1 CPU each)", min=1, max=1024)
-    worlds_per_worker: int = option(64, "batched worlds per worker", min=1, max=4096)
-    chunk_actions: int = option(32, "actions of every world per worker call", min=1, max=10000)
+class RolloutConfig(WorkerPoolConfig):
     max_episode_actions: int = option(500, "an episode ends after this many actions without a catch", min=1)
-    max_restarts: int = option(-1, "Ray restarts of a dead worker (-1: unlimited)", min=-1)
-    num_cpus: int = option(2, "CPUs of the local Ray runtime (ignored when joining a cluster)", min=1)
-    address: str = option("", "Ray address to join ('' = local runtime, or the cluster under ray job submit)")
 
 
 @dataclass

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from physlearn.errors import InputError
+from physlearn.userfiles import read_text
 
 
 def _reject_constant(name: str) -> float:
@@ -16,12 +17,7 @@ def _reject_constant(name: str) -> float:
 def read_json(path: str | Path) -> Any:
     """Parse a JSON file; a missing file, bad JSON or NaN/Infinity raises :class:`InputError`."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(str(path), "no such file") from None
-    except OSError as exc:
-        raise InputError(str(path), f"cannot read: {exc.strerror}") from None
+    text = read_text(path)
     try:
         return json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
