@@ -178,7 +178,9 @@ class ActiveTrainer:
         a = config.agent
         self.learner = DQNLearner(a.hidden, a.gamma, a.lr, a.target_update_every, a.double, a.huber, a.grad_clip, seed=config.seed) if self.uses_agent else None
         if self.learner is not None and config.agent_checkpoint:
-            self._load_agent(config.agent_checkpoint)
+            from physlearn.agents.dqn import load_learner_checkpoint
+
+            load_learner_checkpoint(self.learner, config.agent_checkpoint, a.hidden)
         e = config.epsilon
         self.schedule = EpsilonSchedule(e.start, e.decay, e.every_episodes, e.floor)
         self.replay = FrameReplay(config.replay_capacity, seed=config.seed) if self.uses_agent else None
@@ -228,13 +230,10 @@ class ActiveTrainer:
             self.runner = RayRunner(r.workers, kwargs, r.max_restarts, latest=self.store.latest)
         self._last_obs: dict[Any, np.ndarray] = {}
         self._low_intrinsic_chunks = 0
+        #: RQN updates due (replay_ratio sampled transitions per action), carried between chunks.
+        self._updates_owed = 0.0
 
     # -- checkpoints ----------------------------------------------------------------------
-
-    def _load_agent(self, path: str) -> None:
-        from physlearn.agents.dqn import load_learner_checkpoint
-
-        load_learner_checkpoint(self.learner, path, self.config.agent.hidden)
 
     def _load(self, path) -> None:
         from physlearn.runs import load_checkpoint
@@ -345,7 +344,7 @@ class ActiveTrainer:
         cfg = self.config
         if self.replay.transitions_added < cfg.learn_start:
             return {}
-        self._updates_owed = getattr(self, "_updates_owed", 0.0) + n_actions * cfg.replay_ratio / cfg.agent.batch_size
+        self._updates_owed += n_actions * cfg.replay_ratio / cfg.agent.batch_size
         td = []
         while self._updates_owed >= 1:
             td.append(self.learner.step(self.replay.sample(cfg.agent.batch_size))["agent/td_loss"])
