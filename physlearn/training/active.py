@@ -30,6 +30,7 @@ resumed run refills it before the RQN trains again.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -49,6 +50,8 @@ from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES, TRIAL_F
 METHODS = ("concurrent", "separate", "random", "passive")
 #: Which rollout policy each method plays with.
 _POLICY = {"concurrent": "rqn", "separate": "rqn", "random": "random", "passive": "passive"}
+#: The intrinsic signal each framework rewards (intrinsic.kind: auto).
+_OWN_SIGNAL = {"concurrent": "loss_drop", "separate": "loss"}
 CURVE_FILE = "curve.json"
 CHECKPOINT_KIND = "physlearn.active"
 
@@ -167,8 +170,10 @@ class ActiveTrainer:
         self.config = config
         self.run = run
         WorldSetup.parse(config.setup, "setup")
-        if config.method == "separate" and config.intrinsic.kind != "loss":
-            raise InputError("intrinsic.kind", "the separate framework rewards the frozen predictor's loss: set intrinsic.kind=loss")
+        if config.method == "separate" and config.intrinsic.kind == "loss_drop":
+            raise InputError("intrinsic.kind", "the separate framework rewards the frozen predictor's loss: set intrinsic.kind=loss (or auto)")
+        #: The intrinsic reward with ``auto`` resolved to the method's own signal.
+        self.intrinsic = dataclasses.replace(config.intrinsic, kind=_OWN_SIGNAL.get(config.method, "loss_drop")) if config.intrinsic.kind == "auto" else config.intrinsic
         if not config.predictor.checkpoint:
             raise InputError("predictor.checkpoint", "is required: a pre-trained predictor (physlearn predictor pretrain)")
         tensors, meta = load_checkpoint(config.predictor.checkpoint)
@@ -317,7 +322,7 @@ class ActiveTrainer:
         metrics: dict[str, float] = {}
         n_frames = len(inputs)
         if trains_predictor:
-            measure = self.config.method == "concurrent" and self.config.intrinsic.kind == "loss_drop"
+            measure = self.config.method == "concurrent" and self.intrinsic.kind == "loss_drop"
             before, after = self.predictor.train(inputs, targets, measure=measure)
             self.counters["frames"] += n_frames
             metrics["predictor/train_loss"] = float(before.mean()) if n_frames else float("nan")
@@ -325,7 +330,7 @@ class ActiveTrainer:
             before, after = self.predictor.losses(inputs, targets), None
             self.counters["agent_frames"] += n_frames
         if self.counters["phase"] == "agent" or self.config.method == "concurrent":
-            intrinsic = intrinsic_rewards(self.config.intrinsic, before, after, owner, chunk["next_obs"])
+            intrinsic = intrinsic_rewards(self.intrinsic, before, after, owner, chunk["next_obs"])
             chunk["rewards"] = chunk["rewards"] + intrinsic.astype(np.float32) * chunk["transition"]
             metrics["agent/intrinsic_reward"] = float(intrinsic[chunk["transition"]].mean()) if chunk["transition"].any() else 0.0
         trains_agent = self.uses_agent and (self.config.method == "concurrent" or phase == "agent")

@@ -32,7 +32,7 @@ from physlearn.world.layout import PUCKS
 class IntrinsicConfig:
     """How predictor losses become the agent's reward."""
 
-    kind: str = option("loss_drop", "loss_drop: concurrent framework (5.2); loss: separate framework (5.1)", choices=("loss_drop", "loss"))
+    kind: str = option("auto", "loss_drop (the concurrent framework, 5.2) or loss (the separate framework, 5.1); auto: the method's own", choices=("auto", "loss_drop", "loss"))
     lambda_free: float = option(1.0, "lambda_r while nothing is held (the seed's 1; chapter 7 suggests >= 1e3 for loss_drop)", min=0.0)
     lambda_held: float = option(1.5, "lambda_r while a puck is held (the seed's 1.5)", min=0.0)
 

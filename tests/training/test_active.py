@@ -95,9 +95,11 @@ def test_separate_framework_alternates_agent_training_and_recording(tmp_path, pr
     assert result["loops"] >= 2 and result["updates"] > 0
 
 
-def test_separate_framework_needs_the_loss_reward(tmp_path, predictor_checkpoint):
+def test_separate_framework_rewards_the_loss_and_refuses_the_loss_drop(tmp_path, predictor_checkpoint):
+    assert ActiveTrainer(_config(tmp_path, predictor_checkpoint, "separate"), run=None).intrinsic.kind == "loss"  # auto
+    assert ActiveTrainer(_config(tmp_path, predictor_checkpoint, "concurrent"), run=None).intrinsic.kind == "loss_drop"
     with pytest.raises(InputError) as err:
-        ActiveTrainer(_config(tmp_path, predictor_checkpoint, "separate"), run=None)
+        ActiveTrainer(_config(tmp_path, predictor_checkpoint, "separate", **{"intrinsic.kind": "loss_drop"}), run=None)
     assert err.value.field == "intrinsic.kind"
 
 
