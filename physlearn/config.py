@@ -116,7 +116,11 @@ def _build(cls: type[T], values: dict, prefix: str = "") -> T:
         if name not in values:
             continue
         key = f"{prefix}.{name}" if prefix else name
-        value = _coerce(values[name], hints[name], key)
+        raw = values[name]
+        if dataclasses.is_dataclass(hints[name]) and isinstance(raw, dict) and field.default_factory is not dataclasses.MISSING:
+            # A partial section keeps this field's own defaults for the keys it does not set.
+            raw = _merge(dataclasses.asdict(field.default_factory()), raw)
+        value = _coerce(raw, hints[name], key)
         _check_bounds(field, value, key)
         kwargs[name] = value
     return cls(**kwargs)

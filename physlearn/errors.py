@@ -15,3 +15,7 @@ class InputError(ValueError):
         self.field = field
         self.problem = problem
         super().__init__(f"{field}: {problem}" if field else problem)
+
+    def __reduce__(self):
+        # Rebuilt from (field, problem), so the error survives pickling (e.g. from a Ray task).
+        return (type(self), (self.field, self.problem))
