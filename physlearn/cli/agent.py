@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import sys
 
+from physlearn.cli.options import add_config_options
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("agent", help="RQN agent: catch pre-training and evaluation", description="The RQN agent.")
@@ -12,11 +14,9 @@ def register(subparsers) -> None:
     sub.required = True
 
     pre = sub.add_parser("pretrain-catch", help="pre-train the agent to catch pucks (reward catch + approach)", description="Catch pre-training (dissertation 6.3) with rollout workers on Ray, or --serial.")
-    pre.add_argument("--config", default=None, help="YAML config (e.g. configs/catch.yaml); defaults otherwise")
-    pre.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set rollout.workers=2 (repeatable)")
+    add_config_options(pre, config_help="YAML config (e.g. configs/catch.yaml); defaults otherwise", example="rollout.workers=2")
     pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
     pre.add_argument("--serial", action="store_true", help="run workers in this process without Ray")
-    pre.add_argument("--no-progress", action="store_true", help="no progress bar")
     pre.add_argument("--print-config", action="store_true", help="list the config keys and exit")
     pre.set_defaults(handler=_pretrain)
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from physlearn.cli.options import add_config_keys_to_help, add_config_options
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("data", help="trial sets: generate (on Ray) and inspect", description="Trial sets for the world predictor.")
@@ -18,30 +20,15 @@ def register(subparsers) -> None:
         help="simulate a trial set across Ray workers",
         description="Simulate a trial set (shards + manifest) across Ray workers.",
     )
-    gen.add_argument("--config", required=True, help="data config YAML, e.g. configs/data/train.yaml")
+    add_config_options(gen, config_help="data config YAML, e.g. configs/data/train.yaml", example="trials=200", required=True)
     gen.add_argument("--out", required=True, help="output directory (must be new or empty)")
-    gen.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set trials=200")
-    gen.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     gen.set_defaults(handler=_generate)
-    _add_config_help(gen)
+    add_config_keys_to_help(gen, "physlearn.data.generate:DataConfig")
 
     ins = sub.add_parser("inspect", help="summarise a trial set", description="Summarise a trial set: trials, frames, setups, loss weights.")
     ins.add_argument("dir", help="trial set directory")
     ins.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     ins.set_defaults(handler=_inspect)
-
-
-def _add_config_help(parser) -> None:
-    """Append the config keys to ``--help``, importing the config (and torch) only when asked."""
-    plain = parser.format_help
-
-    def format_help() -> str:
-        from physlearn.config import describe
-        from physlearn.data.generate import DataConfig
-
-        return plain() + "\nconfig keys (--set KEY=VALUE):\n  " + "\n  ".join(describe(DataConfig)) + "\n"
-
-    parser.format_help = format_help
 
 
 def _generate(args) -> int:

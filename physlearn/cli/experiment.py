@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from physlearn.cli.options import add_config_options
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("experiment", help="experiments that answer the mission's question", description="Experiments.")
@@ -12,9 +14,7 @@ def register(subparsers) -> None:
         help="learning curves of the predictor in held-out worlds for each method; writes runs/<name>/report.md",
         description="Pre-trains (or reuses) a predictor and a catch agent, runs every method in N held-out worlds x S seeds on equal frame budgets, and writes report.md, plots, curves.jsonl and a video. Re-running the same command resumes: finished stages and units are kept.",
     )
-    cmp.add_argument("--config", default=None, help="YAML config (configs/compare.yaml); defaults otherwise")
-    cmp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set worlds=3 (repeatable)")
-    cmp.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_config_options(cmp, config_help="YAML config (configs/compare.yaml); defaults otherwise", example="worlds=3")
     cmp.add_argument("--print-config", action="store_true", help="list the config keys and exit")
     cmp.set_defaults(handler=_compare)
 

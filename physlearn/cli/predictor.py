@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from physlearn.cli.options import add_config_keys_to_help, add_config_options
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("predictor", help="world predictor: pretrain, evaluate", description="The world predictor.")
@@ -15,12 +17,10 @@ def register(subparsers) -> None:
         help="pre-train on a trial set",
         description="Pre-train the world predictor (checkpoints, TensorBoard, progress bar).",
     )
-    pre.add_argument("--config", default="configs/predictor.yaml", help="pretrain config YAML (default configs/predictor.yaml)")
-    pre.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set lr=1.0e-5 --set model.kind=direct")
+    add_config_options(pre, config_help="pretrain config YAML (default configs/predictor.yaml)", example="lr=1.0e-5 --set model.kind=direct", default="configs/predictor.yaml")
     pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
-    pre.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     pre.set_defaults(handler=_pretrain)
-    _add_config_help(pre)
+    add_config_keys_to_help(pre, "physlearn.training.predictor:PretrainConfig")
 
     ev = sub.add_parser("evaluate", help="test losses (Table 6.1 form) and rollout errors", description="Score checkpoints and the baselines on a test set.")
     ev.add_argument("checkpoints", nargs="+", metavar="CKPT", help="predictor checkpoints (.pt)")
@@ -31,19 +31,6 @@ def register(subparsers) -> None:
     ev.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
     ev.add_argument("--json", metavar="PATH", help="also write the figures as JSON to PATH")
     ev.set_defaults(handler=_evaluate)
-
-
-def _add_config_help(parser) -> None:
-    """Append the config keys to ``--help``, importing the config (and torch) only when asked."""
-    plain = parser.format_help
-
-    def format_help() -> str:
-        from physlearn.config import describe
-        from physlearn.training.predictor import PretrainConfig
-
-        return plain() + "\nconfig keys (--set KEY=VALUE):\n  " + "\n  ".join(describe(PretrainConfig)) + "\n"
-
-    parser.format_help = format_help
 
 
 def _pretrain(args) -> int:

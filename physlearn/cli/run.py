@@ -10,6 +10,9 @@ random agent and passive observation on equal frame budgets, and writes ``runs/m
 
 from __future__ import annotations
 
+from physlearn.cli.options import add_overrides
+
+
 #: The built-in default: the comparison, scaled to one world, one seed and a few minutes.
 MAIN_DEFAULTS = (
     "name=main",
@@ -36,7 +39,7 @@ MAIN_DEFAULTS = (
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("run", help="the main job: pre-train, learn a held-out world three ways, write the report", description=__doc__)
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a key of the built-in config, e.g. --set active.frames=50000 (repeatable)")
+    add_overrides(parser, "active.frames=50000")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     parser.set_defaults(handler=_run)
 

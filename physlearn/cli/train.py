@@ -9,17 +9,16 @@ from __future__ import annotations
 import json
 import sys
 
+from physlearn.cli.options import add_config_options
 from physlearn.training.active import METHODS
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("train", help="active learning in one new world (concurrent, separate, random, passive)", description=__doc__)
     parser.add_argument("method", choices=METHODS, help="who feeds the predictor")
-    parser.add_argument("--config", default=None, help="YAML config (configs/concurrent.yaml, configs/separate.yaml); defaults otherwise")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set frames=100000 (repeatable)")
+    add_config_options(parser, config_help="YAML config (configs/concurrent.yaml, configs/separate.yaml); defaults otherwise", example="frames=100000")
     parser.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
     parser.add_argument("--serial", action="store_true", help="run the rollout workers in this process without Ray")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--print-config", action="store_true", help="list the config keys and exit")
     parser.set_defaults(handler=_train)
 

@@ -1,0 +1,35 @@
+"""Arguments every config-driven command shares: ``--config``, ``--set``, ``--no-progress``, and the
+config keys listed in ``--help`` (imported only when help is asked for, so start-up stays light)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from typing import Any
+
+
+def add_overrides(parser: argparse.ArgumentParser, example: str) -> None:
+    """``--set KEY=VALUE`` (repeatable), collected in ``args.overrides``."""
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=f"override a config key, e.g. --set {example} (repeatable)")
+
+
+def add_config_options(parser: argparse.ArgumentParser, *, config_help: str, example: str, default: str | None = None, required: bool = False, progress: bool = True) -> None:
+    """``--config`` and ``--set``, and ``--no-progress`` unless ``progress`` is False."""
+    parser.add_argument("--config", default=default, required=required, help=config_help)
+    add_overrides(parser, example)
+    if progress:
+        parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_config_keys_to_help(parser: argparse.ArgumentParser, config_class: str) -> None:
+    """Append the keys of ``config_class`` ("module:Class") to ``--help``, importing it only then."""
+    plain = parser.format_help
+
+    def format_help() -> str:
+        from physlearn.config import describe
+
+        module, name = config_class.split(":")
+        cls: Any = getattr(importlib.import_module(module), name)
+        return plain() + "\nconfig keys (--set KEY=VALUE):\n  " + "\n  ".join(describe(cls)) + "\n"
+
+    parser.format_help = format_help
