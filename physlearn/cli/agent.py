@@ -43,23 +43,13 @@ def _pretrain(args) -> int:
     run, checkpoint = prepare_run(config, args.resume)
     from physlearn.runs import graceful_stop
 
-    bar = None
-    if not args.no_progress and sys.stderr.isatty():
-        from tqdm import tqdm
+    from physlearn.progress import ProgressBar
 
-        bar = tqdm(total=config.total_actions, unit="act", unit_scale=True, desc="catch")
+    bar = ProgressBar(config.total_actions, "catch", "act", enabled=not args.no_progress and sys.stderr.isatty(), unit_scale=True)
     with graceful_stop() as stop:
         trainer = CatchTrainer(config, run, resume_from=checkpoint)
-
-        def progress(t):
-            if bar is not None:
-                bar.n = t.counters["actions"]
-                bar.set_postfix(eps=f"{t.epsilon():.3f}", upd=t.counters["updates"], refresh=False)
-                bar.refresh()
-
-        result = trainer.train(stop=stop, progress=progress)
-    if bar is not None:
-        bar.close()
+        result = trainer.train(stop=stop, progress=lambda t: bar.show(t.counters["actions"], eps=f"{t.epsilon():.3f}", upd=t.counters["updates"]))
+    bar.close()
     run.close()
     result["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
     print(json.dumps(result))

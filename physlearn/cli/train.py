@@ -35,23 +35,13 @@ def _train(args) -> int:
     overrides = [f"method={args.method}"] + list(args.overrides) + (["serial=true"] if args.serial else [])
     config = load_config(ActiveConfig, args.config, overrides)
     run, checkpoint = prepare_run(config, args.resume)
-    bar = None
-    if not args.no_progress and sys.stderr.isatty():
-        from tqdm import tqdm
+    from physlearn.progress import ProgressBar
 
-        bar = tqdm(total=config.frames, unit="frame", unit_scale=True, desc=f"{config.method}")
+    bar = ProgressBar(config.frames, config.method, "frame", enabled=not args.no_progress and sys.stderr.isatty(), unit_scale=True)
     with graceful_stop() as stop:
         trainer = ActiveTrainer(config, run, resume_from=checkpoint)
-
-        def progress(t: ActiveTrainer) -> None:
-            if bar is not None:
-                bar.n = min(t.counters["frames"], config.frames)
-                bar.set_postfix(test_loss=f"{t.curve['test_loss'][-1]:.4f}", phase=t.counters["phase"], refresh=False)
-                bar.refresh()
-
-        result = trainer.train(stop=stop, progress=progress)
-    if bar is not None:
-        bar.close()
+        result = trainer.train(stop=stop, progress=lambda t: bar.show(t.counters["frames"], test_loss=f"{t.curve['test_loss'][-1]:.4f}", phase=t.counters["phase"]))
+    bar.close()
     run.close()
     result.pop("curve")
     result["checkpoint"] = str(run.checkpoint_dir / "latest.pt")

@@ -34,6 +34,12 @@ RESET_OPTIONS = ("setup", "start")
 RENDER_FPS = FPS // FRAMES_PER_ACTION
 
 
+def check_render_mode(render_mode: str | None, modes: list[str]) -> None:
+    """A render mode the env offers, or None; anything else is an :class:`InputError`."""
+    if render_mode is not None and render_mode not in modes:
+        raise InputError("render_mode", f"{render_mode!r} is not one of {modes} or None")
+
+
 def check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> dict[str, Any]:
     """Reset options as a dict; an unknown key is an :class:`InputError` listing the allowed ones."""
     options = dict(options or {})
@@ -75,8 +81,7 @@ class PuckWorldEnv(gym.Env[np.ndarray, np.int64]):
         render_size: tuple[int, int] = (DEFAULT_WIDTH, DEFAULT_HEIGHT),
         show_heavy: bool = False,
     ):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InputError("render_mode", f"{render_mode!r} is not one of {self.metadata['render_modes']} or None")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self.observation_space = observation_space()
         self.action_space = action_space()

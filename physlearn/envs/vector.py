@@ -26,7 +26,7 @@ from physlearn.envs.episodes import (
     none_actions,
     observation_space,
 )
-from physlearn.envs.puck_world import RENDER_FPS, check_options
+from physlearn.envs.puck_world import RENDER_FPS, check_options, check_render_mode
 from physlearn.errors import InputError
 from physlearn.viz.render import DEFAULT_HEIGHT, DEFAULT_WIDTH, render_frame
 from physlearn.world.setups import WorldSetup
@@ -64,8 +64,7 @@ class PuckWorldVectorEnv(VectorEnv):
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise InputError("num_envs", f"must be a positive integer, got {num_envs!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InputError("render_mode", f"{render_mode!r} is not one of {self.metadata['render_modes']} or None")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.single_observation_space = observation_space()

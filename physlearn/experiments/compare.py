@@ -132,21 +132,11 @@ def pretrain_agent(config: CompareConfig, progress: bool) -> str:
     catch.agent.hidden = config.active.agent.hidden
     catch.rollout.worlds_per_worker = p.catch_worlds
     run, checkpoint = prepare_run(catch, resume=latest.exists())
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    from physlearn.progress import ProgressBar
 
-        bar = tqdm(total=round(p.catch_minutes * 60), desc="catch pre-training", unit="s")
-
-    def show(trainer) -> None:
-        if bar is not None:
-            bar.n = min(bar.total, round(trainer.counters["seconds"]))
-            bar.set_postfix(eps=f"{trainer.epsilon():.2f}", caught=trainer.counters["caught"], refresh=False)
-            bar.refresh()
-
-    result = CatchTrainer(catch, run, resume_from=checkpoint).train(progress=show)
-    if bar is not None:
-        bar.close()
+    bar = ProgressBar(round(p.catch_minutes * 60), "catch pre-training", "s", enabled=progress)
+    result = CatchTrainer(catch, run, resume_from=checkpoint).train(progress=lambda t: bar.show(round(t.counters["seconds"]), eps=f"{t.epsilon():.2f}", caught=t.counters["caught"]))
+    bar.close()
     run.close()
     done_marker.write_text(json.dumps({k: v for k, v in result.items() if isinstance(v, (int, float, str))}))
     return str(latest)
