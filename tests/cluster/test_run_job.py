@@ -1,0 +1,85 @@
+"""`ray job submit -- physlearn run` against a local head, as README.md's "Running on a cluster" gives it: the main
+job (pre-training, the held-out world learned by each method, the report) runs as a Ray job with tiny budgets and
+leaves report.md, summary.json and curves.jsonl in the run directory on the storage path, and nothing in the job's
+working dir (which Ray deletes with its session). About 1-2 min on the loaded 2-core machine."""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from pathlib import Path
+
+import pytest
+from ray_nodes import ray_cli
+from test_job_submit import EXCLUDES
+
+#: The main job at a tiny scale, on the Ray actor-learner (not serial): one world, one seed, two methods.
+TINY = [
+    "worlds=1",
+    "seeds=1",
+    "methods=[concurrent, random]",
+    "parallel_units=1",
+    "video_actions=0",
+    "pretrain.train_trials=4",
+    "pretrain.test_trials=2",
+    "pretrain.frames_per_trial=200",
+    "pretrain.epochs=1",
+    "pretrain.epoch_samples=256",
+    "pretrain.batch_size=64",
+    "pretrain.hidden=8",
+    "pretrain.catch_actions=400",
+    "pretrain.catch_minutes=0",
+    "pretrain.catch_worlds=4",
+    "active.frames=600",
+    "active.eval_every=300",
+    "active.test_trials=1",
+    "active.test_samples=200",
+    "active.test_rollouts=8",
+    "active.learn_start=50",
+    "active.agent.batch_size=32",
+    "active.predictor.batch_size=64",
+    "active.rollout.worlds_per_worker=4",
+    "active.rollout.chunk_actions=4",
+]
+
+
+def submit(address: str, entrypoint: list[str], env: dict[str, str]):
+    """``ray job submit --working-dir .`` with the README's excludes; retried while the head's job agent starts."""
+    runtime_env = json.dumps({"excludes": EXCLUDES})
+    for _ in range(10):
+        done = ray_cli(
+            "job", "submit", "--address", address, "--working-dir", ".", "--runtime-env-json", runtime_env, "--",
+            *entrypoint, env=env, timeout=400,
+        )  # fmt: skip
+        if "No available agent" not in done.stderr:
+            return done
+        time.sleep(2)
+    return done
+
+
+@pytest.mark.ray_cluster
+@pytest.mark.timeout(480)
+def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(local_cluster, tmp_path):
+    local_cluster.start_head(num_cpus=2)
+    run_dir = tmp_path / "storage" / "runs" / "main"  # STORAGE: the recipes' mounted volume
+    entrypoint = ["physlearn", "run", "--no-progress"]
+    entrypoint += [a for t in [*TINY, f"run_dir={run_dir}"] for a in ("--set", t)]
+    done = submit(local_cluster.dashboard_address, entrypoint, local_cluster.env)
+    assert done.returncode == 0, (done.stdout[-3000:], done.stderr[-3000:])
+    job_id = re.search(r"raysubmit_\w+", done.stdout + done.stderr).group(0)
+    status = ray_cli("job", "status", "--address", local_cluster.dashboard_address, job_id, env=local_cluster.env)
+    assert f"Job '{job_id}' succeeded" in status.stdout + status.stderr, status.stdout + status.stderr
+    assert f"tensorboard --logdir {run_dir}" in done.stdout
+
+    report = (run_dir / "report.md").read_text()
+    assert "| concurrent |" in report and "| random |" in report
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert set(summary["units"]) == {"concurrent", "random"}
+    curves = [json.loads(line) for line in (run_dir / "curves.jsonl").read_text().splitlines()]
+    assert {c["method"] for c in curves} == {"concurrent", "random"}
+    # Every relative path would have landed in the job's working dir on the head, which Ray deletes: none did.
+    working_dirs = [p for temp in local_cluster.temp_dirs for p in Path(temp).glob("session_*/runtime_resources/*")]
+    assert working_dirs, "the head kept no runtime resources: the check below would pass vacuously"
+    stray = [p for w in working_dirs for p in w.rglob("*") if p.name in ("runs", "report.md", "summary.json")]
+    assert not stray, stray
