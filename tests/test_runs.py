@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import pytest
 import torch
+from under_test import subprocess_env
 
 from physlearn.errors import InputError
 from physlearn.runs import CONFIG_FILE, LOCK_FILE, Run, load_checkpoint, prepare_run, save_checkpoint
@@ -74,7 +75,7 @@ def test_a_second_process_is_kept_out_naming_the_holder(tmp_path):
         ],
         stdout=subprocess.PIPE,
         text=True,
-        env={**os.environ, "PYTHONPATH": os.getcwd()},
+        env=subprocess_env(),  # the physlearn these tests import, from any working directory
     )
     try:
         assert holder.stdout.readline().strip() == "locked"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from physlearn.cli.options import add_config_options
 
 
@@ -68,11 +70,19 @@ def run_comparison(config, no_progress: bool) -> int:
 
 def run_stoppable(job, config, no_progress: bool) -> int:
     """Run a staged job under a signal flag; 0 with the report (a stopped stage ends the command, see below)."""
+    from physlearn.distributed.session import in_submitted_job
     from physlearn.progress import wanted
     from physlearn.runs import graceful_stop
 
+    if in_submitted_job() and not config.root.is_absolute():
+        print(
+            f"warning: run directory {config.root} is relative: under ray job submit it lies in the job's working "
+            "dir, which Ray deletes with its session; give --set run_dir=/STORAGE/... (README, 'Running on a cluster')",
+            file=sys.stderr,
+            flush=True,
+        )
     # A stopped stage raises JobStopped (a runs.Stopped): physlearn.cli.main prints it and exits EXIT_STOPPED.
     with graceful_stop() as stop:
         report = job(config, progress=wanted(no_progress), stop=stop, log=lambda line: print(line, flush=True))
-    print(f"report: {report}")
+    print(f"report: {report.resolve()}")  # absolute: under ray job submit the job's working dir is Ray's
     return 0

@@ -13,11 +13,11 @@ import torch
 
 from physlearn.cli.main import main
 from physlearn.config import config_to_dict
+from physlearn.config_files import CONFIG_DIR
 from physlearn.data.shards import shard_bytes
 from physlearn.models.predictor import CHECKPOINT_FORMAT, ModelConfig, WorldPredictor, checkpoint_tensors
 from physlearn.runs import save_checkpoint
 
-REPO = Path(__file__).resolve().parents[2]
 SPEC = {
     "setup": [3, 0, -3, 0, 0, 3, "A"],
     "start": {"pos": [[1, 1], [2, 2], [3, 3], [4, 1]], "vel": [[0, 0], [1, 0], [0, 1], [2, 2]]},
@@ -34,7 +34,7 @@ TINY = [
     "workers=0",
     "--no-progress",
 ]
-TEST_CONFIG = str(REPO / "configs/data/test.yaml")
+TEST_CONFIG = str(CONFIG_DIR / "data" / "test.yaml")
 
 
 @pytest.fixture(scope="module")

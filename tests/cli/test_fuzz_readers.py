@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from physlearn.cli.main import main
+from physlearn.config_files import CONFIG_DIR
 
-REPO = Path(__file__).resolve().parents[2]
 SPEC = {
     "setup": [3, 0, -3, 0, 0, 3, "A"],
     "start": {"pos": [[1, 1], [2, 2], [3, 3], [4, 1]], "vel": [[0, 0], [1, 0], [0, 1], [2, 2]]},
@@ -160,7 +160,7 @@ def test_any_set_override_is_one_line(tmp_path, capsys, override):
             "data",
             "generate",
             "--config",
-            REPO / "configs/data/test.yaml",
+            CONFIG_DIR / "data" / "test.yaml",
             "--out",
             out,
             "--set",

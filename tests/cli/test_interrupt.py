@@ -12,24 +12,26 @@ from pathlib import Path
 
 import pytest
 import torch
+from under_test import subprocess_env
 
 from physlearn.cli.main import main
+from physlearn.config_files import CONFIG_DIR
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import MANIFEST, PARTIAL
 from physlearn.runs import load_checkpoint
 from physlearn.training.predictor import PretrainConfig, pretrain
 
-REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+#: The subprocesses import the physlearn these tests import (the checkout or an installed wheel).
+ENV = subprocess_env()
 
 
 def _physlearn(*args: str) -> list[str]:
     return [sys.executable, "-m", "physlearn", *args]
 
 
-def _start(*args: str) -> subprocess.Popen:
+def _start(*args: str, cwd: Path) -> subprocess.Popen:
     return subprocess.Popen(
-        _physlearn(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=REPO
+        _physlearn(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=cwd
     )
 
 
@@ -68,7 +70,7 @@ def unbroken_set(tmp_path_factory):
                 "data",
                 "generate",
                 "--config",
-                str(REPO / "configs/data/train.yaml"),
+                str(CONFIG_DIR / "data" / "train.yaml"),
                 "--out",
                 str(out),
                 *DATA,
@@ -95,6 +97,7 @@ def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path,
         *DATA,
         "--set",
         f"workers={workers}",
+        cwd=tmp_path,
     )
     _wait_for(lambda: _shards_recorded(out) >= 1, proc)
     proc.send_signal(sig)
@@ -102,7 +105,9 @@ def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path,
     assert proc.returncode == 0, err[-2000:]
     assert "stopped:" in err and "partial set" in err and "Traceback" not in err
     assert not (out / MANIFEST).exists() and 1 <= _shards_recorded(out) < 6
-    inspect = subprocess.run(_physlearn("data", "inspect", str(out)), capture_output=True, text=True, env=ENV, cwd=REPO)
+    inspect = subprocess.run(
+        _physlearn("data", "inspect", str(out)), capture_output=True, text=True, env=ENV, cwd=tmp_path
+    )
     assert (
         inspect.returncode == 2
         and "is a partial trial set" in inspect.stderr
@@ -123,7 +128,7 @@ def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path,
         capture_output=True,
         text=True,
         env=ENV,
-        cwd=REPO,
+        cwd=tmp_path,
         timeout=300,
     )
     assert again.returncode == 0, again.stderr[-2000:]
@@ -133,7 +138,16 @@ def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path,
 def test_data_generate_killed_with_sigkill_resumes_to_the_same_bytes(tmp_path, unbroken_set):
     out = tmp_path / "set"
     proc = _start(
-        "data", "generate", "--config", "configs/data/train.yaml", "--out", str(out), *DATA, "--set", "workers=0"
+        "data",
+        "generate",
+        "--config",
+        "configs/data/train.yaml",
+        "--out",
+        str(out),
+        *DATA,
+        "--set",
+        "workers=0",
+        cwd=tmp_path,
     )
     _wait_for(lambda: _shards_recorded(out) >= 2, proc)
     os.kill(proc.pid, signal.SIGKILL)
@@ -147,7 +161,7 @@ def test_data_generate_killed_with_sigkill_resumes_to_the_same_bytes(tmp_path, u
         capture_output=True,
         text=True,
         env=ENV,
-        cwd=REPO,
+        cwd=tmp_path,
         timeout=300,
     )
     assert again.returncode == 0, again.stderr[-2000:]
@@ -158,7 +172,7 @@ def test_data_generate_killed_with_sigkill_resumes_to_the_same_bytes(tmp_path, u
         capture_output=True,
         text=True,
         env=ENV,
-        cwd=REPO,
+        cwd=tmp_path,
     )
     assert other.returncode == 2 and "already holds a complete trial set" in other.stderr
 
@@ -192,7 +206,7 @@ def _pretrain_args(root: Path, run: Path) -> list[str]:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_exactly(tmp_path, pretrain_sets, sig):
     run = tmp_path / "run"
-    proc = _start("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--no-progress")
+    proc = _start("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--no-progress", cwd=tmp_path)
     _wait_for(lambda: (run / "config.yaml").exists(), proc)  # written when training begins
     time.sleep(1.0)
     proc.send_signal(sig)
@@ -206,7 +220,7 @@ def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_e
         capture_output=True,
         text=True,
         env=ENV,
-        cwd=REPO,
+        cwd=tmp_path,
         timeout=300,
     )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
@@ -257,6 +271,7 @@ def test_agent_pretrain_catch_on_ray_checkpoints_on_sigterm(tmp_path):
         "--set",
         "log_every_s=1",
         "--no-progress",
+        cwd=tmp_path,
     )
     _wait_for(lambda: (run / "metrics.jsonl").exists(), proc)  # Ray is up and the loop runs
     result = _stopped_json(proc, signal.SIGTERM)
@@ -290,6 +305,7 @@ def test_train_random_on_ray_checkpoints_on_sigterm(tmp_path, predictor_checkpoi
         "--set",
         "predictor.batch_size=128",
         "--no-progress",
+        cwd=tmp_path,
     )
     _wait_for(lambda: (run / "metrics.jsonl").exists(), proc)
     result = _stopped_json(proc, signal.SIGTERM)

@@ -5,14 +5,13 @@ shard tasks can only run on the second node, and their results (returned as byte
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from ray_nodes import REPO
+from under_test import subprocess_env
 
 
 def _worker_logs(temp_dir: str) -> list[Path]:
@@ -26,8 +25,7 @@ def test_data_generate_runs_its_tasks_on_the_second_node(local_cluster, tmp_path
     local_cluster.add_node(num_cpus=2)
     head_temp, node_temp = local_cluster.temp_dirs
     out = tmp_path / "driver" / "train"
-    env = {**local_cluster.env, "RAY_ADDRESS": local_cluster.gcs_address}
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))
+    env = subprocess_env({**local_cluster.env, "RAY_ADDRESS": local_cluster.gcs_address})
     tiny = ["trials=4", "frames_per_trial=60", "trials_per_shard=2", "workers=2"]
     args = [sys.executable, "-m", "physlearn", "data", "generate", "--config", "data/train", "--out", str(out)]
     args += ["--no-progress", *[a for t in tiny for a in ("--set", t)]]

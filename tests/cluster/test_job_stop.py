@@ -9,11 +9,13 @@ import sys
 import time
 
 import pytest
-from ray_nodes import REPO, ray_cli
+from ray_nodes import ray_cli
 from test_job_submit import EXCLUDES
+from under_test import needs_checkout, subprocess_env
 
 
 @pytest.mark.ray_cluster
+@needs_checkout  # uploads the checkout as the working dir
 def test_ray_job_stop_leaves_a_resumable_data_set(local_cluster, tmp_path):
     local_cluster.start_head(num_cpus=2)
     address, env = local_cluster.dashboard_address, local_cluster.env
@@ -41,6 +43,6 @@ def test_ray_job_stop_leaves_a_resumable_data_set(local_cluster, tmp_path):
     assert "stopped:" in logs and "partial set" in logs and "SIGTERM received" not in logs, logs[-3000:]
     assert not (out / "manifest.json").exists()
     rerun = [sys.executable, "-m", *command, "--set", "workers=0"]
-    finished = subprocess.run(rerun, capture_output=True, text=True, cwd=REPO, timeout=600)
+    finished = subprocess.run(rerun, capture_output=True, text=True, cwd=tmp_path, env=subprocess_env(), timeout=600)
     assert finished.returncode == 0, finished.stderr[-2000:]
     assert (out / "manifest.json").exists() and not (out / "partial.json").exists()

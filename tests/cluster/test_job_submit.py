@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from ray_nodes import ray_cli
+from under_test import needs_checkout
 
 #: What cluster/README.md leaves out of the upload (gitignore syntax: "/data" is the top-level data/, "data" would
 #: also drop the package physlearn/data).
@@ -19,6 +20,7 @@ EXCLUDES = ["/.venv", "/runs", "/data", "/checkpoints", "/build", "/dist", ".git
 
 
 @pytest.mark.ray_cluster
+@needs_checkout  # uploads the checkout as the working dir
 def test_ray_job_submit_pretrain_catch(local_cluster, tmp_path):
     local_cluster.start_head(num_cpus=2)
     storage = tmp_path / "storage"  # the mounted volume of the manifests

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import yaml
 from packaging.requirements import Requirement
+from under_test import needs_checkout
 
 from physlearn.config_files import CONFIG_DIR, resolve_config_path
 
@@ -20,6 +21,7 @@ except ModuleNotFoundError:  # Python 3.10: the test extra brings tomli
     import tomli as tomllib
 
 REPO = Path(__file__).resolve().parents[2]
+pytestmark = needs_checkout
 CLUSTER = REPO / "cluster"
 
 

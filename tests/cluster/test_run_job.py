@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from ray_nodes import ray_cli
 from test_job_submit import EXCLUDES
+from under_test import needs_checkout
 
 #: The main job at a tiny scale, on the Ray actor-learner (not serial): one world, one seed, two methods.
 TINY = [
@@ -32,7 +33,7 @@ TINY = [
     "pretrain.catch_minutes=0",
     "pretrain.catch_worlds=4",
     "active.frames=600",
-    "active.eval_every=300",
+    "active.eval_every=600",
     "active.test_trials=1",
     "active.test_samples=200",
     "active.test_rollouts=8",
@@ -41,6 +42,7 @@ TINY = [
     "active.predictor.batch_size=64",
     "active.rollout.worlds_per_worker=4",
     "active.rollout.chunk_actions=4",
+    "active.knowledge.hypotheses=16",  # the observer weighs 16 setups, not all 3,645
 ]
 
 
@@ -59,6 +61,7 @@ def submit(address: str, entrypoint: list[str], env: dict[str, str]):
 
 
 @pytest.mark.ray_cluster
+@needs_checkout  # uploads the checkout as the working dir
 @pytest.mark.timeout(480)
 def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(local_cluster, tmp_path):
     local_cluster.start_head(num_cpus=2)
@@ -70,6 +73,7 @@ def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(loca
     job_id = re.search(r"raysubmit_\w+", done.stdout + done.stderr).group(0)
     status = ray_cli("job", "status", "--address", local_cluster.dashboard_address, job_id, env=local_cluster.env)
     assert f"Job '{job_id}' succeeded" in status.stdout + status.stderr, status.stdout + status.stderr
+    assert f"report: {run_dir / 'report.md'}" in done.stdout and "warning: run directory" not in done.stdout
     assert f"tensorboard --logdir {run_dir}" in done.stdout
 
     report = (run_dir / "report.md").read_text()

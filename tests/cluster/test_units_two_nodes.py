@@ -4,14 +4,13 @@ driver, whose re-run then finds them all finished (nothing runs or is rewritten 
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from ray_nodes import REPO
+from under_test import subprocess_env
 
 TINY_COMPARISON = [
     "run_dir=cmp",  # relative: meaningless on a node whose working directory differs
@@ -47,8 +46,7 @@ def test_units_run_on_another_node_and_their_results_land_on_the_driver(local_cl
         shutil.copy(Path(predictor_checkpoint).with_suffix(suffix), driver / "start" / f"predictor{suffix}")
     local_cluster.start_head(num_cpus=0)
     local_cluster.add_node(num_cpus=2, cwd=node)
-    env = {**local_cluster.env, "RAY_ADDRESS": local_cluster.gcs_address}
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))
+    env = subprocess_env({**local_cluster.env, "RAY_ADDRESS": local_cluster.gcs_address})
 
     first = compare(driver, env)
     assert first.returncode == 0, first.stderr[-3000:]

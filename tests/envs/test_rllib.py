@@ -1,6 +1,7 @@
 """RLlib (new API stack) trains PPO on the flat env through its vector entry point (README, "Using other RL
-libraries"). RLlib's own dependencies are not in the test extra (``pip install -e '.[rllib]'``); without them this
-test skips. About 40 s, most of it RLlib's start-up."""
+libraries"). The test extra brings RLlib's own dependencies (``ray[rllib]``), so CI runs this; an environment
+installed without them skips it, naming the extra. About 60 s on the loaded 2-core machine, most of it RLlib's
+start-up."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import math
 
 import pytest
 
-pytest.importorskip("ray.rllib", reason="RLlib's dependencies are not installed (the [rllib] extra)")
+pytest.importorskip("ray.rllib", reason="RLlib is not installed: pip install -e '.[test]' (or the [rllib] extra)")
 from ray.rllib.algorithms.ppo import PPOConfig  # noqa: E402
 
 from physlearn.envs.vector import PuckWorldVectorEnv  # noqa: E402

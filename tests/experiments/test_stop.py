@@ -7,16 +7,16 @@ config), in serial mode and in Ray mode, where ``ray.init`` must not take the jo
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from under_test import subprocess_env
+
 from physlearn.cli.main import EXIT_STOPPED
 
-REPO = Path(__file__).resolve().parents[2]
 TINY = [
     "serial=true",
     "parallel_units=1",
@@ -44,7 +44,7 @@ TINY = [
 def start(run_dir: Path, *overrides: str) -> tuple[subprocess.Popen, Path]:
     args = [a for o in [f"run_dir={run_dir}", *TINY, *overrides] for a in ("--set", o)]
     stderr = run_dir.parent / f"stderr_{time.monotonic_ns()}.txt"
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    env = subprocess_env()
     command = [sys.executable, "-m", "physlearn", "experiment", "compare", "--no-progress", *args]
     with open(stderr, "w") as err:  # the child keeps its own copy of the descriptor
         proc = subprocess.Popen(
@@ -125,7 +125,7 @@ def test_sigterm_in_ray_mode_stops_the_units_stage_and_a_rerun_finishes_the_job(
         + [a for o in [f"run_dir={run_dir}", *TINY, *ray_mode] for a in ("--set", o)],
         capture_output=True,
         text=True,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
+        env=subprocess_env(),
         cwd=tmp_path,
         timeout=600,
     )

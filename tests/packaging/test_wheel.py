@@ -20,8 +20,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from under_test import needs_checkout
 
-pytestmark = pytest.mark.timeout(300)  # a bound for a wedged subprocess; it takes about 30 s
+pytestmark = [
+    pytest.mark.timeout(300),  # a bound for a wedged subprocess; it takes about 30 s
+    needs_checkout,  # builds the wheel from the checkout
+]
 
 REPO = Path(__file__).resolve().parents[2]
 #: What a copy of the checkout leaves out: at its top, environments, outputs and build leftovers (not

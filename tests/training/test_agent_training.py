@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from physlearn.config import load_config
+from physlearn.config_files import resolve_config_path
 from physlearn.experiments.config import CompareConfig
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.methods import METHOD_SPECS
@@ -36,7 +37,7 @@ def _config(tmp_path, predictor, method, *extra):
 def test_defaults_make_an_update_per_ten_actions_and_copy_the_target_twenty_times_per_unit():
     """Counts implied by the defaults of every unit of `physlearn experiment compare` and `physlearn run`."""
     for name in ("compare", "run"):
-        config = load_config(CompareConfig, f"configs/{name}.yaml", [])
+        config = load_config(CompareConfig, resolve_config_path(name), [])
         active = config.active
         updates_per_action = active.replay_ratio / active.agent.batch_size
         assert active.agent.batch_size == 512 and updates_per_action >= 0.1, name

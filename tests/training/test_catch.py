@@ -3,6 +3,7 @@ import json
 import pytest
 import torch
 
+from physlearn.config_files import resolve_config_path
 from physlearn.errors import InputError
 from physlearn.runs import Run, load_checkpoint
 from physlearn.training.catch import CatchTrainer, load_catch_config
@@ -67,7 +68,7 @@ def test_config_errors_name_the_key():
         load_catch_config(None, ["rollout.workers=0"])
     with pytest.raises(InputError, match="agent.gamma"):
         load_catch_config(None, ["agent.gamma=abc"])
-    assert load_catch_config("configs/catch.yaml", []).agent.hidden == 22
+    assert load_catch_config(resolve_config_path("catch"), []).agent.hidden == 22
 
 
 def test_two_serial_runs_with_one_seed_give_the_same_catch_checkpoint(tmp_path):
