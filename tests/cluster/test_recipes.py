@@ -1,7 +1,7 @@
 """The cluster recipes stay consistent with the package: the same torch bound and Ray version everywhere, the
 launcher installs physlearn itself (so every dependency comes with pyproject's bounds), heads offer no CPUs, and
 the RayJob's outputs go to the volume its head mounts. (The recipes themselves need a cloud to run; the same job
-is run locally by test_job_submit.py and across two local nodes by test_two_nodes.py.)"""
+is run locally by test_job_submit.py and across two local nodes by test_data_two_nodes.py.)"""
 
 from __future__ import annotations
 
