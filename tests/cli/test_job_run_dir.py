@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from ray._private.runtime_env.constants import RAY_JOB_CONFIG_JSON_ENV_VAR
 
 from physlearn.cli.experiment import run_stoppable
 from physlearn.config import load_config
@@ -32,3 +33,8 @@ def test_a_relative_run_dir_in_a_submitted_job_is_named(submitted, run_dir, warn
     out, err = capsys.readouterr()
     assert ("warning: run directory runs/compare is relative" in err) == warns
     assert out.strip() == f"report: {(tmp_path / config.root / 'report.md').resolve()}"
+
+
+def test_the_variable_is_the_one_rays_job_supervisor_sets():
+    # a private constant of Ray's: if a Ray release renames it, this fails instead of the warning going silent
+    assert SUBMITTED_JOB_ENV == RAY_JOB_CONFIG_JSON_ENV_VAR
