@@ -68,7 +68,6 @@ def submit(address: str, entrypoint: list[str], env: dict[str, str]):
 
 @pytest.mark.ray_cluster
 @needs_checkout  # uploads the checkout as the working dir
-@pytest.mark.timeout(480)
 def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(local_cluster, tmp_path):
     local_cluster.start_head(num_cpus=2)
     run_dir = tmp_path / "storage" / "runs" / "main"  # STORAGE: the recipes' mounted volume
