@@ -76,7 +76,9 @@ def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(loca
     done = submit(local_cluster.dashboard_address, entrypoint, local_cluster.env)
     assert done.returncode == 0, (done.stdout[-3000:], done.stderr[-3000:])
     job_id = re.search(r"raysubmit_\w+", done.stdout + done.stderr).group(0)
-    status = ray_cli("job", "status", "--address", local_cluster.dashboard_address, job_id, env=local_cluster.env)
+    status = ray_cli(
+        "job", "status", "--address", local_cluster.dashboard_address, job_id, env=local_cluster.env, timeout=180
+    )  # the CLI alone took over 60 s at a load of 100 on the 2 cores
     assert f"Job '{job_id}' succeeded" in status.stdout + status.stderr, status.stdout + status.stderr
     assert f"report: {run_dir / 'report.md'}" in done.stdout and "warning: run directory" not in done.stdout
     assert f"tensorboard --logdir {run_dir}" in done.stdout
