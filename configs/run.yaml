@@ -8,19 +8,22 @@ methods: [concurrent, catch, random, passive]   # catch: the catch agent plays o
 parallel_units: 1
 video_actions: 240
 pretrain:
+  kind: relational            # its loss still moves on a new world's frames; the LSTM's hardly does (README, "The relational predictor")
   train_trials: 100
   test_trials: 20
-  hidden: 128                 # the dissertation's 22 barely beats infinite inertia at this budget (README, Table 6.1)
   lr: 1.0e-3
   batch_size: 256
   epochs: 6
   epoch_samples: 100000
-  catch_actions: 800000        # the budget: catch pre-training actions (all worlds)
+  catch_actions: 800000       # the budget: catch pre-training actions (all worlds)
   catch_minutes: 6.0          # optional cap in minutes (0: none); the report says when it cut the stage
 active:
-  frames: 150000
-  eval_every: 15000
+  frames: 100000
+  eval_every: 10000
   test_trials: 10
+  test_rollouts: 64
   predictor:
     lr: 3.0e-4
     batch_size: 256
+  knowledge:
+    hypotheses: 512           # the observer weighs a uniform sample of 512 setups with the true one (all 3,645: about a minute a unit)
