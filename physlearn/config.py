@@ -223,14 +223,33 @@ def save_config(config: Any, path: str | Path) -> None:
 
 
 def describe(cls: type) -> list[str]:
-    """One line per field, ``key (type, default): doc``, nested sections flattened."""
+    """One line per field, ``key (type, default): doc``, nested sections flattened.
+
+    A nested section's keys show the defaults of that field's own default instance (the values a config really
+    starts from), not its class's: ``ActiveConfig.epsilon`` starts at 0.5 though ``EpsilonConfig()`` starts at 0.99.
+    """
+    return _describe_fields(cls, None)
+
+
+def _field_default(field: dataclasses.Field) -> Any:
+    if field.default is not dataclasses.MISSING:
+        return field.default
+    if field.default_factory is not dataclasses.MISSING:
+        return field.default_factory()
+    return dataclasses.MISSING
+
+
+def _describe_fields(cls: type, defaults: Any) -> list[str]:
+    """:func:`describe`'s lines for ``cls``, with each field's default read from ``defaults`` where given."""
     lines = []
     hints = typing.get_type_hints(cls)
     for field in dataclasses.fields(cls):
         tp = hints[field.name]
+        default = getattr(defaults, field.name) if defaults is not None else _field_default(field)
         if dataclasses.is_dataclass(tp):
-            lines.extend(f"{field.name}.{line}" for line in describe(tp))
+            section = default if dataclasses.is_dataclass(default) else None
+            lines.extend(f"{field.name}.{line}" for line in _describe_fields(tp, section))
             continue
-        default = field.default if field.default is not dataclasses.MISSING else field.default_factory()
-        lines.append(f"{field.name} ({_type_name(tp)}, default {default!r}): {field.metadata.get('doc', '')}")
+        shown = "no default" if default is dataclasses.MISSING else f"default {default!r}"
+        lines.append(f"{field.name} ({_type_name(tp)}, {shown}): {field.metadata.get('doc', '')}")
     return lines

@@ -8,8 +8,9 @@ from dataclasses import dataclass
 
 import pytest
 
-from physlearn.config import load_config, option, read_yaml
+from physlearn.config import describe, load_config, option, read_yaml
 from physlearn.errors import InputError
+from physlearn.training.active_config import ActiveConfig
 
 
 @dataclass
@@ -96,3 +97,29 @@ def test_duplicate_yaml_keys_are_refused(tmp_path):
     path.write_text("a: 1\nb:\n  c: 2\n  c: 3\n")
     with pytest.raises(InputError, match=r"duplicate key 'c' at line 4"):
         read_yaml(path)
+
+
+@dataclass
+class Base:
+    inner: Inner = option(Inner(), "the class's own section")
+
+
+@dataclass
+class Redeclared(Base):
+    inner: Inner = option(Inner(kind="b", rate=2.0), "a subclass's section with other defaults")
+
+
+def test_describe_shows_the_defaults_a_redeclared_section_really_starts_from():
+    assert "inner.rate (float, default 1.0): a rate" in describe(Base)
+    lines = describe(Redeclared)
+    assert "inner.kind (str, default 'b'): a kind" in lines
+    assert "inner.rate (float, default 2.0): a rate" in lines
+    assert f"inner.rate (float, default {load_config(Redeclared).inner.rate!r}): a rate" in lines
+
+
+def test_print_config_of_active_learning_shows_its_own_epsilon_and_target_copy_defaults():
+    config = ActiveConfig()
+    lines = describe(ActiveConfig)
+    assert config.epsilon.start == 0.5 and config.agent.target_update_every == 50
+    assert any(line.startswith("epsilon.start (float, default 0.5)") for line in lines)
+    assert any(line.startswith("agent.target_update_every (int, default 50)") for line in lines)
