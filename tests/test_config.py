@@ -8,9 +8,12 @@ from dataclasses import dataclass
 
 import pytest
 
+from physlearn import config as config_module
+from physlearn.cli.main import main
 from physlearn.config import describe, load_config, option, read_yaml
 from physlearn.errors import InputError
 from physlearn.training.active_config import ActiveConfig
+from physlearn.training.predictor import PretrainConfig
 
 
 @dataclass
@@ -123,3 +126,13 @@ def test_print_config_of_active_learning_shows_its_own_epsilon_and_target_copy_d
     assert config.epsilon.start == 0.5 and config.agent.target_update_every == 50
     assert any(line.startswith("epsilon.start (float, default 0.5)") for line in lines)
     assert any(line.startswith("agent.target_update_every (int, default 50)") for line in lines)
+
+
+def test_one_thread_maximum_bounds_the_predictor_config_and_its_cli(monkeypatch, capsys):
+    """physlearn.config.MAX_THREADS is the one maximum: lowering it lowers both the config's and the CLI's."""
+    monkeypatch.setattr(config_module, "MAX_THREADS", 4)
+    assert load_config(PretrainConfig, None, ["threads=4"]).threads == 4
+    with pytest.raises(InputError, match="above the maximum 4"):
+        load_config(PretrainConfig, None, ["threads=5"])
+    assert main(["predictor", "evaluate", "none.pt", "--data", "none", "--threads", "5"]) == 2
+    assert "--threads: 5 is above the maximum 4" in capsys.readouterr().err

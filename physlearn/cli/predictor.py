@@ -10,7 +10,6 @@ from physlearn.cli.options import add_config_keys_to_help, add_config_options
 #: Open-loop rollouts are held in memory at once (about 23 KB each with the 60-frame horizon): more than this
 #: would need gigabytes, so it is refused up front rather than ending in MemoryError.
 MAX_ROLLOUTS = 65536
-MAX_THREADS = 1024
 
 
 def register(subparsers) -> None:
@@ -73,6 +72,7 @@ def _evaluate(args) -> int:
     import torch
 
     from physlearn.cli.simulate import check_output_path
+    from physlearn.config import MAX_THREADS
     from physlearn.data.shards import load_trials
     from physlearn.data.windows import INPUT_FRAMES
     from physlearn.errors import InputError

@@ -41,9 +41,6 @@ from physlearn.models.predictor import (
 from physlearn.progress import ProgressBar
 from physlearn.runs import graceful_stop, load_checkpoint, prepare_run
 
-#: More torch threads than this is a typo, not a machine (100000 threads crashed the process).
-MAX_THREADS = 1024
-
 
 @dataclass
 class PretrainConfig:
@@ -68,7 +65,7 @@ class PretrainConfig:
         5000, "also write `latest` every this many steps within an epoch; 0: only at epoch ends", min=0
     )
     seed: int = option(0, "seed of initialisation and sample order", min=0, max=2**32 - 1)
-    threads: int = option(1, "torch threads", min=1, max=MAX_THREADS)
+    threads: int = option(1, "torch threads (at most physlearn.config.MAX_THREADS, like every threads key)", min=1)
     device: str = option("auto", "where it trains: auto (the GPU if torch sees one), cpu or cuda", choices=DEVICES)
 
 
