@@ -52,7 +52,7 @@ def _simulate(worlds: BatchedWorlds, setups: list[WorldSetup], windows: np.ndarr
     worlds.cursor_pos[slots] = last[:, CURSOR]
     worlds.held[slots] = _held_index(last)
     # The impulse the simulator gives the held puck right after recording a frame (module doc).
-    worlds._drag()
+    worlds.drag_held_pucks()
     out = np.empty((n, horizon) + pucks.shape[1:])
     for h in range(horizon):
         following = windows[:, INPUT_FRAMES + h].astype(np.float64)

@@ -17,12 +17,12 @@ the true setup a replay from an observed frame gives the world's own next frames
 most of a frame and does nothing but ``x += dt v`` while no two pucks touch, so on frames where no pair
 of pucks in any world can touch (:func:`_contact_possible`, with a margin of two steps' closing speed),
 and for a few frames after (Chipmunk applies an overlap correction on the next step and keeps contact
-impulses for 3 steps), the replay moves the pucks itself: the same forces, damping and walls, and
-positions that differ from Chipmunk's ``(x - dt u) + dt u`` only by rounding (about 1e-15 m). Spin is not in the
-frames, and it matters: wall friction (0.98) turns spin into a large tangential kick at the next bounce.
-Each world keeps the spin its own replay gave it, so under the true setup it stays the world's own; only
-the first frame needs a guess (:func:`initial_spin`). The per-frame order is the simulator's: physics
-step, cursor, held, record, drag.
+impulses for 3 steps), the replay steps without it (``physics_step(contact_solve=False)``): the same
+forces, damping and walls, and positions that differ from Chipmunk's ``(x - dt u) + dt u`` only by rounding
+(about 1e-15 m). Spin is not in the frames, and it matters: wall friction (0.98) turns spin into a large
+tangential kick at the next bounce. Each world keeps the spin its own replay gave it, so under the true setup it
+stays the world's own; only the first frame needs a guess (:func:`initial_spin`). The per-frame order is the
+simulator's: physics step, cursor, held, record, drag.
 """
 
 from __future__ import annotations
@@ -40,14 +40,11 @@ from physlearn.world.constants import (
     CENTRE_Y_MAX,
     CENTRE_Y_MIN,
     DT,
-    FREE_DAMPING,
-    HELD_DAMPING,
     LINEAR_SLOP,
     N_PUCKS,
     POLYGON_SKIN,
     PUCK_RADIUS,
 )
-from physlearn.world.forces import pair_accelerations
 from physlearn.world.layout import CURSOR, HELD, POS, VEL, puck_view
 from physlearn.world.simulator import NOTHING_HELD, BatchedWorlds
 from physlearn.world.start_states import StartState
@@ -57,8 +54,6 @@ from physlearn.world.start_states import StartState
 CONTACT_AFTERMATH = 4
 #: Margin, in steps of the pair's closing speed, within which a contact counts as possible.
 CONTACT_MARGIN_STEPS = 2.0
-_FREE_DAMPING = max(0.0, 1.0 - DT * FREE_DAMPING)
-_HELD_DAMPING = max(0.0, 1.0 - DT * HELD_DAMPING)
 
 
 @njit(cache=True)
@@ -129,35 +124,25 @@ class HypothesisWorlds(BatchedWorlds):
         self.vel[:] = pucks[:, VEL]
         self.cursor_pos[:] = frame[CURSOR]
         self.held[:] = held_index(frame)
-        self._drag()
+        self.drag_held_pucks()
 
-    def _physics_step(self) -> None:
-        """The simulator's step, without Chipmunk's contact solve where no contact is possible."""
+    def _replay_step(self) -> None:
+        """The simulator's physics step, without Chipmunk's contact solve where no contact is possible."""
         if _contact_possible(self.pos, self.vel) or not self.skip_free_contact_solve:
             self._chipmunk_frames_left = CONTACT_AFTERMATH
-        if self._chipmunk_frames_left > 0:
+        contact_solve = self._chipmunk_frames_left > 0
+        if contact_solve:
             self._chipmunk_frames_left -= 1
-            super()._physics_step()
-            return
-        # The simulator's velocity update in Box2D's order (forces, damping, wall contacts), then x += dt v.
-        vel = self.vel + DT * pair_accelerations(self.pos, self.strengths, self.masses)
-        held = np.zeros(vel.shape[:2], dtype=bool)
-        holding = np.nonzero(self.held != NOTHING_HELD)[0]
-        held[holding, self.held[holding]] = True
-        vel *= np.where(held, _HELD_DAMPING, _FREE_DAMPING)[..., None]
-        walls.resolve_discrete_contacts(self.pos, vel, self.spin)
-        self._update_elasticity(vel)
-        self.vel = vel
-        self.pos = walls.advance_with_impacts(self.pos, self.vel, self.spin)
+        self.physics_step(contact_solve=contact_solve)
 
     def follow(self, frame: np.ndarray) -> np.ndarray:
         """One frame under every hypothesis, with ``frame``'s cursor and held puck; returns positions (H, 4, 2).
 
         The returned array is the worlds' own position array (valid until the next step).
         """
-        self._physics_step()
+        self._replay_step()
         self.cursor_pos[:] = frame[CURSOR]
         self.held[:] = held_index(frame)
         positions = self.pos
-        self._drag()
+        self.drag_held_pucks()
         return positions

@@ -113,6 +113,12 @@ class BatchedWorlds:
     State lives in numpy arrays: ``pos``/``vel`` (M, 4, 2), ``spin`` (M, 4), ``cursor_pos``/
     ``cursor_vel`` (M, 2), ``held`` (M,) puck index or ``NOTHING_HELD``. The pymunk Space
     mirrors positions and velocities only for the contact solve.
+
+    :meth:`step_frame` is one frame driven by actions: :meth:`physics_step`, the cursor's move, a click, the
+    record, :meth:`drag_held_pucks`. A caller that drives the worlds from recorded frames instead (the oracle, the
+    observer's replay) writes the state arrays above itself and calls those two public steps in the same order:
+    set the pucks, cursor and held puck a frame shows, :meth:`drag_held_pucks`, then for each later frame
+    :meth:`physics_step`, the frame's cursor and held puck, :meth:`drag_held_pucks`.
     """
 
     def __init__(self, n_worlds: int):
@@ -249,8 +255,17 @@ class BatchedWorlds:
         """Rows (flat puck index order) rearranged into pymunk's body iteration order."""
         return values if self._native_is_identity else values[self._native_order]
 
-    def _physics_step(self) -> None:
-        """One Box2D-ordered physics step of all worlds."""
+    def physics_step(self, contact_solve: bool = True) -> None:
+        """One Box2D-ordered physics step of all worlds from their current state; the cursor does not move.
+
+        From ``pos``, ``vel``, ``spin``, ``held`` and the setups: pair forces, damping (the held puck's stronger),
+        wall contacts and the restitution threshold, then Chipmunk's puck contact solve and the move with wall
+        impacts. Nothing is grabbed or dragged (:meth:`drag_held_pucks` is the drag). ``contact_solve=False``
+        moves the pucks by ``x += dt v`` instead of stepping Chipmunk: the same step to rounding (about 1e-15 m)
+        on a step where no two pucks touch and none touched in the last few steps (Chipmunk corrects overlaps on
+        the next step and keeps contact impulses for 3 steps), which the caller must know; Chipmunk's bodies are
+        not updated, and its next step places them afresh.
+        """
         vel = self.vel + DT * pair_accelerations(self.pos, self.strengths, self.masses)
         holding = np.nonzero(self.held != NOTHING_HELD)[0]
         if len(holding):
@@ -261,6 +276,10 @@ class BatchedWorlds:
             vel *= _FREE_DAMPING_FACTOR
         walls.resolve_discrete_contacts(self.pos, vel, self.spin)
         self._update_elasticity(vel)
+        if not contact_solve:
+            self.vel = vel
+            self.pos = walls.advance_with_impacts(self.pos, self.vel, self.spin)
+            return
         # Place bodies at x - dt*u so Chipmunk's position update lands them on x (module doc).
         records = self._records
         records[:, _POS_COLS] = self._to_native((self.pos + self._offset - DT * vel).reshape(-1, 2))
@@ -289,8 +308,8 @@ class BatchedWorlds:
             within = dist[np.arange(len(nearest)), nearest] <= GRAB_RADIUS
             self.held[grabbing] = np.where(within, nearest, NOTHING_HELD)
 
-    def _drag(self) -> None:
-        """The impulse 0.2 * (cursor - centre) on each held puck."""
+    def drag_held_pucks(self) -> None:
+        """The impulse 0.2 * (cursor - centre) / mass on each held puck, which a world gives right after a record."""
         holding = np.nonzero(self.held != NOTHING_HELD)[0]
         if len(holding) == 0:
             return
@@ -304,12 +323,12 @@ class BatchedWorlds:
 
     def step_frame(self, actions: np.ndarray, first_of_action: bool, out: np.ndarray | None = None) -> np.ndarray:
         """Run one frame of ``actions`` (M,) in every world; returns the recorded frames (M, 22)."""
-        self._physics_step()
+        self.physics_step()
         move_cursors(self.cursor_pos, self.cursor_vel, actions)
         if first_of_action:
             self._click(actions == Action.CLICK)
         frames = self.frame(out)
-        self._drag()
+        self.drag_held_pucks()
         return frames
 
     def next_from_frames(self, frames: np.ndarray, keep_pucks: bool = False) -> np.ndarray:
@@ -329,8 +348,8 @@ class BatchedWorlds:
         self.cursor_pos = np.ascontiguousarray(frames[:, CURSOR], dtype=np.float64)
         held = np.asarray(frames[:, HELD]) > 0.5
         self.held = np.where(held.any(axis=1), held.argmax(axis=1), NOTHING_HELD)
-        self._drag()
-        self._physics_step()
+        self.drag_held_pucks()
+        self.physics_step()
         return self.frame()
 
     def step_action(self, actions: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
