@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -20,12 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from physlearn.observer.config import DEFAULT_SEGMENT_FRAMES, DEFAULT_SIGMA, ObserverConfig
-from physlearn.observer.hypotheses import full_space
+from physlearn.observer.hypotheses import HypothesisSpace, full_space
 from physlearn.observer.posterior import Evidence, Posterior, judge, log_posterior_from
 from physlearn.observer.strategies import CODES, people, tally
 from physlearn.observer.trials import make_trials
 from physlearn.paths import BOX2D_TRAJECTORIES
 from physlearn.world.fidelity import load_reference_cases
+from physlearn.world.setups import WorldSetup
 from physlearn.world.trials import TrialSpec, replay
 
 
@@ -59,6 +61,41 @@ def _trials(spec: TrialSet) -> tuple[np.ndarray, list]:
     return make_trials(spec.trials, spec.frames, spec.interactive, spec.seed)
 
 
+def score_trial(
+    path: Path,
+    frames: np.ndarray,
+    checkpoints: Sequence[int],
+    truth: WorldSetup,
+    space: HypothesisSpace,
+    seed: int,
+    segment_frames: int = DEFAULT_SEGMENT_FRAMES,
+) -> None:
+    """Score one trial's ``frames`` over every setup of ``space`` and write the evidence to ``path`` (``.npz``).
+
+    The sufficient statistics (squared error, noise dot product) are kept after each frame count in
+    ``checkpoints``, with the true setup's index in ``space`` and the frames; the file is written whole to a
+    temporary name and then renamed, so a file on disk is a finished trial and an interrupted run resumes.
+    ``seed`` draws the perception noise.
+    """
+    posterior = Posterior(ObserverConfig(segment_frames=segment_frames, seed=seed), space)
+    sq, dot, done = [], [], 0
+    for stop in checkpoints:
+        posterior.observe(frames[done:stop])
+        done = stop
+        sq.append(posterior.sq_error.copy())
+        dot.append(posterior.noise_dot.copy())
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(
+        tmp,
+        sq_error=np.array(sq),
+        noise_dot=np.array(dot),
+        checkpoints=np.array(checkpoints),
+        truth=space.index(truth),
+        frames=frames,
+    )
+    tmp.replace(path)
+
+
 def run_set(spec: TrialSet, out: Path, segment_frames: int = DEFAULT_SEGMENT_FRAMES, limit: int | None = None) -> None:
     """Score every trial of ``spec`` not yet on disk; one ``{name}_{k:04d}.npz`` per trial."""
     out.mkdir(parents=True, exist_ok=True)
@@ -68,23 +105,7 @@ def run_set(spec: TrialSet, out: Path, segment_frames: int = DEFAULT_SEGMENT_FRA
         path = out / f"{spec.name}_{k:04d}.npz"
         if path.exists():
             continue
-        posterior = Posterior(ObserverConfig(segment_frames=segment_frames, seed=spec.seed * 100_000 + k), space)
-        sq, dot, done = [], [], 0
-        for stop in spec.checkpoints:
-            posterior.observe(frames[k, done:stop])
-            done = stop
-            sq.append(posterior.sq_error.copy())
-            dot.append(posterior.noise_dot.copy())
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(
-            tmp,
-            sq_error=np.array(sq),
-            noise_dot=np.array(dot),
-            checkpoints=np.array(spec.checkpoints),
-            truth=space.index(setups[k]),
-            frames=frames[k],
-        )
-        tmp.replace(path)
+        score_trial(path, frames[k], spec.checkpoints, setups[k], space, spec.seed * 100_000 + k, segment_frames)
         print(f"{spec.name} {k + 1}/{spec.trials}", flush=True)
 
 
@@ -182,24 +203,7 @@ def run_reference(out: Path, segment_frames: int = DEFAULT_SEGMENT_FRAMES) -> No
             if path.exists():
                 continue
             frames = trials[k]
-            checkpoints = (300, len(frames))
-            posterior = Posterior(ObserverConfig(segment_frames=segment_frames, seed=k), space)
-            sq, dot, done = [], [], 0
-            for stop in checkpoints:
-                posterior.observe(frames[done:stop])
-                done = stop
-                sq.append(posterior.sq_error.copy())
-                dot.append(posterior.noise_dot.copy())
-            tmp = path.with_name(path.name + ".tmp.npz")
-            np.savez(
-                tmp,
-                sq_error=np.array(sq),
-                noise_dot=np.array(dot),
-                checkpoints=np.array(checkpoints),
-                truth=space.index(spec.setup),
-                frames=frames,
-            )
-            tmp.replace(path)
+            score_trial(path, frames, (300, len(frames)), spec.setup, space, k, segment_frames)
             print(f"{name} {k + 1}/{len(specs)}", flush=True)
 
 
