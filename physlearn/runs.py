@@ -391,17 +391,21 @@ def _describe(holder: dict) -> str:
 # -- preparing a run -----------------------------------------------------------------------------
 
 
-def _check_writable_dir(root: Path) -> None:
-    """A run directory path must be (or be creatable as) a directory this process can write."""
-    if root.exists() and not root.is_dir():
-        raise InputError(str(root), "run directory exists and is not a directory")
-    ancestor = root
+def check_writable_dir(path: Path, what: str = "run directory") -> None:
+    """An output directory (a run's, a data set's) must be, or be creatable as, a directory this process can write.
+
+    Checked before any work, so a bad path is one :class:`InputError` naming it (``what`` says which directory it is)
+    rather than a failure after the work.
+    """
+    if path.exists() and not path.is_dir():
+        raise InputError(str(path), f"{what} exists and is not a directory")
+    ancestor = path
     while not ancestor.exists():
         ancestor = ancestor.parent
     if not ancestor.is_dir():
-        raise InputError(str(root), f"cannot create the run directory: {ancestor} is a file")
+        raise InputError(str(path), f"cannot create the {what}: {ancestor} is a file")
     if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise InputError(str(root), f"cannot write the run directory: {ancestor} is not writable")
+        raise InputError(str(path), f"cannot write the {what}: {ancestor} is not writable")
 
 
 def has_checkpoint(root: str | Path) -> bool:
@@ -422,7 +426,7 @@ def prepare_run(
     if resume and overwrite:
         raise InputError("--resume/--overwrite", "give one of them: continue the run, or start it again")
     root = Path(config.run_dir)
-    _check_writable_dir(root)
+    check_writable_dir(root)
     created = not root.exists()
     try:
         root.mkdir(parents=True, exist_ok=True)

@@ -12,7 +12,15 @@ import pytest
 import torch
 
 from physlearn.errors import InputError
-from physlearn.runs import CONFIG_FILE, LOCK_FILE, Run, load_checkpoint, prepare_run, save_checkpoint
+from physlearn.runs import (
+    CONFIG_FILE,
+    LOCK_FILE,
+    Run,
+    check_writable_dir,
+    load_checkpoint,
+    prepare_run,
+    save_checkpoint,
+)
 
 
 @dataclass
@@ -127,3 +135,30 @@ def test_run_paths_under_a_file_are_refused(tmp_path):
     for path in (tmp_path / "file", tmp_path / "file" / "run"):
         with pytest.raises(InputError, match="is a file|not a directory"):
             prepare_run(Config(str(path)), resume=False)
+
+
+@pytest.mark.parametrize(
+    "where, what, problem",
+    [
+        (lambda t: t / "afile", "set directory", "set directory exists and is not a directory"),
+        (lambda t: t / "afile" / "a" / "b", "run directory", "cannot create the run directory: "),
+        (lambda t: t / "afile" / "set", "set directory", "cannot create the set directory: "),
+    ],
+)
+def test_an_output_directory_that_cannot_be_one_is_named_with_its_kind(tmp_path, where, what, problem):
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(InputError) as err:
+        check_writable_dir(where(tmp_path), what)
+    assert err.value.field == str(where(tmp_path)) and err.value.problem.startswith(problem)
+    check_writable_dir(tmp_path / "new" / "run", what)  # creatable: no error, nothing made yet
+    assert not (tmp_path / "new").exists()
+
+
+def test_data_generate_and_prepare_run_check_their_directories_alike(tmp_path):
+    from physlearn.data.generate import DataConfig, generate
+
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(InputError, match="cannot create the set directory: .*afile is a file"):
+        generate(DataConfig(trials=2, frames_per_trial=70, trials_per_shard=1, workers=0), tmp_path / "afile" / "set")
+    with pytest.raises(InputError, match="cannot create the run directory: .*afile is a file"):
+        prepare_run(Config(run_dir=str(tmp_path / "afile" / "run")), resume=False)

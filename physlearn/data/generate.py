@@ -18,7 +18,6 @@ request lets the shards in flight finish, records them and raises :class:`~physl
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,7 +44,7 @@ from physlearn.data.shards import (
 from physlearn.distributed.session import bounded_map, init_ray
 from physlearn.errors import InputError
 from physlearn.progress import ProgressBar
-from physlearn.runs import Stopped
+from physlearn.runs import Stopped, check_writable_dir
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES, TRIAL_FRAMES
 from physlearn.world.layout import FRAME_SIZE
 from physlearn.world.setups import HEAVY_CHOICES, PAIRS, STRENGTH_VALUES, WorldSetup, random_setup
@@ -246,18 +245,6 @@ def _identity(config: DataConfig) -> dict[str, Any]:
     return {k: v for k, v in config_to_dict(config).items() if k != "workers"}
 
 
-def _check_output_dir(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise InputError(str(out), "exists and is not a directory")
-    ancestor = out
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise InputError(str(out), f"cannot create the set directory: {ancestor} is a file")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise InputError(str(out), f"cannot write the set directory: {ancestor} is not writable")
-
-
 def _set_files(out: Path) -> list[Path]:
     """The files a set (complete or partial) consists of, with temporary files a kill left behind."""
     patterns = (MANIFEST, PARTIAL, "shard_*.npz", ".shard_*.npz", ".manifest.*.json", ".partial.*.json")
@@ -319,7 +306,7 @@ def generate(
     """
     out = Path(out)
     plans = plan_shards(config)
-    _check_output_dir(out)
+    check_writable_dir(out, "set directory")
     kept = _kept_shards(out, config, overwrite)
     try:
         out.mkdir(parents=True, exist_ok=True)
