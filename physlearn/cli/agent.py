@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from physlearn.cli.options import add_config_options
+from physlearn.cli.options import add_config_options, add_print_config
 
 
 def register(subparsers) -> None:
@@ -25,7 +25,7 @@ def register(subparsers) -> None:
     )
     pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
     pre.add_argument("--serial", action="store_true", help="run workers in this process without Ray")
-    pre.add_argument("--print-config", action="store_true", help="list the config keys and exit")
+    add_print_config(pre, "physlearn.training.catch:CatchConfig")
     pre.set_defaults(handler=_pretrain)
 
     ev = sub.add_parser(
@@ -45,13 +45,9 @@ def register(subparsers) -> None:
 
 
 def _pretrain(args) -> int:
-    from physlearn.config import describe
     from physlearn.runs import prepare_run
-    from physlearn.training.catch import CatchConfig, CatchTrainer, load_catch_config
+    from physlearn.training.catch import CatchTrainer, load_catch_config
 
-    if args.print_config:
-        print("\n".join(describe(CatchConfig)))
-        return 0
     overrides = list(args.overrides) + (["serial=true"] if args.serial else [])
     config = load_catch_config(args.config, overrides)
     run, checkpoint = prepare_run(config, args.resume, overwrite=args.overwrite)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from physlearn.cli.options import add_config_keys_to_help, add_config_options
+from physlearn.cli.options import add_config_keys_to_help, add_config_options, add_print_config
 
 
 def register(subparsers) -> None:
@@ -28,7 +28,7 @@ def register(subparsers) -> None:
     gen.add_argument(
         "--out", help="output directory: new, empty, or a partial set of the same config to finish (required)"
     )
-    gen.add_argument("--print-config", action="store_true", help="list the config keys and exit")
+    add_print_config(gen, "physlearn.data.generate:DataConfig")
     gen.set_defaults(handler=_generate)
     add_config_keys_to_help(gen, "physlearn.data.generate:DataConfig")
 
@@ -43,15 +43,12 @@ def register(subparsers) -> None:
 
 
 def _generate(args) -> int:
-    from physlearn.config import describe, load_config
+    from physlearn.config import load_config
     from physlearn.data.generate import DataConfig, generate
     from physlearn.errors import InputError
     from physlearn.progress import wanted
     from physlearn.runs import graceful_stop
 
-    if args.print_config:
-        print("\n".join(describe(DataConfig)))
-        return 0
     for option, value in (("--config", args.config), ("--out", args.out)):
         if not value:
             raise InputError(option, "is required")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from physlearn.cli.options import add_config_options
+from physlearn.cli.options import add_config_options, add_print_config
 
 
 def register(subparsers) -> None:
@@ -22,7 +22,7 @@ def register(subparsers) -> None:
         ),
     )
     add_config_options(cmp, config_help="YAML config (configs/compare.yaml); defaults otherwise", example="worlds=3")
-    cmp.add_argument("--print-config", action="store_true", help="list the config keys and exit")
+    add_print_config(cmp, "physlearn.experiments.config:CompareConfig")
     cmp.set_defaults(handler=_compare)
     fig = sub.add_parser(
         "figure-6-3",
@@ -35,27 +35,21 @@ def register(subparsers) -> None:
         ),
     )
     add_config_options(fig, config_help="YAML config (figure_6_3); defaults otherwise", example="loops=2")
-    fig.add_argument("--print-config", action="store_true", help="list the config keys and exit")
+    add_print_config(fig, "physlearn.experiments.figure_6_3:Figure63Config")
     fig.set_defaults(handler=_figure_6_3)
 
 
 def _compare(args) -> int:
-    from physlearn.config import describe, load_config
+    from physlearn.config import load_config
     from physlearn.experiments.config import CompareConfig
 
-    if args.print_config:
-        print("\n".join(describe(CompareConfig)))
-        return 0
     return run_comparison(load_config(CompareConfig, args.config, args.overrides), args.no_progress)
 
 
 def _figure_6_3(args) -> int:
-    from physlearn.config import describe, load_config
+    from physlearn.config import load_config
     from physlearn.experiments.figure_6_3 import Figure63Config, figure_6_3
 
-    if args.print_config:
-        print("\n".join(describe(Figure63Config)))
-        return 0
     return run_stoppable(figure_6_3, load_config(Figure63Config, args.config, args.overrides), args.no_progress)
 
 

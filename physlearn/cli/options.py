@@ -1,5 +1,6 @@
-"""Arguments every config-driven command shares: ``--config``, ``--set``, ``--no-progress``, ``--overwrite``, and
-the config keys listed in ``--help`` (imported only when help is asked for, so start-up stays light)."""
+"""Arguments every config-driven command shares: ``--config``, ``--set``, ``--no-progress``, ``--overwrite``,
+``--print-config``, and the config keys listed in ``--help`` (imported only when asked for, so start-up stays
+light)."""
 
 from __future__ import annotations
 
@@ -52,6 +53,12 @@ def add_overwrite(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _config_class(config_class: str) -> Any:
+    """The class ``config_class`` ("module:Class") names, imported only when a command asks for its keys."""
+    module, name = config_class.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
 def add_config_keys_to_help(parser: argparse.ArgumentParser, config_class: str) -> None:
     """Append the keys of ``config_class`` ("module:Class") to ``--help``, importing it only then."""
     plain = parser.format_help
@@ -59,8 +66,21 @@ def add_config_keys_to_help(parser: argparse.ArgumentParser, config_class: str) 
     def format_help() -> str:
         from physlearn.config import describe
 
-        module, name = config_class.split(":")
-        cls: Any = getattr(importlib.import_module(module), name)
-        return plain() + "\nconfig keys (--set KEY=VALUE):\n  " + "\n  ".join(describe(cls)) + "\n"
+        keys = describe(_config_class(config_class))
+        return plain() + "\nconfig keys (--set KEY=VALUE):\n  " + "\n  ".join(keys) + "\n"
 
     parser.format_help = format_help
+
+
+def add_print_config(parser: argparse.ArgumentParser, config_class: str) -> None:
+    """``--print-config``: print the keys of ``config_class`` ("module:Class"), each with its type, default and doc
+    (:func:`physlearn.config.describe`), and exit with status 0, like ``--help`` (the class is imported only then)."""
+
+    class PrintConfig(argparse.Action):
+        def __call__(self, parser, namespace, values, option_string=None):
+            from physlearn.config import describe
+
+            print("\n".join(describe(_config_class(config_class))))
+            parser.exit(0)
+
+    parser.add_argument("--print-config", action=PrintConfig, nargs=0, help="list the config keys and exit")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from physlearn.cli.options import add_config_keys_to_help, add_config_options
+from physlearn.cli.options import add_config_keys_to_help, add_config_options, add_print_config
 
 #: Open-loop rollouts are held in memory at once (about 23 KB each with the 60-frame horizon): more than this
 #: would need gigabytes, so it is refused up front rather than ending in MemoryError.
@@ -31,7 +31,7 @@ def register(subparsers) -> None:
         default="configs/predictor.yaml",
     )
     pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
-    pre.add_argument("--print-config", action="store_true", help="list the config keys and exit")
+    add_print_config(pre, "physlearn.training.predictor:PretrainConfig")
     pre.set_defaults(handler=_pretrain)
     add_config_keys_to_help(pre, "physlearn.training.predictor:PretrainConfig")
 
@@ -51,13 +51,10 @@ def register(subparsers) -> None:
 
 
 def _pretrain(args) -> int:
-    from physlearn.config import describe, load_config
+    from physlearn.config import load_config
     from physlearn.progress import wanted
     from physlearn.training.predictor import PretrainConfig, pretrain
 
-    if args.print_config:
-        print("\n".join(describe(PretrainConfig)))
-        return 0
     config = load_config(PretrainConfig, args.config, args.overrides)
     result = pretrain(config, resume=args.resume, progress=wanted(args.no_progress), overwrite=args.overwrite)
     state = "stopped early" if result["stopped"] else "done"

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import sys
 
-from physlearn.cli.options import add_config_options
+from physlearn.cli.options import add_config_options, add_print_config
 from physlearn.training.methods import METHODS
 
 
@@ -25,18 +25,15 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
     parser.add_argument("--serial", action="store_true", help="run the rollout workers in this process without Ray")
-    parser.add_argument("--print-config", action="store_true", help="list the config keys and exit")
+    add_print_config(parser, "physlearn.training.active_config:ActiveConfig")
     parser.set_defaults(handler=_train)
 
 
 def _train(args) -> int:
-    from physlearn.config import describe, load_config
+    from physlearn.config import load_config
     from physlearn.runs import graceful_stop, prepare_run
     from physlearn.training.active import ActiveConfig, ActiveTrainer
 
-    if args.print_config:
-        print("\n".join(describe(ActiveConfig)))
-        return 0
     overrides = [f"method={args.method}"] + list(args.overrides) + (["serial=true"] if args.serial else [])
     config = load_config(ActiveConfig, args.config, overrides)
     run, checkpoint = prepare_run(config, args.resume, overwrite=args.overwrite)
