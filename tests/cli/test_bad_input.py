@@ -37,31 +37,21 @@ TINY = [
 TEST_CONFIG = str(REPO / "configs/data/test.yaml")
 
 
+def _generate(out, *extra) -> list:
+    """``physlearn data generate`` of the tiny test set into ``out``, with ``extra`` arguments."""
+    return ["data", "generate", "--config", TEST_CONFIG, *TINY, "--out", out, *extra]
+
+
 @pytest.fixture(scope="module")
-def files(tmp_path_factory):
+def files(tmp_path_factory, generate_set):
     """Good inputs to break: a spec, a data set, a short data set, a predictor checkpoint; and a plain file."""
     root = tmp_path_factory.mktemp("bad_input")
     (root / "spec.json").write_text(json.dumps(SPEC))
     (root / "afile").write_text("x")
     (root / "adir.npy").mkdir()
     (root / "adir.gif").mkdir()
-    assert main(["data", "generate", "--config", TEST_CONFIG, "--out", str(root / "set"), *TINY]) == 0
-    assert (
-        main(
-            [
-                "data",
-                "generate",
-                "--config",
-                TEST_CONFIG,
-                "--out",
-                str(root / "short"),
-                *TINY,
-                "--set",
-                "frames_per_trial=30",
-            ]
-        )
-        == 0
-    )
+    generate_set(TEST_CONFIG, root / "set", *TINY)
+    generate_set(TEST_CONFIG, root / "short", *TINY, "--set", "frames_per_trial=30")
     torch.manual_seed(0)
     config = ModelConfig(hidden=8)
     meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(config), "step": 0, "epoch": 1, "lr": 1e-4}
@@ -178,9 +168,9 @@ def test_deeply_nested_json(files, tmp_path, capsys, target, depth):
         (lambda f: ["simulate", f / "spec.json", "--out", "/proc/physlearn_probe.npy"], "/proc"),
         (lambda f: ["render", f / "spec.json", "--out", f / "afile" / "x.gif"], "which is a file"),
         (lambda f: ["render", f / "spec.json", "--out", f / "adir.gif"], "is a folder"),
-        (lambda f: ["data", "generate", "--config", TEST_CONFIG, *TINY, "--out", f / "afile" / "set"], "is a file"),
-        (lambda f: ["data", "generate", "--config", TEST_CONFIG, *TINY, "--out", f / "afile"], "not a directory"),
-        (lambda f: ["data", "generate", "--config", TEST_CONFIG, *TINY, "--out", "/proc/physlearn_probe"], "/proc"),
+        (lambda f: _generate(f / "afile" / "set"), "is a file"),
+        (lambda f: _generate(f / "afile"), "not a directory"),
+        (lambda f: _generate("/proc/physlearn_probe"), "/proc"),
         (lambda f: _pretrain(f, f / "afile" / "run"), "is a file"),
         (lambda f: _pretrain(f, f / "afile"), "not a directory"),
         (
@@ -202,7 +192,7 @@ def test_output_paths_that_cannot_be_written(files, capsys, make_argv, expected)
     "make_argv, expected",
     [
         (
-            lambda f, t: ["data", "generate", "--config", TEST_CONFIG, *TINY, "--out", t / "o", "--set", "seed=-1"],
+            lambda f, t: _generate(t / "o", "--set", "seed=-1"),
             "seed: -1 is below the minimum 0",
         ),
         (lambda f, t: _pretrain(f, t / "r", "--set", "seed=-5"), "seed: -5 is below the minimum 0"),
@@ -223,77 +213,23 @@ def test_negative_seeds(files, tmp_path, capsys, make_argv, expected):
     "make_argv, expected",
     [
         (
-            lambda f, t: [
-                "data",
-                "generate",
-                "--config",
-                TEST_CONFIG,
-                *TINY,
-                "--out",
-                t / "o",
-                "--set",
-                f"seed={2**70}",
-            ],
+            lambda f, t: _generate(t / "o", "--set", f"seed={2**70}"),
             "too large",
         ),
         (
-            lambda f, t: [
-                "data",
-                "generate",
-                "--config",
-                TEST_CONFIG,
-                *TINY,
-                "--out",
-                t / "o",
-                "--set",
-                "trials=1000000000000",
-            ],
+            lambda f, t: _generate(t / "o", "--set", "trials=1000000000000"),
             "trials",
         ),
         (
-            lambda f, t: [
-                "data",
-                "generate",
-                "--config",
-                TEST_CONFIG,
-                *TINY,
-                "--out",
-                t / "o",
-                "--set",
-                "trials=20000",
-                "--set",
-                "trials_per_shard=20000",
-            ],
+            lambda f, t: _generate(t / "o", "--set", "trials=20000", "--set", "trials_per_shard=20000"),
             "trials_per_shard",
         ),
         (
-            lambda f, t: [
-                "data",
-                "generate",
-                "--config",
-                TEST_CONFIG,
-                *TINY,
-                "--out",
-                t / "o",
-                "--set",
-                "trials=200000",
-                "--set",
-                "frames_per_trial=100005",
-            ],
+            lambda f, t: _generate(t / "o", "--set", "trials=200000", "--set", "frames_per_trial=100005"),
             "GB in memory",
         ),
         (
-            lambda f, t: [
-                "data",
-                "generate",
-                "--config",
-                TEST_CONFIG,
-                *TINY,
-                "--out",
-                t / "o",
-                "--set",
-                "workers=100000",
-            ],
+            lambda f, t: _generate(t / "o", "--set", "workers=100000"),
             "workers",
         ),
         (lambda f, t: _pretrain(f, t / "r", "--set", "threads=100000"), "threads"),
@@ -481,9 +417,7 @@ NO_FORCE_SETUPS = "[" + ",".join(f"[0,0,0,0,0,0,{h}]" for h in "ABCD") + ",[0,0,
     ],
 )
 def test_a_data_config_whose_exclusions_leave_no_setup_errors(tmp_path, capsys, overrides, expected):
-    _one_line_exit_2(
-        ["data", "generate", "--config", TEST_CONFIG, *TINY, "--out", tmp_path / "o", *overrides], capsys, expected
-    )
+    _one_line_exit_2(_generate(tmp_path / "o", *overrides), capsys, expected)
     assert not (tmp_path / "o").exists()
 
 

@@ -13,7 +13,6 @@ from pathlib import Path
 import pytest
 import torch
 
-from physlearn.cli.main import main
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import MANIFEST, PARTIAL
 from physlearn.runs import load_checkpoint
@@ -55,111 +54,62 @@ def _shards_recorded(out: Path) -> int:
         return 0
 
 
+TRAIN_CONFIG = "configs/data/train.yaml"
 DATA = ["--set", "trials=6", "--set", "trials_per_shard=1", "--set", "frames_per_trial=905", "--no-progress"]
 
 
+def _generate_args(out: Path, *extra: str) -> list[str]:
+    """``data generate`` of the set ``DATA`` describes into ``out``, with ``extra`` arguments."""
+    return ["data", "generate", "--config", TRAIN_CONFIG, "--out", str(out), *DATA, *extra]
+
+
+def _run(*args: str, timeout: float | None = 300) -> subprocess.CompletedProcess:
+    """``physlearn ARGS`` in a process of its own, to the end; its output captured as text."""
+    return subprocess.run(_physlearn(*args), capture_output=True, text=True, env=ENV, cwd=REPO, timeout=timeout)
+
+
 @pytest.fixture(scope="module")
-def unbroken_set(tmp_path_factory):
+def unbroken_set(tmp_path_factory, generate_set):
     """The set ``DATA`` describes, generated serially in this process without a break."""
     out = tmp_path_factory.mktemp("unbroken") / "set"
-    assert (
-        main(
-            [
-                "data",
-                "generate",
-                "--config",
-                str(REPO / "configs/data/train.yaml"),
-                "--out",
-                str(out),
-                *DATA,
-                "--set",
-                "workers=0",
-            ]
-        )
-        == 0
-    )
-    return _set_files(out)
+    return _set_files(generate_set(REPO / TRAIN_CONFIG, out, *DATA, "--set", "workers=0"))
 
 
 @pytest.mark.parametrize("mode, sig", [("ray", signal.SIGTERM), ("ray", signal.SIGINT), ("serial", signal.SIGTERM)])
 def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path, unbroken_set, mode, sig):
     out = tmp_path / "set"
     workers = "2" if mode == "ray" else "0"
-    proc = _start(
-        "data",
-        "generate",
-        "--config",
-        "configs/data/train.yaml",
-        "--out",
-        str(out),
-        *DATA,
-        "--set",
-        f"workers={workers}",
-    )
+    proc = _start(*_generate_args(out, "--set", f"workers={workers}"))
     _wait_for(lambda: _shards_recorded(out) >= 1, proc)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err[-2000:]
     assert "stopped:" in err and "partial set" in err and "Traceback" not in err
     assert not (out / MANIFEST).exists() and 1 <= _shards_recorded(out) < 6
-    inspect = subprocess.run(_physlearn("data", "inspect", str(out)), capture_output=True, text=True, env=ENV, cwd=REPO)
+    inspect = _run("data", "inspect", str(out), timeout=None)
     assert (
         inspect.returncode == 2
         and "is a partial trial set" in inspect.stderr
         and len(inspect.stderr.strip().splitlines()) == 1
     )
-    again = subprocess.run(
-        _physlearn(
-            "data",
-            "generate",
-            "--config",
-            "configs/data/train.yaml",
-            "--out",
-            str(out),
-            *DATA,
-            "--set",
-            f"workers={workers}",
-        ),
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=REPO,
-        timeout=300,
-    )
+    again = _run(*_generate_args(out, "--set", f"workers={workers}"))
     assert again.returncode == 0, again.stderr[-2000:]
     assert _set_files(out) == unbroken_set
 
 
 def test_data_generate_killed_with_sigkill_resumes_to_the_same_bytes(tmp_path, unbroken_set):
     out = tmp_path / "set"
-    proc = _start(
-        "data", "generate", "--config", "configs/data/train.yaml", "--out", str(out), *DATA, "--set", "workers=0"
-    )
+    proc = _start(*_generate_args(out, "--set", "workers=0"))
     _wait_for(lambda: _shards_recorded(out) >= 2, proc)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     assert not (out / MANIFEST).exists()
     kept = {name: data for name, data in _set_files(out).items() if name.startswith("shard_")}
-    again = subprocess.run(
-        _physlearn(
-            "data", "generate", "--config", "configs/data/train.yaml", "--out", str(out), *DATA, "--set", "workers=0"
-        ),
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=REPO,
-        timeout=300,
-    )
+    again = _run(*_generate_args(out, "--set", "workers=0"))
     assert again.returncode == 0, again.stderr[-2000:]
     assert _set_files(out) == unbroken_set
     assert all(unbroken_set[name] == data for name, data in kept.items())
-    other = subprocess.run(
-        _physlearn("data", "generate", "--config", "configs/data/train.yaml", "--out", str(out), *DATA),
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=REPO,
-    )
+    other = _run(*_generate_args(out), timeout=None)
     assert other.returncode == 2 and "already holds a complete trial set" in other.stderr
 
 
@@ -201,14 +151,7 @@ def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_e
     assert out.startswith("stopped early: 0 epochs") and "checkpoint None" not in out
     _, meta = load_checkpoint(run / "checkpoints" / "latest.pt")
     assert meta["epoch"] == 0 and 0 < meta["within_epoch"]["steps"] < 4000
-    resumed = subprocess.run(
-        _physlearn("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--resume", "--no-progress"),
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=REPO,
-        timeout=300,
-    )
+    resumed = _run("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--resume", "--no-progress")
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     config = PretrainConfig(
         run_dir=str(tmp_path / "straight"),
