@@ -68,17 +68,25 @@ class KnowledgeTracker:
         return self.config.worlds > 0
 
     def _follow_new(self, chunk: Chunk) -> None:
-        n_worlds = chunk.frames.shape[1]
-        for m in range(n_worlds):
-            if len(self.followed) >= self.config.worlds or chunk.initial_obs is None:
+        """Follow this chunk's worlds until ``knowledge.worlds`` are followed.
+
+        A stream's first chunk brings its worlds' start observations, which open their first trials. A world first
+        met later (the separate framework's play phases start after agent phases, whose frames are no experience and
+        never reach the tracker) opens its first kept trial at this chunk's first frame instead.
+        """
+        for m in range(chunk.frames.shape[1]):
+            if len(self.followed) >= self.config.worlds:
                 return
             key = (chunk.stream, m)
+            if key in self.kept:
+                continue
             self.followed.append(key)
             self.trials[key] = []
             self.kept[key] = 0
             self.pending[key] = []
             self.observers[key] = TrialsObserver(self.config.observer, self.space)
-            self._keep(key, True, chunk.initial_obs[m])
+            if chunk.initial_obs is not None:
+                self._keep(key, True, chunk.initial_obs[m])
 
     def _keep(self, key, new_trial: bool, frames: np.ndarray) -> None:
         room = self.config.max_frames - self.kept[key]

@@ -247,3 +247,28 @@ def test_infogain_trains_with_finite_non_negative_rewards_and_knowledge_columns(
         assert len(curve[column]) == len(curve["frames"])
     assert curve["entropy"][0] == pytest.approx(np.log(16)) and curve["entropy"][-1] < curve["entropy"][0]
     assert curve["strategies"]["trials"] >= 2 and set(curve["strategies"]["share"]) >= {"throwing", "unclear"}
+
+
+def test_separate_play_phases_reach_the_observer(tmp_path, predictor_checkpoint):
+    """The separate framework's experience starts after an agent phase: its followed worlds are met mid-episode and
+    must still be scored (they were not: its knowledge columns stayed at the prior)."""
+    config = _config(
+        tmp_path,
+        predictor_checkpoint,
+        "separate",
+        frames=2000,
+        eval_every=1000,
+        learn_start=64,
+        **{
+            "separate.agent_actions_per_loop": 128,
+            "separate.frames_per_loop": 1000,
+            "separate.probe_actions": 0,
+            "knowledge.worlds": 2,
+            "knowledge.hypotheses": 16,
+        },
+    )
+    run, _ = prepare_run(config, resume=False)
+    ActiveTrainer(config, run).train()
+    curve = json.loads((tmp_path / "separate" / CURVE_FILE).read_text())
+    assert curve["entropy"][0] == pytest.approx(np.log(16)) and curve["entropy"][-1] < curve["entropy"][0]
+    assert curve["strategies"]["trials"] >= 2
