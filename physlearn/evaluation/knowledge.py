@@ -3,8 +3,9 @@
 A unit's curve may carry knowledge columns (:mod:`physlearn.training.knowledge`: the observer's posterior
 entropy, probability of the true setup, force and mass accuracy on the unit's followed worlds) and a
 ``strategies`` tally (Bramley et al.'s codes of its control periods). This module summarises them with the
-loss's statistics (:mod:`physlearn.evaluation.statistics`: the final value's mean and 95% t-interval over
-(world, seed) units, the paired difference against random, the mean over the frame span), draws the force
+loss's statistics (:mod:`physlearn.evaluation.statistics`: seeds averaged within a world, the final value's mean
+and 95% t-interval over worlds, the paired difference against random with its sign test, the mean over the frame
+span), draws the force
 and mass accuracy curves with people's passive and active accuracies as reference lines, and tallies each
 method's control periods beside people's shares for the force and the mass questions.
 """
@@ -19,7 +20,7 @@ from matplotlib.figure import Figure
 
 from physlearn.evaluation.curves import KNOWLEDGE_KEYS, Curve
 from physlearn.evaluation.figures import method_curves
-from physlearn.evaluation.statistics import auc, common_grid, mean_interval, paired
+from physlearn.evaluation.statistics import common_grid, comparisons, summarise
 from physlearn.evaluation.verdicts import fmt, fmt_stats
 from physlearn.methods import BASELINE, method_order
 from physlearn.observer.strategies import CODES, people
@@ -42,29 +43,42 @@ def knowledge_curves(curves: Sequence[Curve], column: str) -> list[Curve]:
     return [c for c in chosen if c is not None] if all(c is not None for c in chosen) else []
 
 
-def knowledge_summary(curves: Sequence[Curve]) -> dict[str, Any]:
-    """``{"knowledge": column -> method -> {final, mean_over_span, vs_random}, "strategies": ...}``; empty
-    keys are left out (curves without the columns give ``{}``)."""
-    out: dict[str, Any] = {}
-    columns = {}
+#: Columns where a higher value means the observer knows more (for entropy, lower does): a win is a world where the
+#: method is higher.
+HIGHER_IS_BETTER = ("p_true", "force_accuracy", "mass_accuracy")
+
+
+def knowledge_statistics(curves: Sequence[Curve]) -> dict[str, dict[str, Any]]:
+    """Per knowledge column, the loss's own summary (:func:`~physlearn.evaluation.statistics.summarise`) of the
+    column: seeds averaged within a world, 95% t-intervals over worlds, paired differences against random with
+    sign tests. Wins and losses are swapped for the columns where higher is better, so a win always means the
+    method's play revealed more. The report adds these comparisons to its Holm family."""
+    out = {}
     for column in KNOWLEDGE_KEYS:
         chosen = knowledge_curves(curves, column)
         if not chosen:
             continue
-        grid = common_grid(chosen)
-        by_method = {m: {c.unit: c for c in chosen if c.method == m} for m in method_order(c.method for c in chosen)}
-        baseline = by_method.get(BASELINE, {})
+        summary = summarise(chosen)
+        if column in HIGHER_IS_BETTER:
+            for record in comparisons(summary):
+                record["wins"], record["losses"] = record["losses"], record["wins"]
+        out[column] = summary
+    return out
+
+
+def knowledge_summary(curves: Sequence[Curve], statistics: Mapping[str, Mapping[str, Any]] | None = None) -> dict:
+    """``{"knowledge": column -> method -> {final, mean_over_span, vs_random}, "strategies": ...}`` from
+    :func:`knowledge_statistics` (pass them to share their records, e.g. their Holm p-values); empty keys are left
+    out (curves without the columns give ``{}``)."""
+    statistics = knowledge_statistics(curves) if statistics is None else statistics
+    out: dict[str, Any] = {}
+    columns = {}
+    for column, summary in statistics.items():
         stats = {}
-        for method, units in by_method.items():
-            entry = {
-                "final": mean_interval([c.test_loss[-1] for c in units.values()]),
-                "mean_over_span": mean_interval([auc(c, grid) for c in units.values()]),
-            }
-            shared = sorted(set(units) & set(baseline))
-            if method != BASELINE and shared:
-                entry["vs_random"] = paired(
-                    [units[u].test_loss[-1] for u in shared], [baseline[u].test_loss[-1] for u in shared]
-                )
+        for method, per_method in summary["per_method"].items():
+            entry = {"final": per_method["final_loss"], "mean_over_span": per_method["auc"]}
+            if method in summary.get("vs_random", {}):
+                entry["vs_random"] = summary["vs_random"][method]["final_loss"]
             stats[method] = entry
         columns[column] = stats
     if columns:
@@ -94,6 +108,13 @@ def strategies_summary(curves: Sequence[Curve]) -> dict[str, Any]:
     return out
 
 
+def _versus_cell(versus: Mapping[str, Any]) -> str:
+    """The paired difference [95% CI], then the worlds where the method's observer knew more (sign test, Holm)."""
+    n = versus["wins"] + versus["ties"] + versus["losses"]
+    holm = f", Holm {fmt(versus['holm_p'], 3)}" if "holm_p" in versus else ""
+    return f"{fmt_stats(versus['difference'])}; more in {versus['wins']}/{n} (p {fmt(versus['sign_p'], 3)}{holm})"
+
+
 def knowledge_table(summary: Mapping[str, Any]) -> str:
     """Markdown: per method, each column's final value [95% CI] and its paired difference with random."""
     columns = list(summary["knowledge"])
@@ -105,7 +126,7 @@ def knowledge_table(summary: Mapping[str, Any]) -> str:
         cells += [fmt_stats(summary["knowledge"][c][method]["final"]) for c in columns]
         for c in columns:
             versus = summary["knowledge"][c][method].get("vs_random")
-            cells.append("(baseline)" if method == BASELINE else fmt_stats(versus["difference"]) if versus else "n/a")
+            cells.append("(baseline)" if method == BASELINE else _versus_cell(versus) if versus else "n/a")
         rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
@@ -156,8 +177,10 @@ def knowledge_sections(out_dir: str | Path, curves: Sequence[Curve], summary: Ma
             "The observer (`physlearn/observer`) watches a sample of each unit's frames of experience "
             "(`knowledge.worlds` world instances, at most `knowledge.max_frames` frames each) and answers the "
             "people's questions: which force acts between each pair, which puck is heavy. Final values with the "
-            f"loss's statistics: {summary.get('interval', '95% t-interval over units')}; differences are paired "
-            f"by unit, method minus {BASELINE}.",
+            f"loss's statistics: {summary.get('interval', '95% t-interval over worlds')}; differences are paired "
+            f"by world, method minus {BASELINE}; 'more in k/n' counts the worlds where the method's observer knew "
+            "more (lower entropy, higher p(true) or accuracy), with the two-sided sign test and Holm's correction "
+            "over every table of the report.",
             knowledge_table(summary),
         ]
         if all(column in summary["knowledge"] for column in PEOPLE_QUESTION):
@@ -179,4 +202,4 @@ def knowledge_sections(out_dir: str | Path, curves: Sequence[Curve], summary: Ma
     return sections
 
 
-__all__ = ["knowledge_sections", "knowledge_summary", "plot_accuracy", "strategies_summary"]
+__all__ = ["knowledge_sections", "knowledge_statistics", "knowledge_summary", "plot_accuracy", "strategies_summary"]

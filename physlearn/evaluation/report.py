@@ -22,7 +22,7 @@ import yaml
 from physlearn.atomic import write_text
 from physlearn.evaluation.curves import MEASURES, Curve, world_key
 from physlearn.evaluation.figures import plot_concurrent, plot_learning_curves, plot_per_world
-from physlearn.evaluation.knowledge import knowledge_sections, knowledge_summary
+from physlearn.evaluation.knowledge import knowledge_sections, knowledge_statistics, knowledge_summary
 from physlearn.evaluation.statistics import GENERAL, apply_holm, summarise
 from physlearn.evaluation.verdicts import fmt, fmt_stats, verdict_lines
 from physlearn.methods import BASELINE
@@ -213,9 +213,10 @@ def write_report(
     os.makedirs(out_dir, exist_ok=True)
     curves = list(curves)
     summary = summarise(curves)
-    summary.update(knowledge_summary(curves))  # the ideal observer's columns and strategies, where the curves have them
+    knowledge = knowledge_statistics(curves)  # the ideal observer's columns, where the curves have them
+    summary.update(knowledge_summary(curves, knowledge))
     measures = measure_summaries(curves)
-    apply_holm([summary, *measures.values()], "every table of this report")
+    apply_holm([summary, *measures.values(), *knowledge.values()], "every table of this report")
     summary["measures"] = measures
     summary["oracle"] = oracle_rows(curves)
     figures = _make_plots(out_dir, curves, summary["methods"], title)

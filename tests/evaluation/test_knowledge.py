@@ -20,10 +20,10 @@ def _tally(periods: int, code: str, trials: int = 2) -> dict:
     return {"trials": trials, "control_periods": periods, "per_trial": periods / trials, "share": share}
 
 
-def _curve(method: str, seed: int, force: float, periods: int = 0) -> Curve:
+def _curve(method: str, seed: int, force: float, periods: int = 0, world: list | None = None) -> Curve:
     return Curve(
         method,
-        WORLD,
+        world or WORLD,
         seed,
         [0, 100, 200],
         [1.0, 0.9, 0.8],
@@ -35,13 +35,19 @@ def _curve(method: str, seed: int, force: float, periods: int = 0) -> Curve:
     )
 
 
+WORLDS = [[0, 3, 0, 3, -3, 0, "B"], [0, 0, 0, 0, 0, 0, "same"], [3, 0, 0, 0, 0, -3, "A"]]
+
+
 def test_knowledge_columns_get_the_loss_statistics_and_strategies_pool_over_units(tmp_path):
-    curves = [_curve("infogain", s, 0.5 + 0.1 * s, periods=3) for s in range(3)]
-    curves += [_curve("random", s, 0.3 + 0.05 * s, periods=1) for s in range(3)]
+    curves = [_curve("infogain", s, 0.5 + 0.1 * s, periods=3, world=WORLDS[s]) for s in range(3)]
+    curves += [_curve("random", s, 0.3 + 0.05 * s, periods=1, world=WORLDS[s]) for s in range(3)]
     summary = knowledge_summary(curves)
     force = summary["knowledge"]["force_accuracy"]
     assert force["infogain"]["final"]["mean"] == pytest.approx(0.6) and force["infogain"]["final"]["ci"] is not None
     assert force["infogain"]["vs_random"]["difference"]["mean"] == pytest.approx(0.6 - 0.35)
+    assert force["infogain"]["vs_random"]["wins"] == 3  # higher accuracy is a win
+    entropy = summary["knowledge"]["entropy"]["infogain"]["vs_random"]
+    assert entropy["difference"]["mean"] < 0 and entropy["wins"] == 3  # lower entropy is a win
     assert "vs_random" not in force["random"]
     pooled = summary["strategies"]["infogain"]
     assert pooled["control_periods"] == 9 and pooled["trials"] == 6 and pooled["per_trial"] == pytest.approx(1.5)
@@ -49,7 +55,17 @@ def test_knowledge_columns_get_the_loss_statistics_and_strategies_pool_over_unit
     report = write_report(tmp_path, curves, title="t", config={}).read_text()
     assert "## Knowledge" in report and "(knowledge.png)" in report and (tmp_path / "knowledge.png").exists()
     assert "| infogain | 9 | 1.5 |" in report and "| people, mass question | 1413 | 3.92 |" in report
-    assert json.loads((tmp_path / "summary.json").read_text())["knowledge"]["entropy"]["random"]["final"]["n"] == 3
+    written = json.loads((tmp_path / "summary.json").read_text())
+    assert written["knowledge"]["entropy"]["random"]["final"]["n"] == 3  # worlds
+    assert "holm_p" in written["knowledge"]["force_accuracy"]["infogain"]["vs_random"]  # in the report's Holm family
+    assert "more in 3/3" in report
+
+
+def test_seeds_of_one_world_are_averaged_before_the_interval():
+    """The world is the unit of independence for the observer's columns too: three seeds of one world are n = 1."""
+    curves = [_curve(m, s, 0.5 + 0.1 * s) for m in ("infogain", "random") for s in range(3)]
+    force = knowledge_summary(curves)["knowledge"]["force_accuracy"]["infogain"]["final"]
+    assert force["n"] == 1 and force["ci"] is None and force["mean"] == pytest.approx(0.6)
 
 
 def test_curves_without_the_columns_add_nothing():
