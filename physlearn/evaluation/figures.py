@@ -16,7 +16,7 @@ from physlearn.errors import InputError
 from physlearn.evaluation.curves import Curve, world_key
 from physlearn.evaluation.statistics import common_grid, mean_band
 from physlearn.methods import BASELINE, method_order
-from physlearn.viz.plots import MethodCurves, plot_methods, plot_panels
+from physlearn.viz.plots import FRAMES_LABEL, MethodCurves, plot_methods, plot_panels
 
 TEST_LOSS_LABEL = "test loss (weighted MSE)"
 TRAINING_LOSS_LABEL = "predictor loss (weighted MSE)"
@@ -54,13 +54,16 @@ def plot_learning_curves(
     path: str | Path,
     title: str = "World predictor test loss on a new world",
     methods: Sequence[str] | None = None,
+    xlabel: str = FRAMES_LABEL,
 ) -> Path:
-    """Test loss vs frames, one colour per method (Figure 6.3's counterpart); returns ``path``.
+    """Test loss vs frames (or what ``xlabel`` names), one colour per method (Figure 6.3's counterpart); returns
+    ``path``.
 
     ``methods`` picks which to draw (e.g. ``("separate", "random")`` for Figure 6.3 itself).
     """
     chosen = select(curves, methods)
-    return plot_methods(method_curves(chosen, common_grid(chosen)), path, title=title, ylabel=TEST_LOSS_LABEL)
+    groups = method_curves(chosen, common_grid(chosen))
+    return plot_methods(groups, path, title=title, ylabel=TEST_LOSS_LABEL, xlabel=xlabel)
 
 
 def plot_concurrent(

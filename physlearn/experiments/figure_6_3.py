@@ -62,6 +62,8 @@ from physlearn.world.start_states import sample_start
 ACTIVE, RANDOM = "separate", "random"
 #: The figure's file in the run directory.
 FIGURE = "figure_6_3.png"
+#: Its x axis: the curves' "frames" hold epochs of continued training here.
+EPOCHS_LABEL = "epochs of continued training (all loops)"
 #: The dissertation's scale (6.4.1), for the report's list of reductions.
 DISSERTATION = {
     "agent training episodes per loop": 2000,
@@ -396,17 +398,21 @@ def figure_6_3(
     write_curves(root / "curves.jsonl", curves)
     notes = [
         f"Pre-trained predictor: {predictor}; catch agent: {agent or 'none (the RQN starts from scratch)'}.",
-        "x axis: epochs of continued training over all loops (the plots label it frames): loop k's epochs follow "
+        "x axis: epochs of continued training over all loops: loop k's epochs follow "
         "loop k-1's; each loop's chains continue from their own end of the last loop.",
         f"'{ACTIVE}' is the curious agent's recordings (the separate framework), '{RANDOM}' the random agent's.",
         "Reductions of scale against the dissertation (6.4.1): " + "; ".join(config.reductions()) + ".",
     ]
     plot_learning_curves(
-        curves, root / FIGURE, title="Test loss per epoch: curious vs random recordings", methods=(ACTIVE, RANDOM)
+        curves,
+        root / FIGURE,
+        title="Test loss per epoch: curious vs random recordings",
+        methods=(ACTIVE, RANDOM),
+        xlabel=EPOCHS_LABEL,
     )
     figure = (
         f"![Figure 6.3's counterpart]({FIGURE})\n\nTest loss on the world's held-out trials against epochs of "
-        "continued training (the x axis is labelled frames: read epochs), mean and 95% band over worlds x seeds."
+        "continued training, mean and 95% band over worlds x seeds."
     )
     return write_report(
         root,

@@ -88,7 +88,9 @@ def _save(fig: Figure, path: str | Path) -> Path:
     return path
 
 
-def plot_methods(groups: Sequence[MethodCurves], path: str | Path, *, title: str, ylabel: str) -> Path:
+def plot_methods(
+    groups: Sequence[MethodCurves], path: str | Path, *, title: str, ylabel: str, xlabel: str = FRAMES_LABEL
+) -> Path:
     """Every method on one axes (the counterpart of dissertation Figures 6.3 and 6.4); returns ``path``."""
     if not groups:
         raise InputError("curves", "no learning curves to plot")
@@ -96,7 +98,7 @@ def plot_methods(groups: Sequence[MethodCurves], path: str | Path, *, title: str
     fig = Figure(figsize=(8, 5), layout="constrained")
     ax = fig.add_subplot()
     _draw(ax, groups, methods)
-    ax.set_xlabel(FRAMES_LABEL)
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
