@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -14,24 +15,25 @@ import pytest
 import torch
 from under_test import subprocess_env
 
-from physlearn.cli.main import main
 from physlearn.config_files import CONFIG_DIR
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import MANIFEST, PARTIAL
 from physlearn.runs import load_checkpoint
 from physlearn.training.predictor import PretrainConfig, pretrain
 
-#: The subprocesses import the physlearn these tests import (the checkout or an installed wheel).
+#: The subprocesses import the physlearn these tests import (the checkout or an installed wheel), and run in a
+#: directory of their own: every path they get is absolute, and they must not depend on the checkout.
 ENV = subprocess_env()
+WORKDIR = Path(tempfile.gettempdir())
 
 
 def _physlearn(*args: str) -> list[str]:
     return [sys.executable, "-m", "physlearn", *args]
 
 
-def _start(*args: str, cwd: Path) -> subprocess.Popen:
+def _start(*args: str) -> subprocess.Popen:
     return subprocess.Popen(
-        _physlearn(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=cwd
+        _physlearn(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=WORKDIR
     )
 
 
@@ -57,123 +59,62 @@ def _shards_recorded(out: Path) -> int:
         return 0
 
 
+TRAIN_CONFIG = "configs/data/train.yaml"
 DATA = ["--set", "trials=6", "--set", "trials_per_shard=1", "--set", "frames_per_trial=905", "--no-progress"]
 
 
+def _generate_args(out: Path, *extra: str) -> list[str]:
+    """``data generate`` of the set ``DATA`` describes into ``out``, with ``extra`` arguments."""
+    return ["data", "generate", "--config", TRAIN_CONFIG, "--out", str(out), *DATA, *extra]
+
+
+def _run(*args: str, timeout: float | None = 300) -> subprocess.CompletedProcess:
+    """``physlearn ARGS`` in a process of its own, to the end; its output captured as text."""
+    return subprocess.run(_physlearn(*args), capture_output=True, text=True, env=ENV, cwd=WORKDIR, timeout=timeout)
+
+
 @pytest.fixture(scope="module")
-def unbroken_set(tmp_path_factory):
+def unbroken_set(tmp_path_factory, generate_set):
     """The set ``DATA`` describes, generated serially in this process without a break."""
     out = tmp_path_factory.mktemp("unbroken") / "set"
-    assert (
-        main(
-            [
-                "data",
-                "generate",
-                "--config",
-                str(CONFIG_DIR / "data" / "train.yaml"),
-                "--out",
-                str(out),
-                *DATA,
-                "--set",
-                "workers=0",
-            ]
-        )
-        == 0
-    )
-    return _set_files(out)
+    return _set_files(generate_set(CONFIG_DIR / "data" / "train.yaml", out, *DATA, "--set", "workers=0"))
 
 
 @pytest.mark.parametrize("mode, sig", [("ray", signal.SIGTERM), ("ray", signal.SIGINT), ("serial", signal.SIGTERM)])
 def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path, unbroken_set, mode, sig):
     out = tmp_path / "set"
     workers = "2" if mode == "ray" else "0"
-    proc = _start(
-        "data",
-        "generate",
-        "--config",
-        "configs/data/train.yaml",
-        "--out",
-        str(out),
-        *DATA,
-        "--set",
-        f"workers={workers}",
-        cwd=tmp_path,
-    )
+    proc = _start(*_generate_args(out, "--set", f"workers={workers}"))
     _wait_for(lambda: _shards_recorded(out) >= 1, proc)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err[-2000:]
     assert "stopped:" in err and "partial set" in err and "Traceback" not in err
     assert not (out / MANIFEST).exists() and 1 <= _shards_recorded(out) < 6
-    inspect = subprocess.run(
-        _physlearn("data", "inspect", str(out)), capture_output=True, text=True, env=ENV, cwd=tmp_path
-    )
+    inspect = _run("data", "inspect", str(out), timeout=None)
     assert (
         inspect.returncode == 2
         and "is a partial trial set" in inspect.stderr
         and len(inspect.stderr.strip().splitlines()) == 1
     )
-    again = subprocess.run(
-        _physlearn(
-            "data",
-            "generate",
-            "--config",
-            "configs/data/train.yaml",
-            "--out",
-            str(out),
-            *DATA,
-            "--set",
-            f"workers={workers}",
-        ),
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=tmp_path,
-        timeout=300,
-    )
+    again = _run(*_generate_args(out, "--set", f"workers={workers}"))
     assert again.returncode == 0, again.stderr[-2000:]
     assert _set_files(out) == unbroken_set
 
 
 def test_data_generate_killed_with_sigkill_resumes_to_the_same_bytes(tmp_path, unbroken_set):
     out = tmp_path / "set"
-    proc = _start(
-        "data",
-        "generate",
-        "--config",
-        "configs/data/train.yaml",
-        "--out",
-        str(out),
-        *DATA,
-        "--set",
-        "workers=0",
-        cwd=tmp_path,
-    )
+    proc = _start(*_generate_args(out, "--set", "workers=0"))
     _wait_for(lambda: _shards_recorded(out) >= 2, proc)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     assert not (out / MANIFEST).exists()
     kept = {name: data for name, data in _set_files(out).items() if name.startswith("shard_")}
-    again = subprocess.run(
-        _physlearn(
-            "data", "generate", "--config", "configs/data/train.yaml", "--out", str(out), *DATA, "--set", "workers=0"
-        ),
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=tmp_path,
-        timeout=300,
-    )
+    again = _run(*_generate_args(out, "--set", "workers=0"))
     assert again.returncode == 0, again.stderr[-2000:]
     assert _set_files(out) == unbroken_set
     assert all(unbroken_set[name] == data for name, data in kept.items())
-    other = subprocess.run(
-        _physlearn("data", "generate", "--config", "configs/data/train.yaml", "--out", str(out), *DATA),
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=tmp_path,
-    )
+    other = _run(*_generate_args(out), timeout=None)
     assert other.returncode == 2 and "already holds a complete trial set" in other.stderr
 
 
@@ -206,7 +147,7 @@ def _pretrain_args(root: Path, run: Path) -> list[str]:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_exactly(tmp_path, pretrain_sets, sig):
     run = tmp_path / "run"
-    proc = _start("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--no-progress", cwd=tmp_path)
+    proc = _start("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--no-progress")
     _wait_for(lambda: (run / "config.yaml").exists(), proc)  # written when training begins
     time.sleep(1.0)
     proc.send_signal(sig)
@@ -215,14 +156,7 @@ def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_e
     assert out.startswith("stopped early: 0 epochs") and "checkpoint None" not in out
     _, meta = load_checkpoint(run / "checkpoints" / "latest.pt")
     assert meta["epoch"] == 0 and 0 < meta["within_epoch"]["steps"] < 4000
-    resumed = subprocess.run(
-        _physlearn("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--resume", "--no-progress"),
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=tmp_path,
-        timeout=300,
-    )
+    resumed = _run("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--resume", "--no-progress")
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     config = PretrainConfig(
         run_dir=str(tmp_path / "straight"),
@@ -271,7 +205,6 @@ def test_agent_pretrain_catch_on_ray_checkpoints_on_sigterm(tmp_path):
         "--set",
         "log_every_s=1",
         "--no-progress",
-        cwd=tmp_path,
     )
     _wait_for(lambda: (run / "metrics.jsonl").exists(), proc)  # Ray is up and the loop runs
     result = _stopped_json(proc, signal.SIGTERM)
@@ -305,7 +238,6 @@ def test_train_random_on_ray_checkpoints_on_sigterm(tmp_path, predictor_checkpoi
         "--set",
         "predictor.batch_size=128",
         "--no-progress",
-        cwd=tmp_path,
     )
     _wait_for(lambda: (run / "metrics.jsonl").exists(), proc)
     result = _stopped_json(proc, signal.SIGTERM)
