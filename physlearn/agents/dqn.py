@@ -79,9 +79,16 @@ class DQNLearner:
         return cpu_copy({**state, "optimizer": self.optimizer.state_dict()})
 
     def set_state(self, state: dict) -> None:
+        """Load networks and optimiser; the learning rate stays this config's ``lr``.
+
+        An optimiser's state dict carries the learning rate it was saved with, so loading a catch agent
+        trained at another rate would silently override ``agent.lr`` (the rate of the run that loads it).
+        """
         self.network.load_state_dict(state["network"])
         self.target.load_state_dict(state["target"])
         self.optimizer.load_state_dict(state["optimizer"])
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.config.lr
 
 
 def load_learner_checkpoint(learner: DQNLearner, path) -> dict:

@@ -70,3 +70,12 @@ def test_learner_reduces_td_error_and_copies_target():
     assert learner.updates == 10 and learner.target_copies == 1
     for k, v in learner.network.state_dict().items():
         assert torch.equal(v, learner.target.state_dict()[k])
+
+
+def test_a_loaded_agent_learns_at_the_rate_of_the_config_that_loads_it():
+    """An optimiser's state carries its saved learning rate; loading must not override ``agent.lr``."""
+    trained = DQNLearner(AgentConfig(hidden=8, lr=1e-3), seed=0)
+    loader = DQNLearner(AgentConfig(hidden=8, lr=1e-4), seed=1)
+    loader.set_state(trained.get_state())
+    assert [group["lr"] for group in loader.optimizer.param_groups] == [1e-4]
+    assert all(torch.equal(v, trained.network.state_dict()[k]) for k, v in loader.network.state_dict().items())
