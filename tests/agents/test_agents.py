@@ -3,9 +3,13 @@ import pytest
 import torch
 
 from physlearn.agents import AgentConfig, EpsilonConfig, RandomAgent, RQNActor, RQNetwork
+from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.dqn import DQNLearner
 from physlearn.agents.rqn import input_scaling
+from physlearn.agents.trainer import RQNTrainer
+from physlearn.distributed.rollout import RolloutWorker
 from physlearn.replay import ReplayBatch
+from physlearn.world.cursor import Action
 from physlearn.world.layout import CURSOR, puck_view
 
 
@@ -79,3 +83,24 @@ def test_a_loaded_agent_learns_at_the_rate_of_the_config_that_loads_it():
     loader.set_state(trained.get_state())
     assert [group["lr"] for group in loader.optimizer.param_groups] == [1e-4]
     assert all(torch.equal(v, trained.network.state_dict()[k]) for k, v in loader.network.state_dict().items())
+
+
+def test_the_trainer_learns_a_reward_attached_to_the_action_that_earned_it():
+    """Sanity of the chunk -> replay -> Q-learning path: reward 1 for PLUS_X, played at random, is learnt greedily."""
+    config = RQNTrainingConfig(
+        agent=AgentConfig(hidden=8, gamma=0.5, lr=3e-3, batch_size=64),
+        learn_start=1,
+        replay_ratio=16.0,
+        device="cpu",
+    )
+    trainer = RQNTrainer(config, seed=0, publish=lambda weights: 0)
+    worker = RolloutWorker(worker=0, n_worlds=8, seed=1, hidden=8, max_episode_actions=40)
+    for _ in range(12):
+        chunk = worker.sample(16, epsilon=1.0)
+        chunk.rewards = (chunk.actions == Action.PLUS_X).astype(np.float32) * chunk.transition
+        trainer.observe(chunk)
+        trainer.learn(chunk.n_transitions)
+    states = trainer.replay.sample(256).states
+    with torch.no_grad():
+        greedy = trainer.learner.network(torch.as_tensor(states)).argmax(dim=1).numpy()
+    assert (greedy == Action.PLUS_X).mean() > 0.9
