@@ -2,7 +2,8 @@
 and against the dissertation's batch-size-one loop.
 
 What is measured is the concurrent unit of the experiment's config (``--config``, default ``compare``: the
-predictor size ``pretrain.hidden`` the comparison pre-trains, and the unit's ``active`` settings: predictor batch
+predictor kind ``pretrain.kind`` and size ``pretrain.hidden`` the comparison pre-trains, or the ``--kind`` and
+``--width`` given to the bench, and the unit's ``active`` settings: predictor batch
 and learning rate, the RQN's ``replay_ratio`` and ``agent.batch_size``, worlds per worker, chunk size, learner
 ``threads`` and ``device``), so the figure is the speed the comparison's units run at. Every variant counts env
 frames per second where every frame is simulated, used in a predictor update (its loss measured before and after,
@@ -54,11 +55,14 @@ from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.units import unit_configs
 from physlearn.models.predictor import (
     CHECKPOINT_FORMAT,
+    KINDS,
     ModelConfig,
-    WorldPredictor,
+    build_predictor,
     checkpoint_tensors,
+    describe,
     model_from_checkpoint,
 )
+from physlearn.models.relational import RelationalConfig
 from physlearn.replay import FrameReplay
 from physlearn.runs import load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer
@@ -139,15 +143,26 @@ class _SteadyState:
         return self.first is not None and time.perf_counter() - self.first.wall >= self.seconds
 
 
-def experiment_settings(config: str | None, overrides: list[str]) -> Settings:
-    """The concurrent unit (world, seed 0) of the experiment config ``config`` (default ``compare``)."""
+def experiment_settings(
+    config: str | None, overrides: list[str], kind: str | None = None, width: int | None = None
+) -> Settings:
+    """The concurrent unit (world, seed 0) of the experiment config ``config`` (default ``compare``).
+
+    The predictor is the one the comparison pre-trains (``pretrain.kind``, ``pretrain.hidden``), unless ``kind``
+    names another; ``width`` sizes a relational one (default: the model's own).
+    """
+    if kind is not None and kind not in KINDS:
+        raise InputError("--kind", f"{kind!r} is not a predictor kind ({', '.join(KINDS)})")
     path = config if config is not None else resolve_config_path(DEFAULT_EXPERIMENT)
     compare = load_config(CompareConfig, path, overrides)
     if METHOD not in compare.methods:
         raise InputError("methods", f"bench concurrent measures the {METHOD} method, which this config leaves out")
     units = unit_configs(compare, [compare.active.setup], predictor="", agent="")
     unit = next(u for u in units if u.method == METHOD)
-    return Settings(name=str(path), unit=unit, model=ModelConfig(hidden=compare.pretrain.hidden))
+    model = ModelConfig(kind=kind or compare.pretrain.kind, hidden=compare.pretrain.hidden)
+    if width is not None:
+        model.relational = RelationalConfig(width=width)
+    return Settings(name=str(path), unit=unit, model=model)
 
 
 def fresh_predictor(directory: Path, model_config: ModelConfig | None = None) -> str:
@@ -155,7 +170,7 @@ def fresh_predictor(directory: Path, model_config: ModelConfig | None = None) ->
     model_config = model_config if model_config is not None else ModelConfig()
     weights = torch.full((4,), 0.25)
     meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(model_config), "step": 0}
-    tensors = checkpoint_tensors(WorldPredictor(model_config), weights)
+    tensors = checkpoint_tensors(build_predictor(model_config), weights)
     return str(save_checkpoint(directory / "predictor", tensors, meta))
 
 
@@ -300,7 +315,7 @@ def batch_one(settings: Settings, predictor: str, seconds: float, seed: int) -> 
 
 def run(args) -> int:
     seconds = args.seconds if args.seconds is not None else 10.0
-    settings = experiment_settings(args.config, args.overrides)
+    settings = experiment_settings(args.config, args.overrides, args.kind, args.width)
     unit = settings.unit
     threads = unit.threads
     other_threads = 2 if threads == 1 else 1  # the other thread count measured beside the config's
@@ -310,8 +325,8 @@ def run(args) -> int:
     init_ray(unit.rollout.num_cpus)
     r = unit.rollout
     print(
-        f"bench concurrent: {settings.name}'s {METHOD} unit, {seconds:g} s per variant; predictor hidden"
-        f" {settings.model.hidden} batch {unit.predictor.batch_size}; RQN hidden {unit.agent.hidden} batch"
+        f"bench concurrent: {settings.name}'s {METHOD} unit, {seconds:g} s per variant; {describe(settings.model)},"
+        f" batch {unit.predictor.batch_size}; RQN hidden {unit.agent.hidden} batch"
         f" {unit.agent.batch_size}, replay_ratio {unit.replay_ratio:g}"
         f" ({unit.replay_ratio / unit.agent.batch_size:.3g} updates per action); {r.worlds_per_worker} worlds x"
         f" {r.chunk_actions} actions per chunk; learner on {device}; load average {load_before:.1f}"
@@ -354,7 +369,9 @@ def run(args) -> int:
             "config": settings.name,
             "device": str(device),
             "threads": threads,
+            "predictor_kind": settings.model.kind,
             "predictor_hidden": settings.model.hidden,
+            "predictor_width": settings.model.relational.width,
             "predictor_batch": unit.predictor.batch_size,
             "rqn_batch": unit.agent.batch_size,
             "replay_ratio": unit.replay_ratio,

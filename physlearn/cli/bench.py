@@ -8,6 +8,7 @@ import importlib.util
 import math
 
 from physlearn.cli.options import add_config_options
+from physlearn.errors import InputError
 
 #: Bench name -> what it compares.
 BENCHES = {
@@ -45,6 +46,16 @@ def _seed(text: str) -> int:
     return value
 
 
+def _width(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return value
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "bench", help="speed benchmarks (ratios measured side by side)", description="Run a benchmark."
@@ -58,6 +69,15 @@ def register(subparsers) -> None:
         help=f"measuring time per variant, in (0, {MAX_SECONDS:g}] (default: each bench's own)",
     )
     parser.add_argument("--seed", type=_seed, default=0, help="random seed (>= 0)")
+    parser.add_argument(
+        "--kind",
+        default=None,
+        help="concurrent: the predictor kind measured (additive, direct, relational; default: the config's "
+        "pretrain.kind)",
+    )
+    parser.add_argument(
+        "--width", type=_width, default=None, help="concurrent: the relational predictor's width (default: its own)"
+    )
     add_config_options(
         parser,
         config_help="concurrent: the experiment config whose concurrent unit is measured (default compare)",
@@ -67,6 +87,13 @@ def register(subparsers) -> None:
     parser.set_defaults(handler=_run)
 
 
+#: The options only ``bench concurrent`` reads; another bench given one would silently ignore it.
+CONCURRENT_ONLY = ("kind", "width")
+
+
 def _run(args) -> int:
+    for option in CONCURRENT_ONLY:
+        if args.name != "concurrent" and getattr(args, option) is not None:
+            raise InputError(f"--{option}", f"is an option of bench concurrent, not of bench {args.name}")
     module = importlib.import_module(f"physlearn.bench.{args.name}")
     return module.run(args)

@@ -67,6 +67,8 @@ SENDER_MATRIX[range(len(EDGES)), [j for _, j in EDGES]] = 1.0
 RECEIVER_MATRIX = torch.zeros(len(EDGES), N_PUCKS)
 RECEIVER_MATRIX[range(len(EDGES)), [i for i, _ in EDGES]] = 1.0
 DIFFERENCE_MATRIX = SENDER_MATRIX - RECEIVER_MATRIX
+#: Gathers per-puck [receiver part, sender part] rows (puck p's at 2p, 2p + 1) to their sum per ordered pair (12, 8).
+ENDPOINT_MATRIX = torch.stack([RECEIVER_MATRIX, SENDER_MATRIX], dim=-1).reshape(len(EDGES), 2 * N_PUCKS)
 #: For each ordered pair, the index of its unordered pair in the world setup's order (AB, AC, ..., CD).
 PAIR_OF_EDGE = torch.tensor([PAIRS.index((min(i, j), max(i, j))) for i, j in EDGES])
 N_HISTORY = 4  # differences between the 5 input frames
@@ -135,21 +137,25 @@ def pair_geometry(last_pos: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return rel, rel.norm(dim=-1, keepdim=True).clamp(min=1e-3)
 
 
-def edge_features(frames: torch.Tensor) -> torch.Tensor:
-    """Per-ordered-pair inputs (B, 12, EDGE_FEATURES) from frames (B, 5, 22)."""
+def edge_features(frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
+    """Per-ordered-pair inputs (B, 12, EDGE_FEATURES) from frames (B, 5, 22).
+
+    ``geometry``: the last frame's :func:`pair_geometry`, where the caller has it already.
+    """
     batch = frames.shape[0]
     last = puck_view(frames[:, -1])  # (B, 4, 4)
-    rel, dist = pair_geometry(last[..., POS])
+    rel, dist = geometry if geometry is not None else pair_geometry(last[..., POS])
     rel_vel = to_edges(last[..., VEL], DIFFERENCE_MATRIX)
     unit = rel / dist
+    inverse_square = dist.pow(-2)
     after_step = (rel + DT * rel_vel).norm(dim=-1, keepdim=True)
     pair = torch.eye(len(PAIRS), dtype=frames.dtype, device=frames.device)[PAIR_OF_EDGE].expand(batch, -1, -1)
     parts = [
         rel,
         dist,
         unit,
-        dist.pow(-2),
-        unit * dist.pow(-2),
+        inverse_square,
+        unit * inverse_square,
         rel_vel,
         (rel_vel * unit).sum(dim=-1, keepdim=True),
         (dist - 2 * PUCK_RADIUS).clamp(max=CONTACT_REACH),
@@ -194,31 +200,44 @@ class RelationalPredictor(nn.Module):
             nn.init.zeros_(self.node_function[-1].weight)
             nn.init.zeros_(self.node_function[-1].bias)
 
-    def _inverse_square(self, frames: torch.Tensor) -> torch.Tensor:
+    def _inverse_square(self, rel: torch.Tensor, dist: torch.Tensor) -> torch.Tensor:
         """The learned pair forces' velocity change (B, 4, 2): sum over senders of ``k_ij d/r^3``."""
-        rel, dist = pair_geometry(puck_view(frames[:, -1])[..., POS])
         per_edge = self.pair_force[:, None] * rel * dist.pow(-3)
-        return per_edge.reshape(len(frames), N_PUCKS, SENDERS_PER_PUCK, 2).sum(dim=2)
+        return per_edge.reshape(len(rel), N_PUCKS, SENDERS_PER_PUCK, 2).sum(dim=2)
 
-    def _decoded_change(self, frames: torch.Tensor) -> torch.Tensor:
-        """The node function's change per puck (B, 4, 4) in normalised units."""
-        batch = len(frames)
+    def _decoded_change(self, frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
+        """The node function's change per puck (B, 4, 4) in normalised units.
+
+        The edge function is ``phi(e_ij) = L3(relu(L2(relu(L1([n_i, n_j, f_ij])))))`` on every ordered pair, its
+        effects weighted by the pair gains ``g_ij`` and summed per receiver. It is computed in a cheaper but
+        equal form (``tests/models/test_relational.py`` checks it against the literal one): ``L1``'s latent parts
+        are applied once per puck, not once per pair, and gathered to the pairs by one batched matmul that also
+        adds the edge features' part; and since ``L3`` is affine, ``sum_j g_ij L3(h_ij) = L3'(sum_j g_ij h_ij)``
+        (``L3`` with its bias times ``sum_j g_ij``), so ``L3`` runs on 4 receivers instead of 12 pairs, and the
+        gain-weighted sum is one matmul by a (4, 12) matrix.
+        """
+        batch, width = len(frames), self.config.relational.width
         nodes = self.node_encoder((node_features(frames) - self.node_mean) / self.node_std)
-        edges = (edge_features(frames) - self.edge_mean) / self.edge_std
-        # Edges grouped by receiver: (B, 4 receivers, 3 senders, width), so a receiver's part broadcasts.
-        grouped = (batch, N_PUCKS, SENDERS_PER_PUCK, -1)
-        first = (
-            self.edge_receiver(nodes)[:, :, None]
-            + to_edges(self.edge_sender(nodes), SENDER_MATRIX).view(grouped)
-            + self.edge_input(edges).view(grouped)
-        )
-        effects = self.edge_function(first) * (1.0 + self.pair_gain.view(N_PUCKS, SENDERS_PER_PUCK, 1))
-        return self.node_function(torch.cat([nodes, effects.sum(dim=2)], dim=-1))
+        edges = (edge_features(frames, geometry) - self.edge_mean) / self.edge_std
+        # Per puck its receiver and sender parts, as rows 2p and 2p + 1 of (B, 8, width).
+        latents = torch.cat([self.edge_receiver.weight, self.edge_sender.weight])
+        endpoints = nn.functional.linear(nodes, latents).view(batch, 2 * N_PUCKS, width)
+        hidden = torch.baddbmm(
+            self.edge_input(edges), ENDPOINT_MATRIX.to(nodes.dtype).expand(batch, -1, -1), endpoints
+        )  # (B, 12, width)
+        *hidden_layers, last = self.edge_function
+        for layer in hidden_layers:
+            hidden = layer(hidden)
+        gains = RECEIVER_MATRIX.T.to(hidden.dtype) * (1.0 + self.pair_gain)  # (4, 12): g_ij at (i, edge ij)
+        summed = torch.matmul(gains, hidden)  # (B, 4, width)
+        effects = nn.functional.linear(summed, last.weight) + gains.sum(dim=1, keepdim=True) * last.bias
+        return self.node_function(torch.cat([nodes, effects], dim=-1))
 
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
         last = puck_view(frames[:, -1])
-        change = self._decoded_change(frames) * self.change_std + self.change_mean
-        vel = last[..., VEL] + change[..., VEL] + self._inverse_square(frames)
+        geometry = pair_geometry(last[..., POS])
+        change = self._decoded_change(frames, geometry) * self.change_std + self.change_mean
+        vel = last[..., VEL] + change[..., VEL] + self._inverse_square(*geometry)
         pos = last[..., POS] + DT * vel + change[..., POS]
         return torch.cat([pos, vel], dim=-1).reshape(len(frames), -1)
 

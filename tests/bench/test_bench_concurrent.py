@@ -56,3 +56,20 @@ def test_actor_learner_is_measured_past_the_warm_up_at_the_configs_ratio(ray_ses
     assert result["fps"] > 0 and 0 < result["learner_cpu"]
     # chunks before learn_start carry no updates; counting them would show fewer transitions per action
     assert result["rqn_transitions_per_action"] == pytest.approx(64, rel=0.1)
+
+
+def test_the_predictor_kind_and_width_can_be_chosen(tmp_path: Path):
+    """``--kind relational --width 16`` measures a relational predictor; bad kinds are bad input."""
+    from physlearn.evaluation.predictor import load_predictor
+    from physlearn.models.relational import RelationalPredictor
+
+    settings = concurrent.experiment_settings(None, TINY, kind="relational", width=16)
+    assert concurrent.experiment_settings(None, ["pretrain.kind=relational"]).model.kind == "relational"
+    assert settings.model.kind == "relational" and settings.model.relational.width == 16
+    predictor = concurrent.fresh_predictor(tmp_path, settings.model)
+    loaded = load_predictor(predictor)
+    assert isinstance(loaded.model, RelationalPredictor) and loaded.model.config.relational.width == 16
+    result = concurrent.learner_alone(settings, predictor, tmp_path / "alone", threads=1, seconds=0.3)
+    assert result["fps"] > 0
+    with pytest.raises(InputError, match="--kind: 'lstm' is not a predictor kind"):
+        concurrent.experiment_settings(None, [], kind="lstm")

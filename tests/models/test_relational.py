@@ -20,11 +20,13 @@ from physlearn.models.predictor import (
 )
 from physlearn.models.relational import (
     EDGE_FEATURES,
+    EDGES,
     NODE_FEATURES,
     RelationalConfig,
     RelationalPredictor,
     edge_features,
     node_features,
+    pair_geometry,
 )
 from physlearn.world.constants import CENTRE_X_MAX, CENTRE_X_MIN, CENTRE_Y_MAX, CENTRE_Y_MIN, PUCK_RADIUS
 from physlearn.world.cursor import Action
@@ -112,6 +114,35 @@ def test_shapes_and_selection_by_kind():
     assert model(frames).shape == (3, 16)
     assert node_features(frames).shape == (3, 4, NODE_FEATURES)
     assert edge_features(frames).shape == (3, 12, EDGE_FEATURES)
+
+
+def _literal_decoded_change(model: RelationalPredictor, frames: torch.Tensor) -> torch.Tensor:
+    """The interaction network as written: the edge function on every ordered pair's [receiver, sender, edge]
+    inputs, its effects weighted by the pair gains and summed per receiver, then the node function."""
+    nodes = model.node_encoder((node_features(frames) - model.node_mean) / model.node_std)
+    edges = (edge_features(frames) - model.edge_mean) / model.edge_std
+    effects = [torch.zeros(len(frames), nodes.shape[-1]) for _ in range(4)]
+    for k, (i, j) in enumerate(EDGES):
+        first = model.edge_receiver(nodes[:, i]) + model.edge_sender(nodes[:, j]) + model.edge_input(edges[:, k])
+        effects[i] = effects[i] + (1 + model.pair_gain[k]) * model.edge_function(first)
+    return model.node_function(torch.cat([nodes, torch.stack(effects, dim=1)], dim=-1))
+
+
+def test_the_fast_edge_computation_is_the_literal_interaction_network():
+    """The batched, rewritten edge computation (``_decoded_change``) equals the per-pair form, gains included."""
+    torch.manual_seed(0)
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=16)))
+    with torch.no_grad():
+        model.pair_gain.normal_(0.0, 0.5)  # distinct gains per pair: a wrong pairing or bias term shows
+        for module in model.modules():
+            if isinstance(module, torch.nn.Linear):
+                module.weight.normal_(0.0, 0.5)  # also the decoder (which may start at zero)
+                if module.bias is not None:
+                    module.bias.normal_(0.0, 0.5)
+    frames = torch.rand(6, INPUT_FRAMES, 22) * 3 + 0.5
+    with torch.no_grad():
+        fast = model._decoded_change(frames, pair_geometry(puck_view(frames[:, -1])[..., :2]))
+        torch.testing.assert_close(fast, _literal_decoded_change(model, frames), rtol=1e-4, atol=1e-5)
 
 
 def test_zero_output_is_semi_implicit_free_motion():
