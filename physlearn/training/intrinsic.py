@@ -99,13 +99,15 @@ class OnlinePredictor:
         self.device = torch.device(device)
         self.model = model.to(self.device)
         self.weights = loss_weights.float().to(self.device)
-        self.optimizer = torch.optim.Adam(model.parameters(), lr=lr)
+        # fused: one kernel for all parameters instead of a few per tensor (0.39 against 1.64 ms a step for the
+        # relational model on one CPU thread, README "The relational predictor"); the same Adam update.
+        self.optimizer = torch.optim.Adam(model.parameters(), lr=lr, fused=True)
         self.batch_size = batch_size
         self.rng = np.random.default_rng(seed)
         self.updates = 0
         self.samples_seen = 0
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def losses(self, inputs: np.ndarray, targets: np.ndarray, batch: int = 8192) -> np.ndarray:
         """Per-sample weighted loss (N,) of the current model, without training."""
         out = np.empty(len(inputs), dtype=np.float64)
@@ -133,7 +135,7 @@ class OnlinePredictor:
             per_sample.mean().backward()
             self.optimizer.step()
             if measure:
-                with torch.no_grad():
+                with torch.inference_mode():  # no autograd bookkeeping at all for the loss after the update
                     after[idx] = weighted_loss(self.model(x), y, self.weights, reduce=False).cpu().numpy()
             self.updates += 1
         self.samples_seen += n
