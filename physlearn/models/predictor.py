@@ -18,7 +18,7 @@ from torch import nn
 
 from physlearn.config import config_from_dict, option
 from physlearn.errors import InputError
-from physlearn.models.relational import RelationalConfig, RelationalPredictor, check_form
+from physlearn.models.relational import RelationalConfig, RelationalPredictor
 from physlearn.world.constants import N_PUCKS
 from physlearn.world.layout import FRAME_SIZE, PUCK_FIELDS, PUCK_STATE_SIZE, PUCKS
 
@@ -38,9 +38,7 @@ class ModelConfig:
     )
     hidden: int = option(22, "LSTM hidden size (the dissertation's 22; additive and direct)", min=1)
     zero_init_output: bool = option(
-        False,
-        "start the LSTM's output layer at zero (an Additive model then starts as the infinite-inertia baseline); the "
-        "relational model's decoder always starts at zero (it then starts as the constant-velocity baseline)",
+        False, "start the output layer at zero (an Additive model then starts as the infinite-inertia baseline)"
     )
     relational: RelationalConfig = option(RelationalConfig(), "the relational model's size (kind relational)")
 
@@ -120,8 +118,6 @@ def model_from_checkpoint(path: str, tensors: dict[str, Any], meta: dict[str, An
     except InputError as exc:
         raise InputError(str(path), f"bad model config in checkpoint ({exc})") from None
     model = build_predictor(config)
-    if config.kind == "relational":
-        check_form(str(path), tensors["model"])
     try:
         model.load_state_dict(tensors["model"])
     except (RuntimeError, KeyError, TypeError) as exc:

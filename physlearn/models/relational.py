@@ -47,17 +47,7 @@ import torch
 from torch import nn
 
 from physlearn.config import option
-from physlearn.errors import InputError
-from physlearn.world.constants import (
-    CENTRE_X_MAX,
-    CENTRE_X_MIN,
-    CENTRE_Y_MAX,
-    CENTRE_Y_MIN,
-    DT,
-    FREE_DAMPING,
-    N_PUCKS,
-    PUCK_RADIUS,
-)
+from physlearn.world.constants import CENTRE_X_MAX, CENTRE_X_MIN, CENTRE_Y_MAX, CENTRE_Y_MIN, DT, N_PUCKS, PUCK_RADIUS
 from physlearn.world.layout import CURSOR, HELD, POS, PUCK_FIELDS, VEL, puck_view
 from physlearn.world.setups import PAIRS
 
@@ -84,14 +74,8 @@ PAIR_OF_EDGE = torch.tensor([PAIRS.index((min(i, j), max(i, j))) for i, j in EDG
 N_HISTORY = 4  # differences between the 5 input frames
 NODE_FEATURES = 2 + 2 * N_HISTORY + 2 * N_HISTORY + 4 + 4 + (N_HISTORY + 1) + 2 + 2 + 2 + N_PUCKS
 EDGE_FEATURES = 2 + 1 + 2 + 1 + 2 + 2 + 1 + 1 + 1 + len(PAIRS)
-#: The decoded change per puck: position beyond ``dt v'`` (2), velocity change beyond free damping (2).
+#: The decoded change per puck: position beyond ``dt v'`` (2), velocity change (2).
 CHANGE_SIZE = len(PUCK_FIELDS)
-#: One free frame's velocity factor (Box2D's linear damping, as the constant-velocity baseline applies it).
-FREE_VELOCITY_FACTOR = 1.0 - DT * FREE_DAMPING
-#: The model's form, stored in its state dict: 2 added the free-motion prior (exact damping, a decoder that starts
-#: at zero, no output mean, the history as residuals of free motion, ``history_gain``); form-1 checkpoints (no
-#: ``form`` entry) compute something else and are refused with a message.
-FORM = 2
 assert len(EDGES) == len(list(itertools.permutations(range(N_PUCKS), 2)))
 
 
@@ -115,19 +99,13 @@ def _wall_distances(pos: torch.Tensor) -> torch.Tensor:
     return distances.clamp(max=WALL_REACH)
 
 
-def free_residuals(vel: torch.Tensor) -> torch.Tensor:
-    """Velocity changes (B, 4, 4, 2) between the 5 input frames (B, 5, 4, 2) beyond free damping: zero in free
-    flight, the pair forces' and drags' kicks otherwise, a contact's impulse in a collision."""
-    return vel[:, 1:] - FREE_VELOCITY_FACTOR * vel[:, :-1]
-
-
 def node_features(frames: torch.Tensor) -> torch.Tensor:
     """Per-puck inputs (B, 4, NODE_FEATURES) from frames (B, 5, 22)."""
     batch = frames.shape[0]
     pucks = puck_view(frames)  # (B, 5, 4, 4)
     pos, vel = pucks[..., POS], pucks[..., VEL]
     last_pos, last_vel = pos[:, -1], vel[:, -1]
-    dvel = free_residuals(vel)  # (B, 4 steps, 4 pucks, 2)
+    dvel = vel[:, 1:] - vel[:, :-1]  # (B, 4 steps, 4 pucks, 2)
     dpos = pos[:, 1:] - pos[:, :-1] - DT * vel[:, 1:]  # position change beyond dt v'
     held = frames[..., HELD].transpose(1, 2)  # (B, 4 pucks, 5 frames)
     cursor = frames[:, -1, None, CURSOR]  # (B, 1, 2)
@@ -216,15 +194,11 @@ class RelationalPredictor(nn.Module):
         self.register_buffer("node_std", torch.ones(NODE_FEATURES))
         self.register_buffer("edge_mean", torch.zeros(EDGE_FEATURES))
         self.register_buffer("edge_std", torch.ones(EDGE_FEATURES))
-        #: Per history step: the coefficient of that step's velocity residual (``free_residuals``) repeated in
-        #: the velocity change; ``(0, 0, 0, 1)`` is constant acceleration, exact for a slowly varying force.
-        self.history_gain = nn.Parameter(torch.zeros(N_HISTORY))
-        self.register_buffer("change_scale", torch.ones(CHANGE_SIZE))
-        self.register_buffer("form", torch.tensor(FORM))
-        # The decoder starts at zero, so an untrained model is the constant-velocity baseline (with damping):
-        # exact in free flight, and what training departs from only where the data make it (issue 13, 1-frame error).
-        nn.init.zeros_(self.node_function[-1].weight)
-        nn.init.zeros_(self.node_function[-1].bias)
+        self.register_buffer("change_mean", torch.zeros(CHANGE_SIZE))
+        self.register_buffer("change_std", torch.ones(CHANGE_SIZE))
+        if config.zero_init_output:
+            nn.init.zeros_(self.node_function[-1].weight)
+            nn.init.zeros_(self.node_function[-1].bias)
 
     def _inverse_square(self, rel: torch.Tensor, dist: torch.Tensor) -> torch.Tensor:
         """The learned pair forces' velocity change (B, 4, 2): sum over senders of ``k_ij d/r^3``."""
@@ -260,50 +234,29 @@ class RelationalPredictor(nn.Module):
         return self.node_function(torch.cat([nodes, effects], dim=-1))
 
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
-        """Free motion (damping, then ``x += dt v'``) plus the learned changes: the decoded change, the pair
-        forces' ``k_ij d/r^3`` and the repeated history residuals (``history_gain``)."""
         last = puck_view(frames[:, -1])
         geometry = pair_geometry(last[..., POS])
-        change = self._decoded_change(frames, geometry) * self.change_scale
-        repeated = torch.einsum("k,bkpc->bpc", self.history_gain, free_residuals(puck_view(frames)[..., VEL]))
-        vel = FREE_VELOCITY_FACTOR * last[..., VEL] + change[..., VEL] + self._inverse_square(*geometry) + repeated
+        change = self._decoded_change(frames, geometry) * self.change_std + self.change_mean
+        vel = last[..., VEL] + change[..., VEL] + self._inverse_square(*geometry)
         pos = last[..., POS] + DT * vel + change[..., POS]
         return torch.cat([pos, vel], dim=-1).reshape(len(frames), -1)
 
     @staticmethod
     def change_targets(frames: torch.Tensor, targets: torch.Tensor) -> torch.Tensor:
-        """The change (B, 4, 4) beyond free motion in ``targets`` (B, 16): what the learned parts must add."""
+        """What the node function must output (B, 4, 4) for ``targets`` (B, 16), before normalisation."""
         last = puck_view(frames[:, -1])
         target = targets.reshape(len(targets), N_PUCKS, len(PUCK_FIELDS))
-        dvel = target[..., VEL] - FREE_VELOCITY_FACTOR * last[..., VEL]
+        dvel = target[..., VEL] - last[..., VEL]
         dpos = target[..., POS] - last[..., POS] - DT * target[..., VEL]
         return torch.cat([dpos, dvel], dim=-1)
 
     @torch.no_grad()
     def fit_normalisation(self, inputs: torch.Tensor, targets: torch.Tensor) -> None:
-        """Set the input and output normalisers from training windows ``inputs`` (N, 5, 22), ``targets`` (N, 16).
-
-        Inputs are centred and scaled; the decoded change is only scaled (by its root mean square), with no
-        offset, so that a zero decoder output stays exact free motion.
-        """
+        """Set the input and output normalisers from training windows ``inputs`` (N, 5, 22), ``targets`` (N, 16)."""
         inputs, targets = inputs.float(), targets.float()
         nodes = node_features(inputs).reshape(-1, NODE_FEATURES)
         edges = edge_features(inputs).reshape(-1, EDGE_FEATURES)
-        for name, values in (("node", nodes), ("edge", edges)):
+        change = self.change_targets(inputs, targets).reshape(-1, CHANGE_SIZE)
+        for name, values in (("node", nodes), ("edge", edges), ("change", change)):
             getattr(self, f"{name}_mean").copy_(values.mean(dim=0))
             getattr(self, f"{name}_std").copy_(_std(values))
-        change = self.change_targets(inputs, targets).reshape(-1, CHANGE_SIZE)
-        rms = change.pow(2).mean(dim=0).sqrt()
-        self.change_scale.copy_(torch.where(rms > 1e-6, rms, torch.ones_like(rms)))
-
-
-def check_form(path: str, state: dict) -> None:
-    """Refuse a relational state dict of another form (:data:`FORM`) with a message naming ``path``."""
-    form = state.get("form")
-    found = int(form) if isinstance(form, torch.Tensor) and form.numel() == 1 else 1
-    if found != FORM:
-        raise InputError(
-            path,
-            f"is a relational predictor of form {found}; this version computes form {FORM} (README, 'The relational "
-            "predictor'): pre-train it again",
-        )

@@ -145,40 +145,13 @@ def test_the_fast_edge_computation_is_the_literal_interaction_network():
         torch.testing.assert_close(fast, _literal_decoded_change(model, frames), rtol=1e-4, atol=1e-5)
 
 
-def test_an_untrained_model_is_the_constant_velocity_baseline():
-    """The decoder starts at zero and the decoded change has no offset, so before training (and with fitted
-    normalisers) the model is free motion with the world's damping: exact in free flight, like the baseline."""
-    frames = torch.rand(64, INPUT_FRAMES, 22) * 3 + 0.5
-    model = build_predictor(ModelConfig(kind="relational"))
-    model.fit_normalisation(frames, torch.rand(64, 16))
-    torch.testing.assert_close(model(frames), constant_velocity(frames), rtol=0, atol=1e-6)
-
-
-def test_a_steady_force_is_repeated_exactly_by_the_history_gain():
-    """A puck under a constant force gains the same velocity residual every frame; ``history_gain`` (0, 0, 0, 1)
-    repeats the last one, so that part of the motion needs nothing from the network."""
-    kick = torch.tensor([0.01, -0.02])
-    vel = torch.zeros(INPUT_FRAMES + 1, 4, 2)
-    vel[0] = torch.tensor([0.5, 0.2])
-    for t in range(1, INPUT_FRAMES + 1):
-        vel[t] = vel[t - 1] * (1 - 0.05 / 60) + kick
-    frames = torch.zeros(1, INPUT_FRAMES, 22)
-    puck_view(frames)[0, :, :, 2:] = vel[:INPUT_FRAMES]
-    puck_view(frames)[0, :, :, :2] = torch.tensor([[1.0, 1.0], [3.0, 1.0], [1.0, 3.0], [3.0, 3.0]])
-    model = build_predictor(ModelConfig(kind="relational"))
-    with torch.no_grad():
-        model.history_gain.copy_(torch.tensor([0.0, 0.0, 0.0, 1.0]))
-    predicted = model(frames).reshape(4, 4)
-    torch.testing.assert_close(predicted[:, 2:], vel[INPUT_FRAMES])
-
-
-def test_a_checkpoint_of_the_first_form_is_refused_with_a_message():
-    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=8)))
-    tensors = checkpoint_tensors(model, WEIGHTS)
-    del tensors["model"]["form"]  # what a form-1 checkpoint (before the free-motion prior) holds
-    meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(model.config)}
-    with pytest.raises(InputError, match="old.pt: is a relational predictor of form 1; .* pre-train it again"):
-        model_from_checkpoint("old.pt", tensors, meta)
+def test_zero_output_is_semi_implicit_free_motion():
+    """With a zero node function and no learned forces, the model moves each puck on at its velocity."""
+    model = build_predictor(ModelConfig(kind="relational", zero_init_output=True))
+    frames = torch.rand(4, INPUT_FRAMES, 22) * 3 + 0.5
+    last = puck_view(frames[:, -1])
+    expected = torch.cat([last[..., :2] + last[..., 2:] / 60, last[..., 2:]], dim=-1).reshape(4, 16)
+    torch.testing.assert_close(model(frames), expected)
 
 
 def test_checkpoint_round_trip(pair_law_data, trained_relational):
@@ -243,7 +216,7 @@ def test_pretrain_by_config_fits_the_normalisers_and_resumes(tmp_path):
     first = pretrain(config, progress=False)
     loaded = load_predictor(first["checkpoint"])
     assert isinstance(loaded.model, RelationalPredictor) and loaded.model.config.relational.width == 8
-    assert not torch.equal(loaded.model.change_scale, torch.ones(4))
+    assert not torch.equal(loaded.model.change_std, torch.ones(4))
     config.epochs = 2
     second = pretrain(config, resume=True, progress=False)
     assert second["epochs"] == 2 and second["steps"] == 2 * first["steps"]
