@@ -25,7 +25,7 @@ def test_settings_come_from_the_experiment_config():
     settings = concurrent.experiment_settings(None, ["active.replay_ratio=51.2"])
     assert settings.unit.method == "concurrent"
     assert settings.unit.replay_ratio == 51.2  # the override reaches the unit
-    assert settings.model.hidden == 128  # configs/compare.yaml pre-trains hidden 128, not the model's default
+    assert settings.model.kind == "relational"  # configs/compare.yaml pre-trains the relational model, not the default
     assert settings.unit.predictor.batch_size == 256
     assert settings.unit.intrinsic.kind == "loss_drop"  # the comparison's concurrent reward, not the unit default
 
