@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from physlearn.evaluation.curves import KNOWLEDGE_KEYS, Curve
 from physlearn.evaluation.figures import method_curves
 from physlearn.evaluation.statistics import common_grid, comparisons, summarise
-from physlearn.evaluation.verdicts import fmt, fmt_stats
+from physlearn.evaluation.verdicts import fmt, fmt_stats, fmt_tests
 from physlearn.methods import BASELINE, method_order
 from physlearn.observer.strategies import CODES, people
 from physlearn.viz.plots import FRAMES_LABEL, _draw, _save
@@ -111,8 +111,7 @@ def strategies_summary(curves: Sequence[Curve]) -> dict[str, Any]:
 def _versus_cell(versus: Mapping[str, Any]) -> str:
     """The paired difference [95% CI], then the worlds where the method's observer knew more (sign test, Holm)."""
     n = versus["wins"] + versus["ties"] + versus["losses"]
-    holm = f", Holm {fmt(versus['holm_p'], 3)}" if "holm_p" in versus else ""
-    return f"{fmt_stats(versus['difference'])}; more in {versus['wins']}/{n} (p {fmt(versus['sign_p'], 3)}{holm})"
+    return f"{fmt_stats(versus['difference'])}; more in {versus['wins']}/{n} ({fmt_tests(versus)})"
 
 
 def knowledge_table(summary: Mapping[str, Any]) -> str:
