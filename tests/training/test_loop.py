@@ -13,7 +13,8 @@ from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.catch import CatchTrainer, load_catch_config
 from physlearn.training.loop import ActorLearnerLoop, Periodic, RunCounters
 
-CATCH = [
+#: The tiny loop both programs run under (the same keys in the catch and the active configs).
+LOOP = [
     "serial=true",
     "learn_start=200",
     "replay_ratio=1.0",
@@ -21,24 +22,14 @@ CATCH = [
     "agent.hidden=6",
     "rollout.worlds_per_worker=8",
     "rollout.chunk_actions=16",
-    "rollout.max_episode_actions=30",
     "log_every=256",
     "log_every_s=0",
     "checkpoint_every_s=0",
-    "max_minutes=0",
 ]
+CATCH = [*LOOP, "rollout.max_episode_actions=30", "max_minutes=0"]
 ACTIVE = [
     "method=concurrent",
-    "serial=true",
-    "learn_start=200",
-    "replay_ratio=1.0",
-    "agent.batch_size=32",
-    "agent.hidden=6",
-    "rollout.worlds_per_worker=8",
-    "rollout.chunk_actions=16",
-    "log_every=256",
-    "log_every_s=0",
-    "checkpoint_every_s=0",
+    *LOOP,
     "predictor.batch_size=256",
     "test_trials=1",
     "test_samples=200",
