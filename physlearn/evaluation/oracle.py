@@ -22,8 +22,13 @@ from physlearn.world.setups import WorldSetup
 from physlearn.world.simulator import NOTHING_HELD, BatchedWorlds
 from physlearn.world.start_states import sample_starts
 
-#: Windows simulated side by side in one batched space.
-ORACLE_WORLDS = 4096
+#: Windows an oracle simulates side by side in one batched space: the batch width of both oracles, this module's
+#: :func:`oracle_rollouts` and :class:`physlearn.training.world_measures.SimulatorOracle`. Building the space costs
+#: CPU per world, which a one-step window repays only once, so width beyond 1024 is waste: 1024 measured 2 to 4 times
+#: cheaper in CPU than 4096 on both oracles' one-step workloads (10,000 and 8,192 windows). It is not only a speed
+#: setting: a slot that simulates several windows in turn keeps Chipmunk's contact history from the one before, so
+#: the width moves a few one-step answers slightly.
+ORACLE_WORLDS = 1024
 
 
 def trial_setups(trials: TrialSet) -> list[WorldSetup] | None:

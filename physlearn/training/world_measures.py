@@ -28,6 +28,7 @@ import numpy as np
 import torch
 
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
+from physlearn.evaluation.oracle import ORACLE_WORLDS
 from physlearn.models.predictor import Predictor, weighted_loss
 from physlearn.models.rollout import StepFn, open_loop, position_errors, rollout_starts, rollout_windows
 from physlearn.world.constants import N_PUCKS, PUCK_RADIUS
@@ -44,8 +45,6 @@ VELOCITY_JUMP = 0.5
 ROLLOUT_HORIZONS = (30, 60, 120)
 #: Rollouts from the world's test trials scored at each evaluation.
 ROLLOUT_STARTS = 256
-#: Worlds the oracle simulates side by side per call.
-ORACLE_WORLDS = 1024
 
 
 def window_pucks(inputs: np.ndarray, targets: np.ndarray) -> np.ndarray:
