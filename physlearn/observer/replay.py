@@ -88,7 +88,7 @@ def initial_spin(frame: np.ndarray) -> np.ndarray:
         tangent = 1 - axis
         for normal, gap in ((1.0, pos[:, axis] - low), (-1.0, high - pos[:, axis])):
             bounced = (gap <= POLYGON_SKIN + np.abs(vel[:, axis]) * DT) & (vel[:, axis] * normal >= 0.0)
-            rolling = -vel[:, tangent] / (walls._SPIN_SIGN[axis] * normal * walls.CONTACT_ARM)
+            rolling = walls.rolling_spin(vel[:, tangent], axis, normal)
             spin = np.where(bounced, rolling, spin)
     return spin
 

@@ -52,6 +52,16 @@ _TANGENT_MASS_FRACTION = 1.0 / (1.0 + CONTACT_ARM**2 / _INERTIA_PER_MASS)
 MAX_IMPACTS = 3
 
 
+def rolling_spin(tangent_velocity: np.ndarray, axis: int, normal: float) -> np.ndarray:
+    """The spin at which a puck touching a wall rolls along it without slipping (its contact point at rest).
+
+    ``axis`` is the wall's normal axis (0: a side wall, 1: the floor or ceiling) and ``normal`` the face's inward
+    normal along it (+1 for the low face, -1 for the high one); ``tangent_velocity`` is the velocity along the face.
+    It is the spin that makes :func:`_bounce`'s slip zero, and where a sticking bounce leaves the spin.
+    """
+    return -tangent_velocity / (_SPIN_SIGN[axis] * normal * CONTACT_ARM)
+
+
 @njit(cache=True)
 def _bounce(vel, spin, k, axis, normal):
     """One wall contact impulse on puck ``k`` along ``axis`` (normal +1 or -1), if it approaches.

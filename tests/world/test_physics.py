@@ -18,7 +18,7 @@ from physlearn.world.constants import (
 )
 from physlearn.world.layout import POS, VEL, puck_view
 from physlearn.world.setups import WorldSetup
-from physlearn.world.walls import CONTACT_ARM
+from physlearn.world.walls import CONTACT_ARM, rolling_spin
 
 from .helpers import PARKED, run_frames, world
 
@@ -107,6 +107,9 @@ def test_wall_friction_trades_tangential_speed_for_spin():
     keep = 1 - 1 / (1 + 2 * (CONTACT_ARM / PUCK_RADIUS) ** 2)
     assert vx_after == pytest.approx(vx_before * (1 - DT * FREE_DAMPING) * keep, rel=1e-9)
     assert worlds.spin[0, 0] != 0.0
+    # The friction stuck, so the puck leaves the bottom face (axis 1, inward normal +1) rolling along it.
+    assert worlds.spin[0, 0] == pytest.approx(rolling_spin(vx_after, 1, 1.0), rel=1e-9)
+    assert rolling_spin(vx_after, 1, -1.0) == -rolling_spin(vx_after, 1, 1.0)
 
 
 def test_head_on_collision_exchanges_velocities_and_keeps_momentum():
