@@ -1,8 +1,9 @@
 """The comparison's figures from its curves: which runs to draw, their mean and 95% band, then viz draws them.
 
-Means and bands are taken over (world, seed) units after putting every curve on the common frame grid of
-:func:`physlearn.evaluation.statistics.common_grid`, with the same 95% t-interval as the report's numbers, so the
-band a reader sees is the interval the table quotes, point by point.
+Means and bands are taken after putting every curve on the common frame grid of
+:func:`physlearn.evaluation.statistics.common_grid`, with the same 95% t-interval as the report's numbers: over
+(world, seed) units for the loss figures here, over worlds (seeds averaged within a world, as the report's tables
+do) where a caller asks for it, as the knowledge figure does.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 
 from physlearn.errors import InputError
 from physlearn.evaluation.curves import Curve, world_key
-from physlearn.evaluation.statistics import common_grid, mean_band
+from physlearn.evaluation.statistics import common_grid, mean_band, world_band
 from physlearn.methods import BASELINE, method_order
 from physlearn.viz.plots import FRAMES_LABEL, MethodCurves, plot_methods, plot_panels
 
@@ -37,13 +38,17 @@ def select(curves: Iterable[Curve], methods: Sequence[str] | None) -> list[Curve
     return chosen
 
 
-def method_curves(curves: Sequence[Curve], grid: np.ndarray, band: bool = True) -> list[MethodCurves]:
+def method_curves(
+    curves: Sequence[Curve], grid: np.ndarray, band: bool = True, over_worlds: bool = False
+) -> list[MethodCurves]:
     """What viz draws for ``curves``: per method in display order, every run, the mean and (with ``band``) the
-    95% band on ``grid``."""
+    95% band on ``grid``, over (world, seed) units or, with ``over_worlds``, over worlds with each world's seeds
+    averaged first (:func:`~physlearn.evaluation.statistics.world_band`)."""
     groups = []
+    aggregate = world_band if over_worlds else mean_band
     for method in method_order(c.method for c in curves):
         group = [c for c in curves if c.method == method]
-        mean, low, high = mean_band(group, grid)
+        mean, low, high = aggregate(group, grid)
         runs = [(np.asarray(c.frames, dtype=float), np.asarray(c.test_loss)) for c in group]
         groups.append(MethodCurves(method, runs, grid, mean, low if band else None, high if band else None))
     return groups

@@ -146,14 +146,14 @@ def strategies_table(strategies: Mapping[str, Any]) -> str:
 
 
 def plot_accuracy(curves: Sequence[Curve], path: str | Path) -> Path:
-    """Force and mass accuracy against frames, per method (mean and 95% band), people's passive and active
-    accuracies as dashed and dotted lines."""
+    """Force and mass accuracy against frames, per method (mean and 95% band over worlds, each world's seeds
+    averaged first, as in the knowledge table), people's passive and active accuracies as dashed and dotted lines."""
     accuracy = people()["judgement_accuracy_experiment_1"]
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     axes = fig.subplots(1, 2)
     for ax, column in zip(axes, ("force_accuracy", "mass_accuracy")):
         chosen = knowledge_curves(curves, column)
-        groups = method_curves(chosen, common_grid(chosen))
+        groups = method_curves(chosen, common_grid(chosen), over_worlds=True)
         _draw(ax, groups, [g.method for g in groups])
         question = PEOPLE_QUESTION[column]
         ax.axhline(accuracy[question]["passive"], color="black", linestyle="--", linewidth=1, label="people, passive")
@@ -163,7 +163,7 @@ def plot_accuracy(curves: Sequence[Curve], path: str | Path) -> Path:
         ax.set_ylim(0, 1)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.suptitle("What the ideal observer learns from each method's play")
+    fig.suptitle("What the ideal observer learns from each method's play (mean and 95% band over worlds)")
     return _save(fig, path)
 
 
@@ -184,7 +184,10 @@ def knowledge_sections(out_dir: str | Path, curves: Sequence[Curve], summary: Ma
         ]
         if all(column in summary["knowledge"] for column in PEOPLE_QUESTION):
             name = plot_accuracy(curves, Path(out_dir) / "knowledge.png").name
-            parts.append(f"![force and mass accuracy against frames, people as reference lines]({name})")
+            parts.append(
+                "![force and mass accuracy against frames, mean and 95% band over worlds (seeds averaged within a "
+                f"world, as in the table), people as reference lines]({name})"
+            )
         sections.append("\n\n".join(parts))
     if "strategies" in summary:
         sections.append(

@@ -172,18 +172,35 @@ def excludes_zero(stats: Mapping[str, Any]) -> bool:
     return ci is not None and (ci[0] > 0 or ci[1] < 0)
 
 
-def mean_band(curves: Sequence[Curve], grid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pointwise mean and 95% t-band of the curves on ``grid``; one curve gives a zero-width band.
-
-    It is the interval the report's table quotes, taken point by point, so a plotted band and a quoted interval
-    mean the same thing.
-    """
-    values = np.stack([on_grid(curve, grid) for curve in curves])
+def _band(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pointwise mean and 95% t-band over the rows of ``values`` (n, G); one row gives a zero-width band."""
     mean = values.mean(axis=0)
-    if len(curves) < 2:
+    if len(values) < 2:
         return mean, mean, mean
-    half = t_quantile_975(len(curves) - 1) * values.std(axis=0, ddof=1) / math.sqrt(len(curves))
+    half = t_quantile_975(len(values) - 1) * values.std(axis=0, ddof=1) / math.sqrt(len(values))
     return mean, mean - half, mean + half
+
+
+def mean_band(curves: Sequence[Curve], grid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pointwise mean and 95% t-band of the curves on ``grid``, one curve one value; one curve gives a zero-width
+    band."""
+    return _band(np.stack([on_grid(curve, grid) for curve in curves]))
+
+
+def world_means(curves: Sequence[Curve], grid: np.ndarray) -> np.ndarray:
+    """One row (W, G) per world on ``grid``: the mean of that world's curves (its seeds), worlds in
+    :func:`~physlearn.evaluation.curves.world_key` order; the curve counterpart of the tables' per-world rows."""
+    by_world: dict[str, list[np.ndarray]] = {}
+    for curve in curves:
+        by_world.setdefault(world_key(curve.world), []).append(on_grid(curve, grid))
+    return np.stack([np.mean(by_world[w], axis=0) for w in sorted(by_world)])
+
+
+def world_band(curves: Sequence[Curve], grid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pointwise mean and 95% t-band over worlds (each world's seeds averaged first, :func:`world_means`): the
+    interval the report's tables quote, taken point by point, so a plotted band and a quoted interval mean the same
+    thing. One world gives a zero-width band."""
+    return _band(world_means(curves, grid))
 
 
 # --------------------------------------------------------------------------------------------

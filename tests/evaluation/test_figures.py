@@ -8,8 +8,8 @@ from PIL import Image
 
 from physlearn.errors import InputError
 from physlearn.evaluation.curves import Curve
-from physlearn.evaluation.figures import plot_concurrent, plot_learning_curves, plot_per_world
-from physlearn.evaluation.statistics import mean_band
+from physlearn.evaluation.figures import method_curves, plot_concurrent, plot_learning_curves, plot_per_world
+from physlearn.evaluation.statistics import mean_band, world_band, world_means
 from physlearn.viz.plots import DPI
 
 WORLDS = ([0, 3, 0, 3, -3, 0, "B"], [0, 0, 0, 0, 0, 0, "same"])
@@ -79,3 +79,26 @@ def test_mean_band_is_the_t_interval():
     assert mean == pytest.approx([2.0, 2.0])
     assert hi - mean == pytest.approx([4.3027 / np.sqrt(3)] * 2)
     assert mean - lo == pytest.approx(hi - mean)
+
+
+def test_world_band_has_one_value_per_world():
+    """2 worlds x 3 seeds: the band is the t-interval of the 2 world means (df 1), not of the 6 curves (df 5)."""
+    seeds = {0: (1.0, 2.0, 3.0), 1: (4.0, 5.0, 9.0)}  # world means 2 and 6
+    curves = [
+        Curve("infogain", list(WORLDS[w]), s, [0, 1], [v, v])
+        for w, values in seeds.items()
+        for s, v in enumerate(values)
+    ]
+    grid = np.array([0.0, 1.0])
+    assert sorted(world_means(curves, grid)[:, 0].tolist()) == [2.0, 6.0]
+    mean, lo, hi = world_band(curves, grid)
+    assert mean == pytest.approx([4.0, 4.0])
+    assert hi - mean == pytest.approx([12.7062 * np.std([2.0, 6.0], ddof=1) / np.sqrt(2)] * 2)
+    assert mean - lo == pytest.approx(hi - mean)
+    units = mean_band(curves, grid)
+    assert units[0] == pytest.approx([4.0, 4.0]) and not np.allclose(units[2], hi)
+    # The figures' groups carry the band they are asked for, and every run still drawn thin.
+    (group,) = method_curves(curves, grid, over_worlds=True)
+    assert group.high == pytest.approx(hi) and group.low == pytest.approx(lo) and len(group.runs) == 6
+    (by_unit,) = method_curves(curves, grid)
+    assert by_unit.high == pytest.approx(units[2])
