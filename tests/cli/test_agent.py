@@ -59,18 +59,15 @@ def test_pretrain_writes_config_metrics_checkpoint(trained):
     assert (trained / "checkpoints" / "latest.pt").exists()
 
 
-def test_resume_continues(trained):
-    proc = physlearn(
-        "agent",
-        "pretrain-catch",
-        "--serial",
-        "--resume",
-        *TINY,
-        "--set",
-        "total_actions=3000",
-        "--set",
-        f"run_dir={trained}",
+def _resume(run_dir, override: str):
+    """``agent pretrain-catch --resume`` of ``run_dir`` at the tiny settings with one ``key=value`` on top."""
+    return physlearn(
+        "agent", "pretrain-catch", "--serial", "--resume", *TINY, "--set", override, "--set", f"run_dir={run_dir}"
     )
+
+
+def test_resume_continues(trained):
+    proc = _resume(trained, "total_actions=3000")
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert result["actions"] >= 3000 and result["reason"] == "budget"
@@ -99,18 +96,7 @@ def test_wrong_type_and_out_of_range_are_one_line():
 
 
 def test_resume_with_other_hidden_size_is_one_line(trained):
-    proc = physlearn(
-        "agent",
-        "pretrain-catch",
-        "--serial",
-        "--resume",
-        *TINY,
-        "--set",
-        "agent.hidden=9",
-        "--set",
-        f"run_dir={trained}",
-    )
-    _one_line_exit_2(proc, "hidden size 6")
+    _one_line_exit_2(_resume(trained, "agent.hidden=9"), "hidden size 6")
 
 
 def test_evaluate_checkpoint_mismatch_and_missing(trained, tmp_path):

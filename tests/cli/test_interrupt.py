@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from _argv import TINY_TRAIN, set_args
 from under_test import subprocess_env
 
 from physlearn.config_files import CONFIG_DIR
@@ -214,31 +215,8 @@ def test_agent_pretrain_catch_on_ray_checkpoints_on_sigterm(tmp_path):
 
 def test_train_random_on_ray_checkpoints_on_sigterm(tmp_path, predictor_checkpoint):
     run = tmp_path / "random"
-    proc = _start(
-        "train",
-        "random",
-        "--set",
-        f"run_dir={run}",
-        "--set",
-        f"predictor.checkpoint={predictor_checkpoint}",
-        "--set",
-        "agent.hidden=8",
-        "--set",
-        "rollout.worlds_per_worker=8",
-        "--set",
-        "rollout.chunk_actions=4",
-        "--set",
-        "test_trials=1",
-        "--set",
-        "test_samples=200",
-        "--set",
-        "eval_every=2000",
-        "--set",
-        "frames=100000000",
-        "--set",
-        "predictor.batch_size=128",
-        "--no-progress",
-    )
+    settings = [f"run_dir={run}", f"predictor.checkpoint={predictor_checkpoint}", *TINY_TRAIN, "frames=100000000"]
+    proc = _start("train", "random", *set_args(settings), "--no-progress")
     _wait_for(lambda: (run / "metrics.jsonl").exists(), proc)
     result = _stopped_json(proc, signal.SIGTERM)
     _, meta = load_checkpoint(run / "checkpoints" / "latest.pt")

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from _argv import TINY_UNIT, set_args
 from under_test import subprocess_env
 
 TINY_COMPARISON = [
@@ -20,18 +21,12 @@ TINY_COMPARISON = [
     "methods=[random, passive]",
     "parallel_units=2",
     "video_actions=0",
-    "active.frames=600",
-    "active.eval_every=300",
-    "active.test_trials=1",
-    "active.test_samples=200",
-    "active.rollout.worlds_per_worker=4",
-    "active.rollout.chunk_actions=4",
+    *TINY_UNIT,
 ]
 
 
 def compare(driver: Path, env: dict) -> subprocess.CompletedProcess:
-    args = [a for o in TINY_COMPARISON for a in ("--set", o)]
-    command = [sys.executable, "-m", "physlearn", "experiment", "compare", "--no-progress", *args]
+    command = [sys.executable, "-m", "physlearn", "experiment", "compare", "--no-progress", *set_args(TINY_COMPARISON)]
     return subprocess.run(
         command, capture_output=True, text=True, env=env, cwd=driver, timeout=600, start_new_session=True
     )

@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+from _argv import TINY_UNIT, set_args
 from under_test import subprocess_env
 
 from physlearn.cli.main import EXIT_STOPPED
@@ -32,17 +33,12 @@ TINY = [
     "pretrain.hidden=8",
     "pretrain.catch_minutes=2.0",
     "pretrain.catch_worlds=4",
-    "active.frames=600",
-    "active.eval_every=300",
-    "active.test_trials=1",
-    "active.test_samples=200",
-    "active.rollout.worlds_per_worker=4",
-    "active.rollout.chunk_actions=4",
+    *TINY_UNIT,
 ]
 
 
 def start(run_dir: Path, *overrides: str) -> tuple[subprocess.Popen, Path]:
-    args = [a for o in [f"run_dir={run_dir}", *TINY, *overrides] for a in ("--set", o)]
+    args = set_args([f"run_dir={run_dir}", *TINY, *overrides])
     stderr = run_dir.parent / f"stderr_{time.monotonic_ns()}.txt"
     env = subprocess_env()
     command = [sys.executable, "-m", "physlearn", "experiment", "compare", "--no-progress", *args]

@@ -6,6 +6,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from _argv import TINY_UNIT
 
 from physlearn.config import load_config
 from physlearn.experiments.config import CompareConfig
@@ -32,12 +33,7 @@ def unit_setup(tmp_path, predictor_checkpoint):
             "worlds=1",
             "seeds=1",
             "methods=[random]",
-            "active.frames=600",
-            "active.eval_every=300",
-            "active.test_trials=1",
-            "active.test_samples=200",
-            "active.rollout.worlds_per_worker=4",
-            "active.rollout.chunk_actions=4",
+            *TINY_UNIT,
         ],
     )
     (tmp_path / "driver_only").mkdir()

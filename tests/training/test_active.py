@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 import pytest
+from _argv import TINY_TRAIN, set_args
 
 from physlearn.config import load_config
 from physlearn.errors import InputError
@@ -111,38 +112,10 @@ def test_separate_framework_rewards_the_loss_and_refuses_the_loss_drop(tmp_path,
 
 
 def _train_command(tmp_path, predictor, *extra):
-    return [
-        sys.executable,
-        "-m",
-        "physlearn",
-        "train",
-        "concurrent",
-        "--serial",
-        "--no-progress",
-        "--set",
-        f"run_dir={tmp_path / 'run'}",
-        "--set",
-        f"predictor.checkpoint={predictor}",
-        "--set",
-        "agent.hidden=8",
-        "--set",
-        "rollout.worlds_per_worker=8",
-        "--set",
-        "rollout.chunk_actions=4",
-        "--set",
-        "test_trials=1",
-        "--set",
-        "test_samples=200",
-        "--set",
-        "eval_every=2000",
-        "--set",
-        "predictor.batch_size=128",
-        "--set",
-        "learn_start=100",
-        "--set",
-        "agent.batch_size=32",
-        *extra,
-    ]
+    settings = [f"run_dir={tmp_path / 'run'}", f"predictor.checkpoint={predictor}", *TINY_TRAIN]
+    settings += ["learn_start=100", "agent.batch_size=32"]
+    command = [sys.executable, "-m", "physlearn", "train", "concurrent", "--serial", "--no-progress"]
+    return [*command, *set_args(settings), *extra]
 
 
 def test_sigterm_writes_a_last_checkpoint_and_resume_continues_the_counters(tmp_path, predictor_checkpoint):

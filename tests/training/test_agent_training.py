@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from _argv import TINY_ACTIVE
 
 from physlearn.config import load_config
 from physlearn.config_files import resolve_config_path
@@ -12,18 +13,8 @@ from physlearn.training.methods import METHOD_SPECS
 from physlearn.world.constants import FRAMES_PER_ACTION
 from physlearn.world.layout import POS, puck_view
 
-#: A tiny scale: few worlds and frames, a small network; the RQN's ratio and target period stay the defaults'.
-TINY = [
-    "serial=true",
-    "agent.hidden=6",
-    "test_trials=1",
-    "test_samples=200",
-    "rollout.worlds_per_worker=8",
-    "rollout.chunk_actions=8",
-    "predictor.batch_size=256",
-    "checkpoint_every_s=0",
-    "log_every_s=0",
-]
+#: The shared tiny active-learning scale, logging at every chunk.
+TINY = [*TINY_ACTIVE, "log_every_s=0"]
 
 
 def _config(tmp_path, predictor, method, *extra):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+from _argv import TINY_ACTIVE
 
 from physlearn.config import load_config
 from physlearn.errors import InputError
@@ -51,16 +52,9 @@ def test_a_new_row_is_a_new_method(tmp_path, predictor_checkpoint, monkeypatch):
         None,
         [
             f"predictor.checkpoint={predictor_checkpoint}",
-            "serial=true",
-            "agent.hidden=6",
+            *TINY_ACTIVE,
             "frames=3000",
             "eval_every=1500",
-            "test_trials=1",
-            "test_samples=200",
-            "rollout.worlds_per_worker=8",
-            "rollout.chunk_actions=8",
-            "predictor.batch_size=256",
-            "checkpoint_every_s=0",
         ],
     )
     config = dataclasses.replace(base, method="catch", run_dir=str(tmp_path / "catch"))
