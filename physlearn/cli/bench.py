@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import importlib.util
-import math
 
+from physlearn.cli.numbers import integer_in, number_in
 from physlearn.cli.options import add_config_options
 from physlearn.errors import InputError
 
@@ -25,34 +24,10 @@ BENCHES = {
 MAX_SECONDS = 3600.0
 
 
-def _seconds(text: str) -> float:
-    """A positive, finite measuring time: 0, negative or NaN would measure nothing (and divide by zero)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and 0 < value <= MAX_SECONDS):
-        raise argparse.ArgumentTypeError(f"{text!r} must be in (0, {MAX_SECONDS:g}] seconds")
-    return value
-
-
-def _integer(low: int, high: int | None, bounds: str):
-    """An argparse type: an integer in [low, high) (no upper bound when ``high`` is None), ``bounds`` saying so."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if value < low or (high is not None and value >= high):
-            raise argparse.ArgumentTypeError(f"{text!r} must be {bounds}")
-        return value
-
-    return parse
-
-
-_seed = _integer(0, 2**32, "in [0, 2**32)")
-_width = _integer(1, None, "at least 1")
+#: A positive, finite measuring time: 0, negative or NaN would measure nothing (and divide by zero).
+_seconds = number_in(0.0, MAX_SECONDS, f"in (0, {MAX_SECONDS:g}] seconds", low_open=True)
+_seed = integer_in(0, 2**32, "in [0, 2**32)")
+_width = integer_in(1, None, "at least 1")
 
 
 def register(subparsers) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from physlearn.cli.numbers import number_in
 from physlearn.cli.simulate import check_output_path, load_specs
 from physlearn.errors import InputError
 from physlearn.viz.video import DEFAULT_VIDEO_FPS, VIDEO_SUFFIXES, write_video
@@ -22,14 +23,7 @@ from physlearn.world.trials import replay
 MIN_FPS = 1.0
 
 
-def _positive_fps(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not MIN_FPS <= value <= FPS:
-        raise argparse.ArgumentTypeError(f"{text!r} must be in [{MIN_FPS:g}, {FPS}]")
-    return value
+_fps = number_in(MIN_FPS, FPS, f"in [{MIN_FPS:g}, {FPS}]")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", type=Path, required=True, help="video file, .mp4 or .gif")
     parser.add_argument(
         "--fps",
-        type=_positive_fps,
+        type=_fps,
         default=DEFAULT_VIDEO_FPS,
         help=f"playback frames per second (default {DEFAULT_VIDEO_FPS}, {MIN_FPS:g} to {FPS})",
     )
