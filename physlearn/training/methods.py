@@ -73,7 +73,10 @@ class MethodSpec:
         return signal
 
 
+#: A whole run of playing that only the predictor learns from (no intrinsic reward, no RQN training).
 PLAY_ONLY = Phase("play", predictor_learns=True, agent_learns=False, intrinsic_reward=False)
+#: A whole run of playing that the predictor and the RQN both learn from, the RQN rewarded by the intrinsic signal.
+PLAY_AND_LEARN = Phase("play", predictor_learns=True, agent_learns=True, intrinsic_reward=True)
 
 METHOD_SPECS: dict[str, MethodSpec] = {
     spec.name: spec
@@ -105,7 +108,7 @@ METHOD_SPECS: dict[str, MethodSpec] = {
             "concurrent",
             player="agent",
             signal="loss_drop",
-            phases=(Phase("play", predictor_learns=True, agent_learns=True, intrinsic_reward=True),),
+            phases=(PLAY_AND_LEARN,),
             restarts_epsilon=True,
             doc="dissertation 5.2: the RQN plays, rewarded by each action's loss drop, and learns as it plays",
         ),
@@ -113,7 +116,7 @@ METHOD_SPECS: dict[str, MethodSpec] = {
             "infogain",
             player="agent",
             signal="info_gain",
-            phases=(Phase("play", predictor_learns=True, agent_learns=True, intrinsic_reward=True),),
+            phases=(PLAY_AND_LEARN,),
             doc="the RQN plays, rewarded by the ideal observer's entropy drop (Li et al. 2019); the predictor learns "
             "as in concurrent",
         ),
