@@ -43,14 +43,16 @@ def method_curves(
 ) -> list[MethodCurves]:
     """What viz draws for ``curves``: per method in display order, every run, the mean and (with ``band``) the
     95% band on ``grid``, over (world, seed) units or, with ``over_worlds``, over worlds with each world's seeds
-    averaged first (:func:`~physlearn.evaluation.statistics.world_band`)."""
+    averaged first (:func:`~physlearn.evaluation.statistics.world_band`); the legend's n counts what the band is
+    over."""
     groups = []
     aggregate = world_band if over_worlds else mean_band
     for method in method_order(c.method for c in curves):
         group = [c for c in curves if c.method == method]
         mean, low, high = aggregate(group, grid)
         runs = [(np.asarray(c.frames, dtype=float), np.asarray(c.test_loss)) for c in group]
-        groups.append(MethodCurves(method, runs, grid, mean, low if band else None, high if band else None))
+        n = len({world_key(c.world) for c in group}) if over_worlds else len(group)
+        groups.append(MethodCurves(method, runs, grid, mean, low if band else None, high if band else None, n))
     return groups
 
 

@@ -40,6 +40,8 @@ class MethodCurves:
       grid: the frames the mean and band are given on.
       mean: the mean loss over runs at ``grid``, drawn thick.
       low, high: the 95% band at ``grid``, shaded; ``None`` draws no band.
+      band_n: how many values the mean and band are taken over (the legend's n), e.g. worlds when each world's
+        runs are averaged first; ``None``: one per run.
     """
 
     method: str
@@ -48,6 +50,7 @@ class MethodCurves:
     mean: np.ndarray
     low: np.ndarray | None = None
     high: np.ndarray | None = None
+    band_n: int | None = None
 
 
 def method_colour(method: str, methods: Sequence[str]) -> str:
@@ -68,7 +71,8 @@ def _draw(ax: Axes, groups: Sequence[MethodCurves], methods: Sequence[str]) -> N
         banded = group.low is not None and group.high is not None
         if banded:
             ax.fill_between(group.grid, group.low, group.high, color=colour, alpha=0.2, linewidth=0)
-        label = f"{group.method} (n={len(group.runs)})" if banded else group.method
+        n = len(group.runs) if group.band_n is None else group.band_n
+        label = f"{group.method} (n={n})" if banded else group.method
         ax.plot(group.grid, group.mean, color=colour, linewidth=2.4, label=label)
 
 

@@ -100,5 +100,6 @@ def test_world_band_has_one_value_per_world():
     # The figures' groups carry the band they are asked for, and every run still drawn thin.
     (group,) = method_curves(curves, grid, over_worlds=True)
     assert group.high == pytest.approx(hi) and group.low == pytest.approx(lo) and len(group.runs) == 6
+    assert group.band_n == 2  # the legend's n: worlds
     (by_unit,) = method_curves(curves, grid)
-    assert by_unit.high == pytest.approx(units[2])
+    assert by_unit.high == pytest.approx(units[2]) and by_unit.band_n == 6
