@@ -3,10 +3,12 @@
 It shows how far a predictor is from the physics. For each window the batched simulator is given
 the trial's setup (pair strengths, heavy puck) and the last input frame's state: puck positions and
 velocities, cursor, held puck. What a frame does not record is unknown to it too: the pucks' spin
-(set to zero) and Chipmunk's contact history. The simulator applies the drag impulse of a held puck
-right after recording a frame, so it is applied once before the first step. Each later frame's
-cursor and held puck are taken from the data, as the models get them: the cursor is moved there
-(its velocity set so that one frame of NONE lands on it), and a change of held puck is a CLICK.
+(set to zero) and Chipmunk's contact history (none: it is cleared before every batch, so a window's
+answer does not depend on the windows simulated before it in its slot, nor on the batch width). The
+simulator applies the drag impulse of a held puck right after recording a frame, so it is applied
+once before the first step. Each later frame's cursor and held puck are taken from the data, as the
+models get them: the cursor is moved there (its velocity set so that one frame of NONE lands on it),
+and a change of held puck is a CLICK.
 """
 
 from __future__ import annotations
@@ -25,9 +27,9 @@ from physlearn.world.start_states import sample_starts
 #: Windows an oracle simulates side by side in one batched space: the batch width of both oracles, this module's
 #: :func:`oracle_rollouts` and :class:`physlearn.training.world_measures.SimulatorOracle`. Building the space costs
 #: CPU per world, which a one-step window repays only once, so width beyond 1024 is waste: 1024 measured 2 to 4 times
-#: cheaper in CPU than 4096 on both oracles' one-step workloads (10,000 and 8,192 windows). It is not only a speed
-#: setting: a slot that simulates several windows in turn keeps Chipmunk's contact history from the one before, so
-#: the width moves a few one-step answers slightly.
+#: cheaper in CPU than 4096 on both oracles' one-step workloads (10,000 and 8,192 windows). It is only a speed
+#: setting: each batch starts with Chipmunk's contact history cleared (:meth:`BatchedWorlds.forget_contacts`), so
+#: the width does not move the answers (beyond the last bits where three pucks touch at once: see PYMUNK_ORIGIN).
 ORACLE_WORLDS = 1024
 
 
@@ -58,6 +60,7 @@ def _simulate(worlds: BatchedWorlds, setups: list[WorldSetup], windows: np.ndarr
     worlds.held[slots] = _held_index(last)
     # The impulse the simulator gives the held puck right after recording a frame (module doc).
     worlds.drag_held_pucks()
+    worlds.forget_contacts()  # the windows simulated before in these slots leave no contact history
     out = np.empty((n, horizon) + pucks.shape[1:])
     for h in range(horizon):
         following = windows[:, INPUT_FRAMES + h].astype(np.float64)

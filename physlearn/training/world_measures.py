@@ -71,7 +71,9 @@ class SimulatorOracle:
     """Our simulator with a world's true setup as a one-step predictor: inputs (B, 5, 22) -> pucks (B, 16).
 
     Each window's last input frame sets the state (:meth:`BatchedWorlds.next_from_frames`); it is the best a
-    predictor of this simulator's frames can do, short of the spin that frames do not record.
+    predictor of this simulator's frames can do, short of the spin that frames do not record. Chipmunk's contact
+    history is cleared before every batch (:meth:`BatchedWorlds.forget_contacts`), so a window's answer does not
+    depend on the windows simulated before it in its slot, nor on the batch width.
     """
 
     def __init__(self, setup: list[Any], n_worlds: int = ORACLE_WORLDS):
@@ -91,6 +93,7 @@ class SimulatorOracle:
         m = self.worlds.n_worlds
         for k in range(0, len(last), m):
             part = last[k : k + m]
+            self.worlds.forget_contacts()
             out[k : k + len(part)] = self.worlds.next_from_frames(self._padded(part))[: len(part), PUCKS]
         return torch.from_numpy(out).to(inputs.dtype)
 
@@ -101,6 +104,7 @@ class SimulatorOracle:
         m = self.worlds.n_worlds
         for k in range(0, len(window), m):
             part = window[k : k + m].astype(np.float64)
+            self.worlds.forget_contacts()
             for h in range(horizon):
                 frame = self.worlds.next_from_frames(self._padded(part[:, INPUT_FRAMES - 1 + h]), keep_pucks=h > 0)
                 out[k : k + len(part), h] = puck_view(frame[: len(part)])

@@ -233,6 +233,29 @@ class BatchedWorlds:
         body.moment = pymunk.moment_for_circle(mass, 0, PUCK_RADIUS)
         shape.elasticity = _SHAPE_ELASTICITY
 
+    def forget_contacts(self) -> None:
+        """Clear Chipmunk's contact history in every world at once, so that the next step is a fresh Space's.
+
+        Between steps Chipmunk keeps, per puck pair, the contact impulses of the last
+        ``collision_persistence`` (3) steps, with which it warm-starts the pair's next contact, and per
+        body the overlap-correction velocity of the last step; :meth:`reset_worlds` clears only the
+        latter. A caller that restarts every world from unrelated states (the oracles, one test window
+        per world) calls this after setting them. One Chipmunk step with every puck parked apart, at
+        rest, and the persistence lowered to 1 drops every cached contact (none was touched in that step)
+        and applies and zeroes the correction velocities; the Space then computes bit for bit what a new
+        one of the same width would (same shapes, same order). The bodies' Space state is overwritten by
+        the next :meth:`physics_step`; the numpy state arrays are not touched.
+        """
+        records = self._records
+        records[:, _POS_COLS] = self._to_native((self._offset + _PARKED).reshape(-1, 2))
+        records[:, _VEL_COLS] = 0.0
+        records[:, _SPIN_COL] = 0.0
+        pymunk.batch.set_space_bodies(self.space, _STATE_FIELDS, self._set_buffer)
+        persistence = self.space.collision_persistence
+        self.space.collision_persistence = 1
+        self.space.step(DT)
+        self.space.collision_persistence = persistence
+
     # -- one frame ----------------------------------------------------------------------
 
     def _update_elasticity(self, vel: np.ndarray) -> None:

@@ -6,8 +6,10 @@ import json
 
 import numpy as np
 import torch
+from _contact_windows import contact_windows as pressed_pairs
 
 from physlearn.config import load_config
+from physlearn.data.windows import INPUT_FRAMES
 from physlearn.models.baselines import infinite_inertia
 from physlearn.runs import prepare_run
 from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer
@@ -65,6 +67,24 @@ def test_the_oracle_knows_the_world_and_a_wrong_setup_does_not(tmp_path):
     assert set(oracle["rollout_error_m"]) == {"30", "60", "120"}
     assert oracle["rollout_error_m"]["30"] < inertia_rollout["30"]
     assert inertia_rollout["30"] < inertia_rollout["120"]
+
+
+def test_the_oracle_answers_a_window_the_same_whatever_ran_before_it_in_its_slot():
+    """Scored twice in a row, after other windows in the same slots, and at twice the batch width: the same answer
+    (one step and rollouts). Every window has two pucks pressed together, so a slot's contact history would show."""
+    width = 4
+    mine, others = pressed_pairs(width, seed=1, frames=INPUT_FRAMES + 3), pressed_pairs(width, seed=2, frames=8)
+    oracle = SimulatorOracle(WORLD, width)
+    inputs = torch.from_numpy(mine[:, :INPUT_FRAMES])
+    first = oracle(inputs)
+    torch.testing.assert_close(oracle(inputs), first, rtol=0, atol=0)
+    oracle(torch.from_numpy(others[:, :INPUT_FRAMES]))
+    torch.testing.assert_close(oracle(inputs), first, rtol=0, atol=0)
+    wide = SimulatorOracle(WORLD, 2 * width)(torch.from_numpy(np.concatenate([others, mine])[:, :INPUT_FRAMES]))
+    torch.testing.assert_close(wide[width:], first, rtol=0, atol=1e-12)
+    rollout = oracle.rollout(mine, 3)
+    oracle.rollout(others, 3)
+    torch.testing.assert_close(oracle.rollout(mine, 3), rollout, rtol=0, atol=0)
 
 
 def _config(tmp_path, predictor, method):
