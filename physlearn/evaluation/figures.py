@@ -2,8 +2,8 @@
 
 Means and bands are taken after putting every curve on the common frame grid of
 :func:`physlearn.evaluation.statistics.common_grid`, with the same 95% t-interval as the report's numbers: over
-(world, seed) units for the loss figures here, over worlds (seeds averaged within a world, as the report's tables
-do) where a caller asks for it, as the knowledge figure does.
+worlds, each world's seeds averaged first (:func:`~physlearn.evaluation.statistics.world_band`), as the report's
+tables and the knowledge figure do; every (world, seed) run is still drawn as a thin line.
 """
 
 from __future__ import annotations
@@ -39,12 +39,12 @@ def select(curves: Iterable[Curve], methods: Sequence[str] | None) -> list[Curve
 
 
 def method_curves(
-    curves: Sequence[Curve], grid: np.ndarray, band: bool = True, over_worlds: bool = False
+    curves: Sequence[Curve], grid: np.ndarray, band: bool = True, over_worlds: bool = True
 ) -> list[MethodCurves]:
     """What viz draws for ``curves``: per method in display order, every run, the mean and (with ``band``) the
-    95% band on ``grid``, over (world, seed) units or, with ``over_worlds``, over worlds with each world's seeds
-    averaged first (:func:`~physlearn.evaluation.statistics.world_band`); the legend's n counts what the band is
-    over."""
+    95% band on ``grid``, over worlds with each world's seeds averaged first
+    (:func:`~physlearn.evaluation.statistics.world_band`, the report's tables' statistic) or, with ``over_worlds``
+    False, over (world, seed) units; the legend's n counts what the band is over."""
     groups = []
     aggregate = world_band if over_worlds else mean_band
     for method in method_order(c.method for c in curves):
@@ -63,8 +63,8 @@ def plot_learning_curves(
     methods: Sequence[str] | None = None,
     xlabel: str = FRAMES_LABEL,
 ) -> Path:
-    """Test loss vs frames (or what ``xlabel`` names), one colour per method (Figure 6.3's counterpart); returns
-    ``path``.
+    """Test loss vs frames (or what ``xlabel`` names), one colour per method, mean and 95% band over worlds (Figure
+    6.3's counterpart); returns ``path``.
 
     ``methods`` picks which to draw (e.g. ``("separate", "random")`` for Figure 6.3 itself).
     """
@@ -79,7 +79,7 @@ def plot_concurrent(
     title: str = "Concurrent training: curious agent vs random agent",
 ) -> Path:
     """Figure 6.4's counterpart: the predictor's loss while trained concurrently with the curious agent
-    ("concurrent") and alongside a random agent ("random"), as curves."""
+    ("concurrent") and alongside a random agent ("random"), as curves: mean and 95% band over worlds."""
     chosen = select(curves, ("concurrent", BASELINE))
     return plot_methods(method_curves(chosen, common_grid(chosen)), path, title=title, ylabel=TRAINING_LOSS_LABEL)
 

@@ -143,7 +143,7 @@ def _make_plots(out_dir: Path, curves: Sequence[Curve], methods: Sequence[str], 
     """Draw the report's figures into ``out_dir``; returns (caption, file name) pairs."""
     figures = [
         (
-            "Test loss vs frames of experience, all methods",
+            "Test loss vs frames of experience, all methods (mean and 95% band over worlds)",
             plot_learning_curves(curves, out_dir / "curves.png", title=title),
         )
     ]
@@ -154,11 +154,11 @@ def _make_plots(out_dir: Path, curves: Sequence[Curve], methods: Sequence[str], 
             title="Separate framework vs random agent",
             methods=("separate", BASELINE),
         )
-        figures.append(("Separate framework vs random agent (Figure 6.3's counterpart)", path))
+        figures.append(("Separate framework vs random agent (Figure 6.3's counterpart; band over worlds)", path))
     if "concurrent" in methods and BASELINE in methods:
         figures.append(
             (
-                "Concurrent framework vs random agent (Figure 6.4's counterpart)",
+                "Concurrent framework vs random agent (Figure 6.4's counterpart; band over worlds)",
                 plot_concurrent(curves, out_dir / "concurrent.png"),
             )
         )
@@ -329,7 +329,8 @@ def relative_section(out_dir: str | Path, curves: Sequence[Curve], name: str, ti
     plot_learning_curves([c.relative() for c in curves], Path(out_dir) / name, title=title)
     return (
         "Every method starts from the same pre-trained predictor in each world; dividing by that starting loss "
-        f"removes the differences between worlds.\n\n![relative learning curves]({name})"
+        "removes the differences between worlds; mean and 95% band over worlds, each world's seeds averaged first."
+        f"\n\n![relative learning curves]({name})"
     )
 
 

@@ -412,7 +412,7 @@ def figure_6_3(
     )
     figure = (
         f"![Figure 6.3's counterpart]({FIGURE})\n\nTest loss on the world's held-out trials against epochs of "
-        "continued training, mean and 95% band over worlds x seeds."
+        "continued training, mean and 95% band over worlds (each world's seeds averaged first, as in the tables)."
     )
     return write_report(
         root,

@@ -95,7 +95,8 @@ def _save(fig: Figure, path: str | Path) -> Path:
 def plot_methods(
     groups: Sequence[MethodCurves], path: str | Path, *, title: str, ylabel: str, xlabel: str = FRAMES_LABEL
 ) -> Path:
-    """Every method on one axes (the counterpart of dissertation Figures 6.3 and 6.4); returns ``path``."""
+    """Every method on one axes (the counterpart of dissertation Figures 6.3 and 6.4); returns ``path``. The legend
+    says the groups' means and bands are over worlds (:func:`physlearn.evaluation.figures.method_curves`)."""
     if not groups:
         raise InputError("curves", "no learning curves to plot")
     methods = [g.method for g in groups]
@@ -106,7 +107,7 @@ def plot_methods(
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(title="mean and 95% band; thin: each world x seed", fontsize=9, title_fontsize=8)
+    ax.legend(title="mean and 95% band over worlds; thin: each world x seed", fontsize=9, title_fontsize=8)
     return _save(fig, path)
 
 

@@ -7,6 +7,7 @@ import pytest
 from PIL import Image
 
 from physlearn.errors import InputError
+from physlearn.evaluation import figures
 from physlearn.evaluation.curves import Curve
 from physlearn.evaluation.figures import method_curves, plot_concurrent, plot_learning_curves, plot_per_world
 from physlearn.evaluation.statistics import mean_band, world_band, world_means
@@ -98,8 +99,27 @@ def test_world_band_has_one_value_per_world():
     units = mean_band(curves, grid)
     assert units[0] == pytest.approx([4.0, 4.0]) and not np.allclose(units[2], hi)
     # The figures' groups carry the band they are asked for, and every run still drawn thin.
-    (group,) = method_curves(curves, grid, over_worlds=True)
+    (group,) = method_curves(curves, grid)
     assert group.high == pytest.approx(hi) and group.low == pytest.approx(lo) and len(group.runs) == 6
     assert group.band_n == 2  # the legend's n: worlds
-    (by_unit,) = method_curves(curves, grid)
+    (by_unit,) = method_curves(curves, grid, over_worlds=False)
     assert by_unit.high == pytest.approx(units[2]) and by_unit.band_n == 6
+
+
+@pytest.mark.parametrize("plot", [plot_learning_curves, plot_concurrent])
+def test_the_loss_figures_band_over_worlds(tmp_path, monkeypatch, plot):
+    """2 worlds x 3 seeds: the learning-curve and concurrent figures draw the tables' band (over the 2 world means),
+    not the band over the 6 (world, seed) curves."""
+    curves = [
+        Curve(method, list(WORLDS[w]), s, [0, 1], [v, v])
+        for method in ("concurrent", "random")
+        for w, values in {0: (1.0, 2.0, 3.0), 1: (4.0, 5.0, 9.0)}.items()
+        for s, v in enumerate(values)
+    ]
+    drawn = []
+    monkeypatch.setattr(figures, "plot_methods", lambda groups, path, **_: drawn.extend(groups) or path)
+    plot(curves, tmp_path / "c.png")
+    grid = np.array([0.0, 1.0])
+    _, low, high = world_band([c for c in curves if c.method == "random"], grid)
+    random = next(g for g in drawn if g.method == "random")
+    assert random.band_n == 2 and random.high == pytest.approx(high) and random.low == pytest.approx(low)
