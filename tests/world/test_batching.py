@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _contact_windows import SETUP, contact_windows
 
-from physlearn.world.setups import random_setup
+from physlearn.world.setups import WorldSetup, random_setup
 from physlearn.world.simulator import BatchedWorlds
 from physlearn.world.start_states import sample_starts
 
@@ -61,3 +62,21 @@ def test_pucks_stay_in_the_free_interior_over_long_random_play():
 def test_batch_size_is_bounded():
     with pytest.raises(ValueError):
         BatchedWorlds(0)
+
+
+def test_forget_contacts_makes_a_used_space_step_like_a_fresh_one():
+    """Pucks pressed together leave cached contact impulses and overlap corrections; after forget_contacts the next
+    step from other pressed-together pucks is bit for bit a fresh simulator's (and without it, it is not)."""
+    setups = [WorldSetup.parse(SETUP)] * 8
+    starts = sample_starts(np.random.default_rng(0), 8)
+    mine, before = contact_windows(8, seed=1, frames=1)[:, 0], contact_windows(8, seed=2, frames=1)[:, 0]
+    fresh = BatchedWorlds(8)
+    fresh.reset_worlds(np.arange(8), setups, starts)
+    expected = fresh.next_from_frames(mine)
+    used = BatchedWorlds(8)
+    used.reset_worlds(np.arange(8), setups, starts)
+    used.next_from_frames(before)
+    assert np.any(used.next_from_frames(mine) != expected)
+    used.next_from_frames(before)
+    used.forget_contacts()
+    np.testing.assert_array_equal(used.next_from_frames(mine), expected)
