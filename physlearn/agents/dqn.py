@@ -15,7 +15,7 @@ import torch
 from torch import nn
 
 from physlearn.agents.config import AgentConfig
-from physlearn.agents.rqn import RQNetwork, shape_of
+from physlearn.agents.rqn import RQNetwork, check_shape
 from physlearn.devices import cpu_copy
 from physlearn.errors import InputError
 from physlearn.replay import ReplayBatch
@@ -95,15 +95,12 @@ def load_learner_checkpoint(learner: DQNLearner, path) -> dict:
     """Load a catch-agent (or any RQN learner) checkpoint into ``learner``; returns its metadata.
 
     A file that is not such a checkpoint, or one whose network has another hidden size than the
-    config's ``agent.hidden``, raises :class:`~physlearn.errors.InputError` naming the file.
+    config's ``agent.hidden`` (or another input width), raises :class:`~physlearn.errors.InputError` naming the file.
     """
     tensors, meta = load_checkpoint(path)
     if "network" not in tensors:
         raise InputError(str(path), "is not a catch-agent checkpoint (no network)")
-    got = shape_of(tensors["network"])["hidden"]
-    hidden = learner.config.hidden
-    if got != hidden:
-        raise InputError(str(path), f"network has hidden size {got}, the config asks for agent.hidden={hidden}")
+    check_shape(tensors["network"], learner.config.hidden, str(path))
     try:
         learner.set_state(tensors)
     except (RuntimeError, KeyError, ValueError) as exc:

@@ -1,9 +1,16 @@
-"""The recurrent Q-network of DESIGN section 2 (LSTM(22 -> hidden) + Dense(hidden -> 6)) and its actor.
+"""The recurrent Q-network of DESIGN section 2 (LSTM -> hidden, then Dense(hidden -> 6)) and its actor.
 
 The state is the last 5 frames (5, 22), the frames of the last action. Before the LSTM each
 column is scaled to about [-1, 1] by a fixed affine map built from the layout's named slices
-(positions by the arena, velocities by the start speed limit); this is not learnt, so it is
-not part of the dissertation's network but of its input.
+(positions by the arena, velocities by the start speed limit), and each frame gets 12 *reach
+features*: every puck's offset from the cursor (8) and its distance from the cursor in grab radii
+(4, see :func:`reach_features`). Neither is learnt, so both are the network's input, not its weights.
+
+The reach features are not the dissertation's (its LSTM saw the 22 raw columns). They are here
+because an LSTM of 22 over raw coordinates does not learn *a puck is within grab reach*, the one
+fact a curious agent needs to hold a puck (README, "Why the separate framework's agent phase does
+not raise its intrinsic return"): reach is |puck - cursor| < grab radius, a disc, which a linear
+map of raw coordinates cannot carve out but one threshold on the distance feature can.
 """
 
 from __future__ import annotations
@@ -12,9 +19,10 @@ import numpy as np
 import torch
 from torch import nn
 
-from physlearn.world.constants import ARENA_HEIGHT, ARENA_WIDTH, START_SPEED_LIMIT
+from physlearn.errors import InputError
+from physlearn.world.constants import ARENA_HEIGHT, ARENA_WIDTH, GRAB_RADIUS, N_PUCKS, START_SPEED_LIMIT
 from physlearn.world.cursor import N_ACTIONS
-from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, POS, VEL, puck_view
+from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, POS, PUCK_FIELDS, PUCKS, VEL, puck_view
 
 
 def input_scaling() -> tuple[np.ndarray, np.ndarray]:
@@ -32,6 +40,29 @@ def input_scaling() -> tuple[np.ndarray, np.ndarray]:
     return offset[0], scale[0]
 
 
+#: Distances from the cursor beyond this many grab radii all read as "far" in :func:`reach_features`.
+REACH_SPAN = 4.0
+#: Per frame: each puck's (dx, dy) from the cursor, then each puck's distance.
+REACH_SIZE = 3 * N_PUCKS
+#: Per-frame width of the LSTM's input: the scaled frame and its reach features.
+RQN_INPUT_SIZE = FRAME_SIZE + REACH_SIZE
+
+
+def reach_features(states: torch.Tensor) -> torch.Tensor:
+    """(..., 12) from frames (..., 22): each puck's offset from the cursor and its distance in grab radii.
+
+    Offsets are scaled by half the arena like positions (about [-2, 2]). A distance ``d`` reads as
+    ``min(d / GRAB_RADIUS, REACH_SPAN) / (REACH_SPAN / 2) - 1``: -1 with the cursor on the puck's
+    centre, -0.5 at the grab radius (the edge of reach), +1 from ``REACH_SPAN`` grab radii on.
+    """
+    half = states.new_tensor([ARENA_WIDTH / 2, ARENA_HEIGHT / 2])
+    pucks = states[..., PUCKS].reshape(*states.shape[:-1], N_PUCKS, len(PUCK_FIELDS))
+    offsets = pucks[..., POS] - states[..., None, CURSOR]
+    distance = torch.linalg.vector_norm(offsets, dim=-1) / GRAB_RADIUS
+    closeness = distance.clamp(max=REACH_SPAN) / (REACH_SPAN / 2) - 1
+    return torch.cat([(offsets / half).flatten(-2), closeness], dim=-1)
+
+
 class RQNetwork(nn.Module):
     """Q-values (B, 6) from states (B, 5, 22): LSTM over the 5 frames, the last hidden state into a Linear."""
 
@@ -41,18 +72,40 @@ class RQNetwork(nn.Module):
         offset, scale = input_scaling()
         self.register_buffer("in_offset", torch.tensor(offset, dtype=torch.float32))
         self.register_buffer("in_scale", torch.tensor(scale, dtype=torch.float32))
-        self.lstm = nn.LSTM(FRAME_SIZE, hidden, batch_first=True)
+        self.lstm = nn.LSTM(RQN_INPUT_SIZE, hidden, batch_first=True)
         self.head = nn.Linear(hidden, N_ACTIONS)
 
     def forward(self, states: torch.Tensor) -> torch.Tensor:
-        x = (states - self.in_offset) * self.in_scale
+        x = torch.cat([(states - self.in_offset) * self.in_scale, reach_features(states)], dim=-1)
         out, _ = self.lstm(x)
         return self.head(out[:, -1])
 
 
 def shape_of(state_dict: dict) -> dict:
-    """The architecture a state dict belongs to (for checking checkpoints)."""
-    return {"hidden": int(state_dict["head.weight"].shape[1])}
+    """The architecture a state dict belongs to (for checking checkpoints): hidden size and per-frame input width."""
+    return {
+        "hidden": int(state_dict["head.weight"].shape[1]),
+        "inputs": int(state_dict["lstm.weight_ih_l0"].shape[1]),
+    }
+
+
+def check_shape(state_dict: dict, hidden: int | None, source: str) -> None:
+    """Raise :class:`~physlearn.errors.InputError` naming ``source`` unless ``state_dict`` is this RQN at ``hidden``.
+
+    ``hidden=None`` accepts any hidden size.
+    """
+    try:
+        shape = shape_of(state_dict)
+    except (KeyError, IndexError, AttributeError):
+        raise InputError(source, "is not an RQN network (no LSTM and head weights)") from None
+    if shape["inputs"] != RQN_INPUT_SIZE:
+        raise InputError(
+            source,
+            f"network takes {shape['inputs']} inputs per frame, this RQN {RQN_INPUT_SIZE} ({FRAME_SIZE} columns and "
+            f"{REACH_SIZE} reach features): a checkpoint from before the reach features; train the agent again",
+        )
+    if hidden is not None and shape["hidden"] != hidden:
+        raise InputError(source, f"network has hidden size {shape['hidden']}, expected {hidden}")
 
 
 class RQNActor:

@@ -70,7 +70,7 @@ def _pretrain(args) -> int:
 
 
 def _evaluate(args) -> int:
-    from physlearn.agents.rqn import shape_of
+    from physlearn.agents.rqn import check_shape, shape_of
     from physlearn.errors import InputError
     from physlearn.evaluation.catch import evaluate_catch, json_line, table_lines
     from physlearn.runs import load_checkpoint
@@ -85,10 +85,8 @@ def _evaluate(args) -> int:
     weights = tensors.get("network")
     if not isinstance(weights, dict) or "head.weight" not in weights:
         raise InputError(args.checkpoint, "is not a catch-agent checkpoint (no RQN network)")
+    check_shape(weights, args.hidden if args.hidden is not None else meta.get("hidden"), args.checkpoint)
     hidden = shape_of(weights)["hidden"]
-    expected = args.hidden if args.hidden is not None else meta.get("hidden", hidden)
-    if hidden != expected:
-        raise InputError(args.checkpoint, f"network has hidden size {hidden}, expected {expected}")
     try:
         result = evaluate_catch(weights, hidden, args.episodes, args.seed, args.max_actions, args.epsilon)
     except RuntimeError as exc:  # load_state_dict: shapes or keys do not match the RQN

@@ -4,11 +4,14 @@ import torch
 
 from physlearn.agents import AgentConfig, EpsilonConfig, RandomAgent, RQNActor, RQNetwork
 from physlearn.agents.config import RQNTrainingConfig
-from physlearn.agents.dqn import DQNLearner
-from physlearn.agents.rqn import input_scaling
+from physlearn.agents.dqn import DQNLearner, load_learner_checkpoint
+from physlearn.agents.rqn import RQN_INPUT_SIZE, input_scaling, reach_features
 from physlearn.agents.trainer import RQNTrainer
 from physlearn.distributed.rollout import RolloutWorker
+from physlearn.errors import InputError
 from physlearn.replay import ReplayBatch
+from physlearn.runs import save_checkpoint
+from physlearn.world.constants import GRAB_RADIUS
 from physlearn.world.cursor import Action
 from physlearn.world.layout import CURSOR, puck_view
 
@@ -27,7 +30,33 @@ def test_network_shapes_and_hidden_size():
     net = RQNetwork(hidden=7)
     q = net(torch.zeros(3, 5, 22))
     assert q.shape == (3, 6)
-    assert net.lstm.hidden_size == 7 and net.lstm.input_size == 22
+    assert net.lstm.hidden_size == 7 and net.lstm.input_size == RQN_INPUT_SIZE == 22 + 12
+
+
+def test_reach_features_say_which_puck_is_within_grab_reach():
+    """Offsets scaled like positions; the distance reads -1 on the puck, -0.5 at the grab radius, 1 when far."""
+    frame = np.zeros((1, 22))
+    frame[0, CURSOR] = (3.0, 2.0)
+    pucks = puck_view(frame)[0]
+    pucks[0, 0:2] = (3.0, 2.0)  # under the cursor
+    pucks[1, 0:2] = (3.0 + GRAB_RADIUS, 2.0)  # at the edge of reach
+    pucks[2, 0:2] = (3.0, 2.0 - 2 * GRAB_RADIUS)  # two radii below
+    pucks[3, 0:2] = (0.0, 0.0)  # far
+    features = reach_features(torch.tensor(frame, dtype=torch.float32))[0].numpy()
+    offsets, closeness = features[:8].reshape(4, 2), features[8:]
+    assert np.allclose(offsets[1], (GRAB_RADIUS / 3.0, 0.0)) and np.allclose(offsets[3], (-1.0, -1.0))
+    assert np.allclose(closeness, (-1.0, -0.5, 0.0, 1.0))
+    within_reach = closeness <= -0.5
+    assert within_reach.tolist() == [True, True, False, False]
+
+
+def test_a_checkpoint_without_reach_features_is_refused_by_name(tmp_path):
+    old = DQNLearner(AgentConfig(hidden=5))
+    old.network.lstm = torch.nn.LSTM(22, 5, batch_first=True)  # the dissertation's input: 22 columns
+    path = tmp_path / "old.pt"
+    save_checkpoint(path, old.get_state(), {})
+    with pytest.raises(InputError, match="22 inputs per frame.*before the reach features"):
+        load_learner_checkpoint(DQNLearner(AgentConfig(hidden=5)), path)
 
 
 def test_input_scaling_uses_named_slices():
