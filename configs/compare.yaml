@@ -33,7 +33,7 @@ active:
     lr: 3.0e-4
     batch_size: 256
   separate:
-    agent_actions_per_loop: 3000
+    agent_actions_per_loop: 15000   # ~1,800 RQN updates a phase: enough for the curiosity return to rise (README)
     frames_per_loop: 8000     # 3 loops
   epsilon:
     start: 0.2                # a unit's 24,000 frames finish few 1,800-frame episodes, so the per-episode decay hardly acts
@@ -42,6 +42,9 @@ active:
     chunk_actions: 16
   knowledge:
     hypotheses: 128           # the observer weighs a uniform sample of 128 setups with the true one (all 3,645: 58 CPU-s a unit)
+separate_intrinsic:
+  kind: loss
+  extrinsic_weight: 0.0       # the agent phase trains on the frozen loss alone (with catch added it kept catching)
 concurrent_intrinsic:
   kind: loss_drop
   lambda_free: 1000.0

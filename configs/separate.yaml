@@ -14,6 +14,7 @@ intrinsic:
   kind: loss
   lambda_free: 1.0
   lambda_held: 1.5
+  extrinsic_weight: 0.0       # the frozen loss alone (README, "An agent that learns its reward")
 separate:
   agent_actions_per_loop: 20000
   frames_per_loop: 40000

@@ -80,8 +80,10 @@ class CompareConfig:
         "every unit's settings (method, setup, seed and run_dir are set per unit)",
     )
     separate_intrinsic: IntrinsicConfig = option(
-        IntrinsicConfig(kind="loss", lambda_free=1.0, lambda_held=1.5),
-        "the separate framework's reward (the frozen predictor's loss)",
+        IntrinsicConfig(kind="loss", lambda_free=1.0, lambda_held=1.5, extrinsic_weight=0.0),
+        "the separate framework's reward: the frozen predictor's loss alone (with the catch reward added, as in the "
+        "dissertation, the agent phase kept catching and its curiosity return did not rise: README, 'An agent that "
+        "learns its reward')",
     )
     concurrent_intrinsic: IntrinsicConfig = option(
         IntrinsicConfig(kind="loss_drop", lambda_free=1000.0, lambda_held=1500.0),

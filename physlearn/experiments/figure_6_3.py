@@ -111,7 +111,8 @@ class Figure63Config:
     test_rollouts: int = option(32, "open-loop rollouts scored at each test", min=0)
     catch_agent: bool = option(True, "start the RQN from the catch agent (pre-trained, or pretrain.agent_checkpoint)")
     intrinsic: IntrinsicConfig = option(
-        IntrinsicConfig(kind="loss", lambda_free=1.0, lambda_held=1.5), "the agent's reward: the frozen loss"
+        IntrinsicConfig(kind="loss", lambda_free=1.0, lambda_held=1.5, extrinsic_weight=0.0),
+        "the agent's reward: the frozen predictor's loss alone (as the comparison's separate framework)",
     )
     pretrain: PretrainStageConfig = option(
         PretrainStageConfig(
@@ -215,7 +216,12 @@ def train_agent(
     if result["reason"] == "stopped" or stop:
         raise JobStopped("agent training")
     quarter = max(1, len(rewards) // 4)
+    probe = trainer.intrinsic_by_loop[0] if trainer.intrinsic_by_loop else {}
     intrinsic = {
+        # the return on fixed probe worlds before and after the phase (ActiveTrainer's measurement): the phase's own
+        # reward per action falls with the trials' openings whatever the agent learns, this one does not
+        "return_before": probe.get("return_before"),
+        "return_after": probe.get("return_after"),
         "first_quarter": float(np.mean(rewards[:quarter])) if rewards else None,
         "last_quarter": float(np.mean(rewards[-quarter:])) if rewards else None,
         "chunks": len(rewards),
@@ -354,22 +360,31 @@ def curves_of(config: Figure63Config, world: list, seed: int, loops: list[dict[s
 
 def _intrinsic_section(rows: list[tuple[str, int, dict[str, Any]]]) -> str:
     header = (
-        "| world | seed | loop | intrinsic reward per action: first quarter | last quarter | RQN updates "
-        "| target copies |"
+        "| world | seed | loop | intrinsic reward per action: first quarter | last quarter | probe return before "
+        "| after | RQN updates | target copies |"
     )
-    lines = [header, "|---|---|---|---|---|---|---|"]
+    lines = [header, "|---|---|---|---|---|---|---|---|---|"]
+    rises = []
     for world, seed, loop in rows:
         i = loop["intrinsic"]
-        first = "n/a" if i["first_quarter"] is None else f"{i['first_quarter']:.4g}"
-        last = "n/a" if i["last_quarter"] is None else f"{i['last_quarter']:.4g}"
+        cells = [_number(i.get(key)) for key in ("first_quarter", "last_quarter", "return_before", "return_after")]
+        if i.get("return_before") is not None and i.get("return_after") is not None:
+            rises.append(i["return_after"] > i["return_before"])
         lines.append(
-            f"| `{world}` | {seed} | {loop['loop']} | {first} | {last} | {i['updates']} | {i['target_copies']} |"
+            f"| `{world}` | {seed} | {loop['loop']} | {' | '.join(cells)} | {i['updates']} | {i['target_copies']} |"
         )
+    rose = f" The probe return rose in {sum(rises)} of {len(rises)} agent phases." if rises else ""
     return (
         "The agent's mean intrinsic reward (the frozen predictor's loss times lambda) per action, over the first and "
-        "the last quarter of each loop's agent training: a rise says the agent learnt to find what the predictor "
-        "gets wrong.\n\n" + "\n".join(lines)
+        "the last quarter of each loop's agent training, and its intrinsic return on fixed probe worlds (the same "
+        "start states, the play epsilon) before and after the phase. The per-action reward falls with the trials' "
+        "openings whatever the agent learns; a rise of the probe return says the agent learnt to find what the "
+        "predictor gets wrong." + rose + "\n\n" + "\n".join(lines)
     )
+
+
+def _number(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.4g}"
 
 
 def figure_6_3(
