@@ -26,18 +26,31 @@ from physlearn.evaluation.knowledge import knowledge_sections, knowledge_statist
 from physlearn.evaluation.statistics import GENERAL, apply_holm, summarise
 from physlearn.evaluation.verdicts import fmt, fmt_stats, verdict_lines
 from physlearn.methods import BASELINE
+from physlearn.viz.plots import X_UNITS
 
-TABLE_HEADER = (
-    "method",
-    "n",
-    "final loss mean [95% CI]",
-    "AUC mean [95% CI]",
-    "frames to reach the halfway target (median; reached)",
+
+def table_header(x_unit: str = "frames") -> tuple[str, ...]:
+    """The results table's columns; ``x_unit`` is what the curves' x axis counts (frames, or epochs)."""
+    return (
+        "method",
+        "n",
+        "final loss mean [95% CI]",
+        "AUC mean [95% CI]",
+        f"{x_unit} to reach the halfway target (median; reached)",
+        *_VERSUS_HEADER,
+    )
+
+
+_VERSUS_HEADER = (
     f"final loss minus {BASELINE} [95% CI]",
     f"AUC minus {BASELINE} [95% CI]",
     f"worlds lower than {BASELINE} (final / AUC; sign test p, Holm p)",
     f"final loss minus {GENERAL} [95% CI] (gain beyond generic learning)",
 )
+
+
+def _x_unit(summary: Mapping[str, Any]) -> str:
+    return summary.get("x_unit", "frames")
 
 
 # --------------------------------------------------------------------------------------------
@@ -59,7 +72,7 @@ def _what_was_run(summary: Mapping[str, Any], config: Mapping[str, Any]) -> str:
         f"- worlds ({len(summary['worlds'])}):\n{worlds}",
         f"- seeds: {', '.join(str(s) for s in summary['seeds'])}",
         f"- units (world x seed): {summary['n_units']}",
-        f"- frames budget: {fmt(first)} to {fmt(last)} frames of experience (the span the AUC averages over)",
+        f"- span: {fmt(first)} to {fmt(last)} {X_UNITS[_x_unit(summary)]} (the span the AUC averages over)",
     ]
     return "## What was run\n\n" + "\n".join(lines) + "\n\n" + _config_block(config)
 
@@ -112,8 +125,9 @@ def _table_row(method: str, summary: Mapping[str, Any]) -> str:
 
 def results_table(summary: Mapping[str, Any]) -> str:
     """The markdown table: one row per method, paired columns against random."""
-    header = "| " + " | ".join(TABLE_HEADER) + " |"
-    rule = "|" + "|".join("---" for _ in TABLE_HEADER) + "|"
+    columns = table_header(_x_unit(summary))
+    header = "| " + " | ".join(columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
     rows = [_table_row(method, summary) for method in summary["methods"]]
     return "\n".join([header, rule, *rows])
 
@@ -121,15 +135,17 @@ def results_table(summary: Mapping[str, Any]) -> str:
 def _results(summary: Mapping[str, Any]) -> str:
     holm = summary.get("holm", {})
     family = f"{holm.get('family', 0)} sign tests ({holm.get('scope', 'this table')})"
+    unit = _x_unit(summary)
     explain = (
         f"Intervals: {summary['interval']}; n is the number of worlds. AUC is the mean test loss over "
-        f"the frame span (normalised area under the curve). Differences are paired by world (seeds averaged "
-        f"first): method minus {BASELINE}, so negative is better; a win is a world where the method is lower. "
-        f"Each win count has its two-sided exact sign test (ties left out); Holm's correction at level "
+        f"the {unit[:-1]} span (normalised area under the curve). Differences are paired by world (seeds "
+        f"averaged first): method minus {BASELINE}, so negative is better; a win is a world where the method is "
+        f"lower. Each win count has its two-sided exact sign test (ties left out); Holm's correction at level "
         f"{holm.get('level', 0.05):g} over the family of {family} adjusts those p-values. "
-        f"Frames to reach: {summary['reach_target']}; a world counts as reached when all its seeds reached it. "
-        f"The {GENERAL} column (where that arm ran) is method minus the {GENERAL} control arm, which continued the "
-        "same predictor on as many fresh frames of other, random worlds: what is left is world-specific learning."
+        f"{unit.capitalize()} to reach: {unit} {summary['reach_target']}; a world counts as reached when all its "
+        f"seeds reached it. The {GENERAL} column (where that arm ran) is method minus the {GENERAL} control arm, "
+        "which continued the same predictor on as many fresh frames of other, random worlds: what is left is "
+        "world-specific learning."
     )
     warnings = "".join(f"\n\n> Note: {w}" for w in summary["warnings"])
     return "## Results\n\n" + results_table(summary) + "\n\n" + explain + warnings
@@ -139,12 +155,15 @@ def _verdict(summary: Mapping[str, Any]) -> str:
     return "## Verdict\n\n" + "\n".join(f"- {line}" for line in verdict_lines(summary))
 
 
-def _make_plots(out_dir: Path, curves: Sequence[Curve], methods: Sequence[str], title: str) -> list[tuple[str, str]]:
+def _make_plots(
+    out_dir: Path, curves: Sequence[Curve], methods: Sequence[str], title: str, x_unit: str
+) -> list[tuple[str, str]]:
     """Draw the report's figures into ``out_dir``; returns (caption, file name) pairs."""
+    xlabel = X_UNITS[x_unit]
     figures = [
         (
-            "Test loss vs frames of experience, all methods",
-            plot_learning_curves(curves, out_dir / "curves.png", title=title),
+            f"Test loss vs {xlabel}, all methods",
+            plot_learning_curves(curves, out_dir / "curves.png", title=title, xlabel=xlabel),
         )
     ]
     if "separate" in methods and BASELINE in methods:
@@ -153,6 +172,7 @@ def _make_plots(out_dir: Path, curves: Sequence[Curve], methods: Sequence[str], 
             out_dir / "separate_vs_random.png",
             title="Separate framework vs random agent",
             methods=("separate", BASELINE),
+            xlabel=xlabel,
         )
         figures.append(("Separate framework vs random agent (Figure 6.3's counterpart)", path))
     if "concurrent" in methods and BASELINE in methods:
@@ -198,6 +218,7 @@ def write_report(
     notes: Sequence[str] = (),
     video: str | Path | None = None,
     extra_sections: Sequence[tuple[str, str]] = (),
+    x_unit: str = "frames",
 ) -> Path:
     """Write ``report.md``, ``summary.json`` and the plots into ``out_dir``; returns the report path.
 
@@ -207,7 +228,9 @@ def write_report(
     ``extra_sections`` are (heading, markdown body) pairs appended before the notes, for whatever
     the runner wants to add (timings, a catch-rate table, ...). ``video`` is linked, not copied:
     an absolute path under ``out_dir`` becomes relative to the report, anything else is used as
-    given (so a relative path should be relative to ``out_dir``).
+    given (so a relative path should be relative to ``out_dir``). ``x_unit`` (a key of
+    :data:`~physlearn.viz.plots.X_UNITS`) is what the curves' x axis counts: frames of experience, or epochs of
+    continued training (Figure 6.3's protocol); tables, verdicts and axes name it.
     """
     out_dir = Path(out_dir)
     os.makedirs(out_dir, exist_ok=True)
@@ -217,9 +240,11 @@ def write_report(
     summary.update(knowledge_summary(curves, knowledge))
     measures = measure_summaries(curves)
     apply_holm([summary, *measures.values(), *knowledge.values()], "every table of this report")
+    for table in (summary, *measures.values()):
+        table["x_unit"] = x_unit
     summary["measures"] = measures
     summary["oracle"] = oracle_rows(curves)
-    figures = _make_plots(out_dir, curves, summary["methods"], title)
+    figures = _make_plots(out_dir, curves, summary["methods"], title, x_unit)
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     sections = [
         f"# {title}",

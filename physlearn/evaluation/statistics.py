@@ -444,7 +444,7 @@ def summarise(curves: Sequence[Curve]) -> dict[str, Any]:
             "the world is the unit of independence)"
         ),
         "reach_target": (
-            f"frames to reach {REACH_FRACTION:g} of the way from the unit's common start to the best final loss "
+            f"to reach {REACH_FRACTION:g} of the way from the unit's common start to the best final loss "
             "among its methods (a target that favours no method)"
         ),
         "per_unit": rows,

@@ -65,8 +65,8 @@ def _paired_line(
     )
 
 
-def _reach_line(method: str, reach: Mapping[str, Any]) -> str:
-    median = "median: not reached" if reach["median"] is None else f"median {fmt(reach['median'])} frames"
+def _reach_line(method: str, reach: Mapping[str, Any], x_unit: str = "frames") -> str:
+    median = "median: not reached" if reach["median"] is None else f"median {fmt(reach['median'])} {x_unit}"
     return f"{method}: reached the halfway target in {reach['reached']}/{reach['n']} worlds ({median})."
 
 
@@ -88,7 +88,9 @@ def verdict_lines(summary: Mapping[str, Any]) -> list[str]:
         lines.append(_paired_line(method, "final loss", versus["final_loss"], versus["n"], "the predictor ends lower"))
         auc_label = f"mean loss over {span} (AUC)"
         lines.append(_paired_line(method, auc_label, versus["auc"], versus["n"], "the predictor learns faster"))
-        lines.append(_reach_line(method, summary["per_method"][method]["frames_to_reach"]))
+        lines.append(
+            _reach_line(method, summary["per_method"][method]["frames_to_reach"], summary.get("x_unit", "frames"))
+        )
     for method, versus in summary.get("vs_general", {}).items():
         if versus["n"]:
             lines.append(

@@ -56,6 +56,7 @@ from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.predictor import evaluate_loss, train_epoch
 from physlearn.training.world_measures import WorldMeasures
 from physlearn.training.world_test import world_test_set
+from physlearn.viz.plots import EPOCHS_LABEL
 from physlearn.world.start_states import sample_start
 
 #: The two chains: the curious agent's recordings (named as the comparison's separate framework) and random's.
@@ -63,7 +64,6 @@ ACTIVE, RANDOM = "separate", "random"
 #: The figure's file in the run directory.
 FIGURE = "figure_6_3.png"
 #: Its x axis: the curves' "frames" hold epochs of continued training here.
-EPOCHS_LABEL = "epochs of continued training (all loops)"
 #: The dissertation's scale (6.4.1), for the report's list of reductions.
 DISSERTATION = {
     "agent training episodes per loop": 2000,
@@ -433,6 +433,7 @@ def figure_6_3(
         root,
         curves,
         title=f"Figure 6.3's protocol: {config.name}",
+        x_unit="epochs",
         config=config_to_dict(config),
         notes=notes,
         extra_sections=[

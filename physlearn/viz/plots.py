@@ -25,6 +25,10 @@ from physlearn.errors import InputError
 
 DPI = 110
 FRAMES_LABEL = "frames of experience"
+#: The x axis of Figure 6.3's protocol, whose chains continue on recorded sets for epochs.
+EPOCHS_LABEL = "epochs of continued training (all loops)"
+#: What a report's x axis counts (``write_report``'s ``x_unit``) -> its axis label and phrase.
+X_UNITS = {"frames": FRAMES_LABEL, "epochs": EPOCHS_LABEL}
 #: Fixed colours, so a method looks the same in every figure of a report.
 METHOD_COLOURS = {"separate": "tab:blue", "concurrent": "tab:green", "random": "tab:orange", "passive": "tab:gray"}
 _OTHER_COLOURS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:red")

@@ -9,7 +9,7 @@ import pytest
 
 from physlearn.errors import InputError
 from physlearn.evaluation.curves import Curve
-from physlearn.evaluation.report import TABLE_HEADER, write_report
+from physlearn.evaluation.report import table_header, write_report
 from physlearn.evaluation.statistics import summarise
 
 WORLDS = ([0, 3, 0, 3, -3, 0, "B"], [0, 0, 0, 0, 0, 0, "same"], [3, -3, 0, 0, 3, 0, "A"])
@@ -46,7 +46,8 @@ def report(tmp_path_factory):
 
 def test_report_has_table_and_every_method_row(report):
     _, text, _ = report
-    assert "| " + " | ".join(TABLE_HEADER) + " |" in text
+    assert "| " + " | ".join(table_header()) + " |" in text
+    assert "frames to reach the halfway target" in text and "epochs" not in text
     rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| method")]
     # the method table's order: the dissertation's 5.1 and 5.2, then the baselines
     assert [row.split(" | ")[0][2:] for row in rows] == ["separate", "concurrent", "random", "passive"]
@@ -83,6 +84,7 @@ def test_summary_json_round_trips(report):
     # The report adds the measures (none in these curves) and the oracle rows (none) to summarise's numbers.
     assert saved.pop("measures") == {} and saved.pop("oracle") == []
     assert saved.pop("holm")["scope"] == "every table of this report"
+    assert saved.pop("x_unit") == "frames"
     expected = summarise(curves)
     expected.pop("holm")
     assert saved == expected
@@ -110,3 +112,12 @@ def test_report_without_random_or_concurrent(tmp_path):
     assert "no method can be compared with the random learner" in text
     assert "concurrent.png" not in text and "## Video" not in text and "## Notes" not in text
     assert "| separate | 3 |" in text and "| n/a | n/a | n/a |" in text
+
+
+def test_a_report_over_epochs_names_epochs_not_frames(tmp_path):
+    """Figure 6.3's protocol plots test loss against epochs: its tables, verdicts and axes must say so."""
+    text = write_report(tmp_path, make_curves(), title="epochs", config={}, x_unit="epochs").read_text()
+    assert "| " + " | ".join(table_header("epochs")) + " |" in text
+    assert "epochs to reach the halfway target" in text and "epochs of continued training" in text
+    assert "frames to reach" not in text and "frames of experience" not in text
+    assert json.loads((tmp_path / "summary.json").read_text())["x_unit"] == "epochs"
