@@ -21,6 +21,10 @@ from physlearn.errors import InputError
 from physlearn.replay import ReplayBatch
 from physlearn.runs import load_checkpoint
 
+#: Adam as one fused kernel over all parameters (CPU and CUDA, float32): the same update rule as the default
+#: per-parameter loop, a tenth of its small ops (on the 2-core machine 0.08 ms a step against 0.25 ms).
+FUSED_ADAM = True
+
 
 class DQNLearner:
     """Owns the online and target RQN and the optimiser; ``update_from_batch`` does one minibatch update."""
@@ -33,13 +37,22 @@ class DQNLearner:
         self.network = RQNetwork(self.config.hidden).to(self.device)
         self.target = copy.deepcopy(self.network)
         self.target.requires_grad_(False)
-        self.optimizer = torch.optim.Adam(self.network.parameters(), lr=self.config.lr)
+        #: The online network's parameters, listed once (the gradient clip and Adam take them every update).
+        self.online_parameters = list(self.network.parameters())
+        self.optimizer = torch.optim.Adam(self.online_parameters, lr=self.config.lr, fused=FUSED_ADAM)
         self.updates = 0
         #: Target-network copies made (one every ``target_update_every`` updates).
         self.target_copies = 0
 
     def update_from_batch(self, batch: ReplayBatch) -> dict[str, float]:
-        """One update on ``batch``; returns its metrics (``agent/td_loss``, ``agent/q_mean``)."""
+        """One update on ``batch``; returns its metrics (``agent/td_loss``, ``agent/q_mean``).
+
+        The loss, the targets and the optimiser are the module doc's; the update is written for speed on a
+        CPU learner, where most of its ~7 ms at batch 512 are the LSTM's three forward passes and its backward
+        pass, and the rest many small ops of a few microseconds each: batch arrays become tensors without
+        copies, the target is one ``addcmul``, the clip and Adam each run fused over all parameters.
+        ``tests/agents/test_dqn_update.py`` checks it against a plain update written out in full.
+        """
         c = self.config
         d = self.device
         states = torch.as_tensor(batch.states, dtype=torch.float32, device=d)
@@ -53,21 +66,24 @@ class DQNLearner:
                 best = self.network(next_states).argmax(dim=1, keepdim=True)
                 next_value = target_q.gather(1, best).squeeze(1)
             else:
-                next_value = target_q.max(dim=1).values
-            target = rewards + c.gamma * (1.0 - terminals) * next_value
+                next_value = target_q.amax(dim=1)
+            # r + gamma (1 - terminal) max_a' Q(s', a'): a catch (terminal 1) does not bootstrap
+            target = torch.addcmul(rewards, 1.0 - terminals, next_value, value=c.gamma)
         q = self.network(states).gather(1, actions[:, None]).squeeze(1)
-        error = q - target
-        loss = nn.functional.smooth_l1_loss(q, target) if c.huber else 0.5 * (error**2).mean()
+        if c.huber:
+            loss = nn.functional.smooth_l1_loss(q, target)
+        else:
+            loss = 0.5 * nn.functional.mse_loss(q, target)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if c.grad_clip > 0:
-            nn.utils.clip_grad_norm_(self.network.parameters(), c.grad_clip)
+            nn.utils.clip_grad_norm_(self.online_parameters, c.grad_clip, foreach=True)
         self.optimizer.step()
         self.updates += 1
         if self.updates % c.target_update_every == 0:
             self.target.load_state_dict(self.network.state_dict())
             self.target_copies += 1
-        return {"agent/td_loss": float(loss.detach()), "agent/q_mean": float(q.mean().detach())}
+        return {"agent/td_loss": loss.item(), "agent/q_mean": q.detach().mean().item()}
 
     def get_weights(self) -> dict[str, torch.Tensor]:
         """The online network's weights (what actors act with), detached CPU copies (workers act on the CPU)."""
@@ -82,13 +98,16 @@ class DQNLearner:
         """Load networks and optimiser; the learning rate stays this config's ``lr``.
 
         An optimiser's state dict carries the learning rate it was saved with, so loading a catch agent
-        trained at another rate would silently override ``agent.lr`` (the rate of the run that loads it).
+        trained at another rate would silently override ``agent.lr`` (the rate of the run that loads it). It also
+        carries whether its Adam ran fused (a checkpoint from before :data:`FUSED_ADAM`: not), kept as this
+        learner's too.
         """
         self.network.load_state_dict(state["network"])
         self.target.load_state_dict(state["target"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        for group in self.optimizer.param_groups:
-            group["lr"] = self.config.lr
+        saved = state["optimizer"]
+        # set before loading, so that the load puts Adam's step counts where the fused kernel wants them
+        groups = [{**group, "lr": self.config.lr, "fused": FUSED_ADAM} for group in saved["param_groups"]]
+        self.optimizer.load_state_dict({**saved, "param_groups": groups})
 
 
 def load_learner_checkpoint(learner: DQNLearner, path) -> dict:

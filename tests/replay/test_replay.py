@@ -44,3 +44,24 @@ def test_overwritten_states_are_never_sampled():
     assert len(replay) == 9
     batch = replay.sample(200)
     assert np.allclose(batch.next_states - batch.states, 1.0)
+
+
+def test_a_sampled_batch_is_a_copy_of_the_transitions_observations_in_float32():
+    """Sampling gathers with torch: the batch must hold exactly the stored frames, the state before each next
+    state, and stay as it was when later writes reuse the slots."""
+    replay = FrameReplay(50, seed=1)
+    rng = np.random.default_rng(0)
+    replay.start_streams(0, rng.normal(size=(2, 5, 22)).astype(np.float32))
+    for k in range(20):
+        frames = rng.normal(size=(2, 5, 22)).astype(np.float32)
+        replay.add(0, np.array([k % 6, 5]), np.array([k, -k], dtype=np.float32), frames, np.array([False, k == 7]))
+    batch = replay.sample(128)
+    assert batch.states.dtype == batch.next_states.dtype == np.float32
+    assert batch.states.shape == batch.next_states.shape == (128, 5, 22)
+    slots = [int(np.flatnonzero((replay.obs == row).all(axis=(1, 2)))[0]) for row in batch.next_states]
+    assert np.array_equal(batch.states, replay.obs[replay.state_slot[slots]])
+    assert np.array_equal(batch.rewards, replay.rewards[slots])
+    assert np.array_equal(batch.terminals, replay.terminal[slots].astype(np.float32))
+    kept = batch.states.copy(), batch.next_states.copy()
+    replay.obs[:] = 0.0  # a later write over every slot
+    assert np.array_equal(batch.states, kept[0]) and np.array_equal(batch.next_states, kept[1])
