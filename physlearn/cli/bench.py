@@ -18,6 +18,7 @@ BENCHES = {
     "concurrent": "the concurrent framework end to end against the dissertation's batch-size-one loop",
     "observer": "the ideal observer's replay over all 3,645 setups batched against one setup at a time",
     "infogain": "training rewarded by the observer's information gain against the concurrent framework",
+    "rqn": "the RQN's replay sample and update at the agent's batch size against batch 1",
 }
 
 
@@ -79,7 +80,7 @@ def register(subparsers) -> None:
     )
     add_config_options(
         parser,
-        config_help="concurrent: the experiment config whose concurrent unit is measured (default compare)",
+        config_help="concurrent, rqn: the experiment config whose concurrent unit is measured (default compare)",
         example="active.replay_ratio=51.2",
         progress=False,
     )
