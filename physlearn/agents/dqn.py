@@ -26,6 +26,50 @@ from physlearn.runs import load_checkpoint
 FUSED_ADAM = True
 
 
+class PairedQ:
+    """The target's and the online network's Q-values on the same states from one network twice as wide.
+
+    Double DQN evaluates both networks on the next states. On a CPU each LSTM call has a fixed cost, so the two are
+    run as one RQN whose LSTM has both hidden states side by side: every gate's weights hold the target's block and
+    the online network's block on the diagonal and zeros off it, so each half of the wide hidden state is exactly
+    its network's, and the head reads each half into its own six Q-values (at hidden 22 and batch 512: 1.8 ms
+    against 2 x 1.15 ms). The wide network is a copy of the online one with its LSTM and head widened, so its input
+    preparation is the RQN's own. Both blocks are copied in before every evaluation (ten small copies), so the
+    values are the two networks' as they are now, whatever changed them.
+    """
+
+    def __init__(self, network: RQNetwork):
+        lstm, head = network.lstm, network.head
+        self.hidden, self.actions, inputs = lstm.hidden_size, head.out_features, lstm.input_size
+        self.wide = copy.deepcopy(network)
+        device = next(network.parameters()).device
+        with torch.random.fork_rng(devices=[]):  # their random initial weights are overwritten: leave the seed's
+            self.wide.lstm = nn.LSTM(inputs, 2 * self.hidden, batch_first=True).to(device)  # stream as it was
+            self.wide.head = nn.Linear(2 * self.hidden, 2 * self.actions).to(device)
+        self.wide.requires_grad_(False)
+        with torch.no_grad():  # the off-diagonal blocks stay zero: only the diagonal ones are ever written
+            self.wide.lstm.weight_hh_l0.zero_()
+            self.wide.head.weight.zero_()
+
+    def _write(self, side: int, network: RQNetwork) -> None:
+        h, a, lstm, wide = self.hidden, self.actions, network.lstm, self.wide.lstm
+        # wide gate rows: (gate i/f/g/o, side, unit); wide hidden columns: (side, unit)
+        wide.weight_ih_l0.view(4, 2, h, -1)[:, side].copy_(lstm.weight_ih_l0.view(4, h, -1))
+        wide.weight_hh_l0.view(4, 2, h, 2, h)[:, side, :, side].copy_(lstm.weight_hh_l0.view(4, h, h))
+        wide.bias_ih_l0.view(4, 2, h)[:, side].copy_(lstm.bias_ih_l0.view(4, h))
+        wide.bias_hh_l0.view(4, 2, h)[:, side].copy_(lstm.bias_hh_l0.view(4, h))
+        self.wide.head.weight.view(2, a, 2, h)[side, :, side].copy_(network.head.weight)
+        self.wide.head.bias.view(2, a)[side].copy_(network.head.bias)
+
+    @torch.no_grad()
+    def __call__(self, target: RQNetwork, online: RQNetwork, states: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(Q_target(states), Q_online(states)), each (B, 6)."""
+        self._write(0, target)
+        self._write(1, online)
+        q = self.wide(states)
+        return q[:, : self.actions], q[:, self.actions :]
+
+
 class DQNLearner:
     """Owns the online and target RQN and the optimiser; ``update_from_batch`` does one minibatch update."""
 
@@ -40,6 +84,8 @@ class DQNLearner:
         #: The online network's parameters, listed once (the gradient clip and Adam take them every update).
         self.online_parameters = list(self.network.parameters())
         self.optimizer = torch.optim.Adam(self.online_parameters, lr=self.config.lr, fused=FUSED_ADAM)
+        #: Double DQN's two evaluations of the next states, in one LSTM call.
+        self.paired = PairedQ(self.network)
         self.updates = 0
         #: Target-network copies made (one every ``target_update_every`` updates).
         self.target_copies = 0
@@ -50,7 +96,8 @@ class DQNLearner:
         The loss, the targets and the optimiser are the module doc's; the update is written for speed on a
         CPU learner, where most of its ~7 ms at batch 512 are the LSTM's three forward passes and its backward
         pass, and the rest many small ops of a few microseconds each: batch arrays become tensors without
-        copies, the target is one ``addcmul``, the clip and Adam each run fused over all parameters.
+        copies, Double DQN's two no-grad passes over the next states are one (:class:`PairedQ`), the target is one
+        ``addcmul``, the clip and Adam each run fused over all parameters.
         ``tests/agents/test_dqn_update.py`` checks it against a plain update written out in full.
         """
         c = self.config
@@ -61,12 +108,11 @@ class DQNLearner:
         rewards = torch.as_tensor(batch.rewards, dtype=torch.float32, device=d)
         terminals = torch.as_tensor(batch.terminals, dtype=torch.float32, device=d)
         with torch.no_grad():
-            target_q = self.target(next_states)
             if c.double:
-                best = self.network(next_states).argmax(dim=1, keepdim=True)
-                next_value = target_q.gather(1, best).squeeze(1)
+                target_q, online_q = self.paired(self.target, self.network, next_states)
+                next_value = target_q.gather(1, online_q.argmax(dim=1, keepdim=True)).squeeze(1)
             else:
-                next_value = target_q.amax(dim=1)
+                next_value = self.target(next_states).amax(dim=1)
             # r + gamma (1 - terminal) max_a' Q(s', a'): a catch (terminal 1) does not bootstrap
             target = torch.addcmul(rewards, 1.0 - terminals, next_value, value=c.gamma)
         q = self.network(states).gather(1, actions[:, None]).squeeze(1)

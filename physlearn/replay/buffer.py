@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 
 from physlearn.world.constants import FRAMES_PER_ACTION
 from physlearn.world.layout import FRAME_SIZE
@@ -163,19 +162,9 @@ class FrameReplay:
         if len(idx) < batch_size:
             idx = idx[self.rng.integers(0, len(idx), size=batch_size)]
         return ReplayBatch(
-            states=self._gather_obs(self.state_slot[idx]),
+            states=self.obs[self.state_slot[idx]],
             actions=self.actions[idx].astype(np.int64),
             rewards=self.rewards[idx],
-            next_states=self._gather_obs(idx),
+            next_states=self.obs[idx],
             terminals=self.terminal[idx].astype(np.float32),
         )
-
-    def _gather_obs(self, slots: np.ndarray) -> np.ndarray:
-        """A fresh (len(slots), 5, 22) float32 copy of ``self.obs[slots]``, gathered by torch.
-
-        ``index_select`` on a tensor view of ``obs`` copies a batch's rows about 4x faster than numpy's fancy
-        indexing (whose fresh 225 kB arrays at batch 512 also cost page faults every batch); the view is made
-        per call (a few microseconds), so a copied or unpickled buffer never holds a stale one.
-        """
-        rows = torch.from_numpy(self.obs).index_select(0, torch.from_numpy(slots.astype(np.int64, copy=False)))
-        return rows.numpy()

@@ -1,9 +1,9 @@
 """The learner's optimised update computes what a plain DQN update written out in full computes.
 
-``DQNLearner.update_from_batch`` is written for speed (fused Adam, a fused gradient clip, the target as one
-``addcmul``, torch gathers in replay); these tests pin its learning to a reference that spells out every step:
-the Double DQN or plain target, the Huber or squared loss, the gradient-norm clip and Adam's update rule, so an
-optimisation can never change what the agent learns.
+``DQNLearner.update_from_batch`` is written for speed (fused Adam, a fused gradient clip, Double DQN's two passes
+over the next states as one, the target as one ``addcmul``); these tests pin its learning to a reference that
+spells out every step: the Double DQN or plain target, the Huber or squared loss, the gradient-norm clip and Adam's
+update rule, so an optimisation can never change what the agent learns.
 """
 
 import copy
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-from physlearn.agents import AgentConfig
+from physlearn.agents import AgentConfig, RQNetwork
 from physlearn.agents.dqn import DQNLearner
 from physlearn.replay import ReplayBatch
 
@@ -107,7 +107,9 @@ CONFIGS = {
 @pytest.mark.parametrize("config", CONFIGS.values(), ids=CONFIGS.keys())
 def test_the_update_gives_the_reference_loss_and_weights(config):
     learner = DQNLearner(config, seed=3)
-    learner.target.load_state_dict({k: v + 0.05 for k, v in learner.network.state_dict().items()})  # target != online
+    with torch.no_grad():  # a target that differs from the online network (its input scaling is the same constant)
+        for p in learner.target.parameters():
+            p.add_(0.05)
     reference = ReferenceDQN(learner)
     rng = np.random.default_rng(0)
     for _ in range(5):  # several updates: Adam's moments and bias correction, and target copies, are in the check
@@ -157,3 +159,25 @@ def test_a_state_saved_by_a_non_fused_adam_loads_and_keeps_learning_like_the_ref
     learner.update_from_batch(batch)
     for name, value in learner.network.state_dict().items():
         torch.testing.assert_close(value, old.network.state_dict()[name], rtol=1e-4, atol=1e-6, msg=name)
+
+
+def test_the_paired_evaluation_is_each_networks_own_q_values():
+    learner = DQNLearner(AgentConfig(hidden=8), seed=4)
+    with torch.no_grad():
+        for p in learner.target.parameters():
+            p.mul_(0.5).sub_(0.1)
+    states = torch.tensor(random_batch(np.random.default_rng(5)).next_states)
+    target_q, online_q = learner.paired(learner.target, learner.network, states)
+    with torch.no_grad():
+        torch.testing.assert_close(target_q, learner.target(states), rtol=1e-5, atol=1e-6)
+        torch.testing.assert_close(online_q, learner.network(states), rtol=1e-5, atol=1e-6)
+
+
+def test_making_a_learner_draws_from_the_seeded_stream_what_it_drew_before():
+    """The paired network's own initial weights are overwritten, so making it must not move torch's random stream
+    (whatever a run creates after its learner, e.g. a predictor, starts from the same weights as before)."""
+    torch.manual_seed(11)
+    RQNetwork(AgentConfig().hidden)  # all a learner drew before the paired network
+    expected_next = torch.rand(3)
+    DQNLearner(AgentConfig(), seed=11)
+    assert torch.equal(torch.rand(3), expected_next)

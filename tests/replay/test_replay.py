@@ -47,8 +47,8 @@ def test_overwritten_states_are_never_sampled():
 
 
 def test_a_sampled_batch_is_a_copy_of_the_transitions_observations_in_float32():
-    """Sampling gathers with torch: the batch must hold exactly the stored frames, the state before each next
-    state, and stay as it was when later writes reuse the slots."""
+    """The batch must hold exactly the stored frames, the state before each next state, and stay as it was when
+    later writes reuse the slots (a copy, not a view of the ring)."""
     replay = FrameReplay(50, seed=1)
     rng = np.random.default_rng(0)
     replay.start_streams(0, rng.normal(size=(2, 5, 22)).astype(np.float32))
