@@ -94,10 +94,10 @@ class DQNLearner:
         """One update on ``batch``; returns its metrics (``agent/td_loss``, ``agent/q_mean``).
 
         The loss, the targets and the optimiser are the module doc's; the update is written for speed on a
-        CPU learner, where most of its ~7 ms at batch 512 are the LSTM's three forward passes and its backward
-        pass, and the rest many small ops of a few microseconds each: batch arrays become tensors without
-        copies, Double DQN's two no-grad passes over the next states are one (:class:`PairedQ`), the target is one
-        ``addcmul``, the clip and Adam each run fused over all parameters.
+        CPU learner, where most of its ~6 ms at batch 512 are oneDNN's LSTM calls (forward passes and the backward
+        pass) and the rest many small ops of a few microseconds each: Double DQN's two no-grad passes over the
+        next states are one call (:class:`PairedQ`), the target is one ``addcmul``, the clip and Adam each run
+        fused over all parameters.
         ``tests/agents/test_dqn_update.py`` checks it against a plain update written out in full.
         """
         c = self.config
