@@ -16,7 +16,12 @@ the loss drop added to the action's reward) and fed to the RQN, which trains fro
   by a worker in this process, so no rollouts and no transport are in the time; ``share`` is actor-learner
   frames/s over it. A cProfile of some of these learner steps says where the time goes;
 * **batch-size-one** (the dissertation's design, at the same model sizes): one world; per frame one predictor
-  step on that frame alone; per action one greedy RQN forward and one RQN update on one transition.
+  step on that frame alone; per action one greedy RQN forward and one RQN update on one transition. It runs
+  half its time right before and half right after the main actor-learner variant (1 worker, the config's
+  threads), and ``ratio`` is that variant over their mean: on a virtual machine whose speed drifts within a
+  minute, loops measured minutes apart differ by more than any change (README, "Speed of the actor-learner
+  loop"), and bracketing cancels a drift that is steady over the bracket. ``batch1_drift`` is the after/before
+  ratio of the two halves, so a reader sees how much the machine moved meanwhile.
 
 On a shared machine the wall-clock figures measure the neighbours as much as the code, so every variant also
 records the CPU seconds its learner's process got per wall second (``learner CPU s per s``); ``share_per_cpu_s``
@@ -313,6 +318,12 @@ def batch_one(settings: Settings, predictor: str, seconds: float, seed: int) -> 
     return {"fps": frames / wall, "learner_cpu": cpu / wall, "fps_per_cpu_s": frames / cpu}
 
 
+def _bracketed(before: dict, after: dict) -> dict:
+    """The batch-size-one figures of the two halves around the main variant, averaged (see the module doc)."""
+    mean = {key: (before[key] + after[key]) / 2 for key in ("fps", "learner_cpu", "fps_per_cpu_s")}
+    return {**mean, "drift": after["fps"] / before["fps"]}
+
+
 def run(args) -> int:
     seconds = args.seconds if args.seconds is not None else 10.0
     settings = experiment_settings(args.config, args.overrides, args.kind, args.width)
@@ -334,18 +345,22 @@ def run(args) -> int:
     with tempfile.TemporaryDirectory(prefix="physlearn-bench-") as tmp:
         predictor = fresh_predictor(Path(tmp), settings.model)
         rows, results = [], {}
+        batch1_before = batch_one(settings, predictor, seconds / 2, args.seed)
         for workers, n_threads in ((1, threads), (2, threads), (1, other_threads)):
             key = (workers, n_threads)
             results[key] = actor_learner(settings, predictor, Path(tmp) / "run", workers, n_threads, seconds)
             rows.append([f"actor-learner, {workers} Ray worker(s), {n_threads} learner thread(s)", results[key]])
+            if key == (1, threads):  # the ratio's variant: the batch-size-one loop brackets it
+                batch1 = _bracketed(batch1_before, batch_one(settings, predictor, seconds / 2, args.seed))
         ceilings = {
             n: learner_alone(settings, predictor, Path(tmp) / "alone", n, seconds) for n in (threads, other_threads)
         }
         for n, ceiling in ceilings.items():
             rows.append([f"learner alone (no rollouts, no transport), {n} thread(s)", ceiling])
         set_learner_threads(threads)
-        batch1 = batch_one(settings, predictor, seconds, args.seed)
-    rows.append(["the dissertation's design: one world, batch 1 per frame and per action", batch1])
+    rows.append(
+        ["the dissertation's design: one world, batch 1 per frame and per action (around the first row)", batch1]
+    )
     print_table(
         ["loop", "env frames/s", "RQN updates/s", "RQN transitions/action", "learner CPU s per s"],
         [
@@ -387,6 +402,7 @@ def run(args) -> int:
             "rqn_transitions_per_action": round(main["rqn_transitions_per_action"], 2),
             "rqn_updates_per_s": round(main["rqn_updates_per_s"], 1),
             "batch1_fps": round(batch1["fps"], 1),
+            "batch1_drift": round(batch1["drift"], 3),
             "ratio": round(main["fps"] / batch1["fps"], 2),
             "ratio_per_cpu_s": round(fps_per_cpu_s / batch1["fps_per_cpu_s"], 2),
             "load_average": [round(load_before, 1), round(os.getloadavg()[0], 1)],

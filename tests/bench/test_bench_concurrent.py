@@ -73,3 +73,12 @@ def test_the_predictor_kind_and_width_can_be_chosen(tmp_path: Path):
     assert result["fps"] > 0
     with pytest.raises(InputError, match="--kind: 'lstm' is not a predictor kind"):
         concurrent.experiment_settings(None, [], kind="lstm")
+
+
+def test_the_batch_one_figure_brackets_the_main_variant():
+    """The ratio's denominator is the mean of the halves before and after; the drift says how far the machine moved."""
+    before = {"fps": 200.0, "learner_cpu": 1.0, "fps_per_cpu_s": 200.0}
+    after = {"fps": 100.0, "learner_cpu": 0.5, "fps_per_cpu_s": 200.0}
+    bracketed = concurrent._bracketed(before, after)
+    assert bracketed["fps"] == 150.0 and bracketed["learner_cpu"] == 0.75 and bracketed["fps_per_cpu_s"] == 200.0
+    assert bracketed["drift"] == 0.5
