@@ -61,7 +61,10 @@ def _shards_recorded(out: Path) -> int:
 
 
 TRAIN_CONFIG = "configs/data/train.yaml"
-DATA = ["--set", "trials=6", "--set", "trials_per_shard=1", "--set", "frames_per_trial=905", "--no-progress"]
+#: Enough shards that a set cannot finish between the first recorded shard and the signal (with 6, an idle machine
+#: once generated them all first, and the run ended without a "stopped:" line).
+N_TRIALS = 12
+DATA = ["--set", f"trials={N_TRIALS}", "--set", "trials_per_shard=1", "--set", "frames_per_trial=905", "--no-progress"]
 
 
 def _generate_args(out: Path, *extra: str) -> list[str]:
@@ -91,7 +94,7 @@ def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path,
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err[-2000:]
     assert "stopped:" in err and "partial set" in err and "Traceback" not in err
-    assert not (out / MANIFEST).exists() and 1 <= _shards_recorded(out) < 6
+    assert not (out / MANIFEST).exists() and 1 <= _shards_recorded(out) < N_TRIALS
     inspect = _run("data", "inspect", str(out), timeout=None)
     assert (
         inspect.returncode == 2
