@@ -8,8 +8,8 @@ features*: every puck's offset from the cursor (8) and its distance from the cur
 
 The reach features are not the dissertation's (its LSTM saw the 22 raw columns). They are here
 because an LSTM of 22 over raw coordinates does not learn *a puck is within grab reach*, the one
-fact a curious agent needs to hold a puck (README, "Why the separate framework's agent phase does
-not raise its intrinsic return"): reach is |puck - cursor| < grab radius, a disc, which a linear
+fact a curious agent needs to hold a puck (README, "An agent that learns its reward", and the
+diagnosis below it): reach is |puck - cursor| < grab radius, a disc, which a linear
 map of raw coordinates cannot carve out but one threshold on the distance feature can.
 """
 
@@ -22,7 +22,7 @@ from torch import nn
 from physlearn.errors import InputError
 from physlearn.world.constants import ARENA_HEIGHT, ARENA_WIDTH, GRAB_RADIUS, N_PUCKS, START_SPEED_LIMIT
 from physlearn.world.cursor import N_ACTIONS
-from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, POS, PUCK_FIELDS, PUCKS, VEL, puck_view
+from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, POS, VEL, puck_view
 
 
 def input_scaling() -> tuple[np.ndarray, np.ndarray]:
@@ -56,8 +56,7 @@ def reach_features(states: torch.Tensor) -> torch.Tensor:
     centre, -0.5 at the grab radius (the edge of reach), +1 from ``REACH_SPAN`` grab radii on.
     """
     half = states.new_tensor([ARENA_WIDTH / 2, ARENA_HEIGHT / 2])
-    pucks = states[..., PUCKS].reshape(*states.shape[:-1], N_PUCKS, len(PUCK_FIELDS))
-    offsets = pucks[..., POS] - states[..., None, CURSOR]
+    offsets = puck_view(states)[..., POS] - states[..., None, CURSOR]
     distance = torch.linalg.vector_norm(offsets, dim=-1) / GRAB_RADIUS
     closeness = distance.clamp(max=REACH_SPAN) / (REACH_SPAN / 2) - 1
     return torch.cat([(offsets / half).flatten(-2), closeness], dim=-1)

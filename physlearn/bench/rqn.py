@@ -25,6 +25,7 @@ from physlearn.bench import print_result, print_table
 from physlearn.bench.concurrent import experiment_settings
 from physlearn.replay import FrameReplay
 from physlearn.world.constants import FRAMES_PER_ACTION
+from physlearn.world.cursor import N_ACTIONS
 from physlearn.world.layout import FRAME_SIZE
 
 #: Actions in the replay the batches are drawn from: a unit's whole run fits several times (it is uniform
@@ -44,7 +45,7 @@ def filled_replay(seed: int) -> FrameReplay:
     for step in range(REPLAY_ACTIONS // WORLDS):
         replay.add(
             0,
-            rng.integers(0, 6, size=WORLDS),
+            rng.integers(0, N_ACTIONS, size=WORLDS),
             rng.normal(size=WORLDS).astype(np.float32),
             np.roll(frames, step + 1, axis=0),
             rng.random(WORLDS) < 0.01,

@@ -63,7 +63,6 @@ from physlearn.world.start_states import sample_start
 ACTIVE, RANDOM = "separate", "random"
 #: The figure's file in the run directory.
 FIGURE = "figure_6_3.png"
-#: Its x axis: the curves' "frames" hold epochs of continued training here.
 #: The dissertation's scale (6.4.1), for the report's list of reductions.
 DISSERTATION = {
     "agent training episodes per loop": 2000,
