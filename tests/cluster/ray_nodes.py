@@ -20,27 +20,41 @@ REPO = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def free_ports(count: int, taken: set[int]) -> list[int]:
+    """``count`` distinct free ports, none of them in ``taken`` (which they join). All the probe sockets stay bound
+    until every port is chosen: one at a time, the OS may hand out the same port twice, and ``ray start`` refuses
+    a node whose components share a port (it did once in CI: node_manager and metrics_export both got 52603)."""
+    probes: list[socket.socket] = []
+    ports: list[int] = []
+    try:
+        while len(ports) < count:
+            probe = socket.socket()
+            probes.append(probe)
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+            if port not in taken:
+                ports.append(port)
+                taken.add(port)
+    finally:
+        for probe in probes:
+            probe.close()
+    return ports
 
 
 def ray_cli(*args: str, env: dict[str, str], timeout: float = 60, cwd: Path = REPO) -> subprocess.CompletedProcess:
     return subprocess.run([str(BIN / "ray"), *args], capture_output=True, text=True, timeout=timeout, env=env, cwd=cwd)
 
 
-def _node_ports() -> list[str]:
-    """Every port a node would otherwise take by default (52365, 10001, ...) gets a free one, so these nodes never
-    clash with another Ray runtime on the machine."""
-    names = (
-        "dashboard-agent-listen-port",
-        "dashboard-agent-grpc-port",
-        "runtime-env-agent-port",
-        "metrics-export-port",
-    )
-    names += ("node-manager-port", "object-manager-port")
-    return [f"--{name}={free_port()}" for name in names]
+NODE_PORT_OPTIONS = (
+    "dashboard-agent-listen-port",
+    "dashboard-agent-grpc-port",
+    "runtime-env-agent-port",
+    "metrics-export-port",
+    "node-manager-port",
+    "object-manager-port",
+)
+"""Every port a node would otherwise take by default (52365, 10001, ...): each gets a free one, so these nodes
+never clash with another Ray runtime on the machine."""
 
 
 @dataclass
@@ -51,6 +65,7 @@ class LocalCluster:
     temp_dirs: list[str] = field(default_factory=list)
     gcs_port: int = 0
     dashboard_port: int = 0
+    ports_given: set[int] = field(default_factory=set)
 
     def __post_init__(self) -> None:
         env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_ADDRESS")}
@@ -74,25 +89,35 @@ class LocalCluster:
         self.temp_dirs.append(temp)
         return temp
 
+    def _node_port_args(self, *extra: str) -> tuple[list[int], list[str]]:
+        """Free ports for ``extra`` (returned) and for every option in NODE_PORT_OPTIONS (as arguments), all
+        distinct and distinct from the ports this cluster's other nodes were given."""
+        ports = free_ports(len(extra) + len(NODE_PORT_OPTIONS), self.ports_given)
+        options = [f"--{name}={port}" for name, port in zip(NODE_PORT_OPTIONS, ports[len(extra) :], strict=True)]
+        return ports[: len(extra)], options
+
     def start_head(self, num_cpus: int) -> None:
-        self.gcs_port, self.dashboard_port = free_port(), free_port()
+        (self.gcs_port, self.dashboard_port, client_port), node_ports = self._node_port_args(
+            "gcs", "dashboard", "client"
+        )
         args = ["start", "--head", f"--num-cpus={num_cpus}", f"--port={self.gcs_port}", "--include-dashboard=true"]
         args += [
             f"--dashboard-port={self.dashboard_port}",
             "--dashboard-host=127.0.0.1",
-            f"--ray-client-server-port={free_port()}",
+            f"--ray-client-server-port={client_port}",
         ]
-        self._start([*args, f"--temp-dir={self._temp_dir('rh')}", *_node_ports()])
+        self._start([*args, f"--temp-dir={self._temp_dir('rh')}", *node_ports])
 
     def add_node(self, num_cpus: int, cwd: Path = REPO) -> None:
         """A worker node; ``cwd`` is its working directory (a test can check that nothing was written there)."""
+        _, node_ports = self._node_port_args()
         self._start(
             [
                 "start",
                 f"--address={self.gcs_address}",
                 f"--num-cpus={num_cpus}",
                 f"--temp-dir={self._temp_dir('rn')}",
-                *_node_ports(),
+                *node_ports,
             ],
             cwd,
         )
