@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # physlearn from a wheel, outside any checkout: build a wheel from the checkout's files, install it in a fresh
 # virtual environment, and from an empty temporary directory run `physlearn fidelity`, `physlearn run` and pytest on
-# a copy of tests/ (which then imports the installed package: tests/under_test.py, checkout-only tests skip).
+# a copy of tests/ (which then imports the installed package: tests/under_test.py). The tests of the checkout's own
+# files (pyproject.toml, cluster/, the source a wheel is built from) read them from the copy of the source the wheel
+# was built from ($root/src, named by PHYSLEARN_CHECKOUT), so nothing skips for want of a checkout.
 #
 #   scripts/check_wheel.sh                                   # everything at the real defaults (an hour or more)
 #   CHECK_WHEEL_RUN_SET="worlds=1 active.frames=600" CHECK_WHEEL_PYTEST="tests/world tests/envs" scripts/check_wheel.sh
@@ -91,7 +93,7 @@ step "pytest ${pytest_args[*]} on a copy of tests/"
 mkdir -p "$work/suite"
 (cd "$checkout" && git ls-files -z --cached --others --exclude-standard tests | tar --null -T - -cf -) | tar -C "$work/suite" -xf -
 cd "$work/suite"
-"$venv_python" -m pytest -q -ra -p no:cacheprovider -o timeout=600 "${pytest_args[@]}" > "$work/pytest.log" 2>&1 \
+PHYSLEARN_CHECKOUT="$root/src" "$venv_python" -m pytest -q -ra -p no:cacheprovider -o timeout=600 "${pytest_args[@]}" > "$work/pytest.log" 2>&1 \
     || status_pytest=$?
 tail -n 40 "$work/pytest.log"
 

@@ -4,7 +4,9 @@ The tests import physlearn wherever Python finds it: the checkout (``PYTHONPATH`
 installed wheel (``scripts/check_wheel.sh`` runs a copy of ``tests/`` against one, from a temporary directory).
 Subprocesses they start must import that same physlearn, whatever their working directory, so they get its parent
 directory on ``PYTHONPATH`` (not the repository root, not the working directory). Tests of files that only a
-checkout has (``pyproject.toml``, ``cluster/``, the source a wheel is built from) skip outside one, saying so.
+checkout has (``pyproject.toml``, ``cluster/``, the source a wheel is built from) read them from the checkout around
+``tests/`` or, for a copy of ``tests/``, from the source tree that ``PHYSLEARN_CHECKOUT`` names (the wheel check
+points it at the copy of the source its wheel was built from); with neither they skip, saying so.
 """
 
 from __future__ import annotations
@@ -19,14 +21,32 @@ import physlearn
 
 #: The directory physlearn is imported from: the checkout's root, or an environment's site-packages.
 PACKAGE_PARENT = Path(physlearn.__file__).resolve().parents[1]
-#: The repository these tests belong to (``pyproject.toml`` beside ``tests/``); None for a copy of ``tests/``.
-_TESTS_PARENT = Path(__file__).resolve().parents[1]
-CHECKOUT: Path | None = _TESTS_PARENT if (_TESTS_PARENT / "pyproject.toml").is_file() else None
+#: The directory that holds ``tests/``: the checkout's root, or wherever a copy of ``tests/`` was put.
+TESTS_PARENT = Path(__file__).resolve().parents[1]
+#: Names the source tree whose files the checkout-only tests read when ``tests/`` is a copy outside any checkout.
+CHECKOUT_VARIABLE = "PHYSLEARN_CHECKOUT"
+
+
+def _checkout() -> Path | None:
+    """The repository these tests belong to (``pyproject.toml`` beside ``tests/``), else the source tree that
+    :data:`CHECKOUT_VARIABLE` names, else None. A variable that names no source tree stops the run in one line."""
+    if (TESTS_PARENT / "pyproject.toml").is_file():
+        return TESTS_PARENT
+    named = os.environ.get(CHECKOUT_VARIABLE)
+    if not named:
+        return None
+    source = Path(named).resolve()
+    if not (source / "pyproject.toml").is_file():
+        raise pytest.UsageError(f"{CHECKOUT_VARIABLE}={named}: no pyproject.toml there, so not a physlearn source tree")
+    return source
+
+
+CHECKOUT: Path | None = _checkout()
 
 needs_checkout = pytest.mark.skipif(
     CHECKOUT is None,
-    reason=f"checks the checkout's own files (pyproject.toml, cluster/, the source): tests/ here is a copy, "
-    f"physlearn comes from {PACKAGE_PARENT}",
+    reason=f"checks the checkout's own files (pyproject.toml, cluster/, the source): tests/ here is a copy and "
+    f"{CHECKOUT_VARIABLE} names no source tree; physlearn comes from {PACKAGE_PARENT}",
 )
 
 

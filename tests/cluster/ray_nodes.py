@@ -16,7 +16,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from under_test import CHECKOUT, TESTS_PARENT
+
+#: Where the nodes and the CLI run: the checkout (``ray job submit --working-dir .`` uploads it), else the
+#: directory that holds this copy of ``tests/``.
+REPO = CHECKOUT if CHECKOUT is not None else TESTS_PARENT
 BIN = Path(sys.executable).parent
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import yaml
 from packaging.requirements import Requirement
-from under_test import needs_checkout
+from under_test import CHECKOUT, needs_checkout
 
 from physlearn.config_files import CONFIG_DIR, resolve_config_path
 
@@ -20,13 +20,12 @@ try:
 except ModuleNotFoundError:  # Python 3.10: the test extra brings tomli
     import tomli as tomllib
 
-REPO = Path(__file__).resolve().parents[2]
 pytestmark = needs_checkout
-CLUSTER = REPO / "cluster"
+CLUSTER = CHECKOUT / "cluster" if CHECKOUT is not None else None
 
 
 def _requirements() -> dict[str, Requirement]:
-    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    project = tomllib.loads((CHECKOUT / "pyproject.toml").read_text())["project"]
     return {r.name: r for r in map(Requirement, project["dependencies"])}
 
 

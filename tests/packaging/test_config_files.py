@@ -5,12 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from under_test import CHECKOUT
 
 import physlearn
 from physlearn.config_files import CONFIG_DIR, packaged_configs, resolve_config_path
 from physlearn.paths import BOX2D_TRAJECTORIES, DISSERTATION_WORLD_SETUPS, REFERENCE_DIR
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.parametrize("name", ["catch", "catch.yaml", "configs/catch.yaml"])
@@ -44,6 +43,7 @@ def test_packaged_configs_and_reference_data_are_inside_the_package():
     package = Path(physlearn.__file__).resolve().parent
     assert CONFIG_DIR.parent == package and REFERENCE_DIR.parent == package
     assert BOX2D_TRAJECTORIES.is_file() and DISSERTATION_WORLD_SETUPS.is_file()
-    if (REPO / "configs").is_dir():  # in a checkout: the packaged configs are the checkout's configs/
-        in_checkout = {str(p.relative_to(REPO / "configs").with_suffix("")) for p in (REPO / "configs").rglob("*.yaml")}
+    if CHECKOUT is not None:  # the packaged configs are the checkout's configs/
+        configs = CHECKOUT / "configs"
+        in_checkout = {str(p.relative_to(configs).with_suffix("")) for p in configs.rglob("*.yaml")}
         assert set(packaged_configs()) == in_checkout

@@ -20,14 +20,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from under_test import needs_checkout
+from under_test import CHECKOUT, needs_checkout
 
 pytestmark = [
     pytest.mark.timeout(300),  # a bound for a wedged subprocess; it takes about 30 s
     needs_checkout,  # builds the wheel from the checkout
 ]
 
-REPO = Path(__file__).resolve().parents[2]
 #: What a copy of the checkout leaves out: at its top, environments, outputs and build leftovers (not
 #: physlearn/data!); anywhere, caches.
 TOP_LEVEL_NOT_SOURCE = {".git", ".venv", "runs", "data", "checkpoints", "build", "dist"}
@@ -47,7 +46,7 @@ def _run(args: list[str], cwd: Path, env: dict[str, str], timeout: float = 240) 
 
 def _not_source(directory: str, names: list[str]) -> set[str]:
     ignored = set(CACHES(directory, names))
-    return ignored | (TOP_LEVEL_NOT_SOURCE & set(names)) if Path(directory) == REPO else ignored
+    return ignored | (TOP_LEVEL_NOT_SOURCE & set(names)) if Path(directory) == CHECKOUT else ignored
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +54,7 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
     """(the fresh venv's bin dir, an environment without the checkout on it, the built wheel)."""
     root = tmp_path_factory.mktemp("wheel")
     source = root / "src"
-    shutil.copytree(REPO, source, symlinks=True, ignore=_not_source)
+    shutil.copytree(CHECKOUT, source, symlinks=True, ignore=_not_source)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
     env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
     # the build runs in the test environment (setuptools is in the test extra): no download, no isolation
@@ -98,9 +97,8 @@ def test_wheel_carries_reference_data_configs_and_type_marker(installed):
     for name in ("box2d_trajectories.json", "world_setups.json", "starting_states.json", "bramley_strategies.json"):
         assert f"physlearn/reference/{name}" in names
     shipped = {n for n in names if n.startswith("physlearn/configs/") and n.endswith(".yaml")}
-    in_checkout = {
-        f"physlearn/configs/{p.relative_to(REPO / 'configs').as_posix()}" for p in (REPO / "configs").rglob("*.yaml")
-    }
+    configs = CHECKOUT / "configs"
+    in_checkout = {f"physlearn/configs/{p.relative_to(configs).as_posix()}" for p in configs.rglob("*.yaml")}
     assert shipped == in_checkout and "physlearn/configs/catch.yaml" in shipped
     assert "physlearn/py.typed" in names
 
