@@ -14,7 +14,9 @@ the loss drop added to the action's reward) and fed to the RQN, which trains fro
 * **learner alone** (the ceiling): the same trainer's learner step (``process``: windows, predictor updates,
   intrinsic reward, replay, RQN updates, publishing to an in-process store) timed on chunks played beforehand
   by a worker in this process, so no rollouts and no transport are in the time; ``share`` is actor-learner
-  frames/s over it. A cProfile of some of these learner steps says where the time goes;
+  frames/s over it. Its RQN updates overlap the predictor step as the actor-learner's do (``rqn_overlap``). A
+  cProfile of some more learner steps, their RQN updates run in the step's own thread (cProfile sees one thread),
+  says where the time goes;
 * **batch-size-one** (the dissertation's design, at the same model sizes): one world; per frame one predictor
   step on that frame alone; per action one greedy RQN forward and one RQN update on one transition. It runs
   half its time right before and half right after the main actor-learner variant (1 worker, the config's
@@ -179,6 +181,12 @@ def fresh_predictor(directory: Path, model_config: ModelConfig | None = None) ->
     return str(save_checkpoint(directory / "predictor", tensors, meta))
 
 
+def actor_learner_overlap(settings: Settings) -> str:
+    """``rqn_overlap`` as the actor-learner variants resolve it (``auto``: they have Ray workers, so overlap)."""
+    overlap = settings.unit.rqn_overlap
+    return "always" if overlap == "auto" else overlap
+
+
 def bench_config(settings: Settings, predictor: str, run_dir: Path, workers: int, threads: int, serial: bool):
     """The unit's config with the bench's deviations (module doc) and ``workers`` / ``threads``."""
     unit = settings.unit
@@ -230,6 +238,9 @@ def actor_learner(settings: Settings, predictor: str, run_dir: Path, workers: in
 def learner_alone(settings: Settings, predictor: str, run_dir: Path, threads: int, seconds: float):
     """Frames/s of the learner step alone (the ceiling), and a profile of :data:`PROFILED_STEPS` more steps."""
     config = bench_config(settings, predictor, run_dir, 1, threads, serial=True)
+    # The actor-learner's learner step: its worker is in this process, but its RQN updates overlap as they do
+    # with Ray workers (``rqn_overlap: auto``).
+    config = dataclasses.replace(config, rqn_overlap=actor_learner_overlap(settings))
     trainer = ActiveTrainer(config, run=None)
     runner, chunk_actions = trainer.runner, config.rollout.chunk_actions
 
@@ -250,6 +261,9 @@ def learner_alone(settings: Settings, predictor: str, run_dir: Path, threads: in
         actions += chunk.n_transitions
     frames = trainer.progress.frames - frames0
     updates = trainer.agent.updates - updates0
+    # cProfile sees only this thread: the profiled steps run their RQN updates in it, so each part is in the table.
+    trainer.agent.pay()
+    trainer.overlaps = False
     profile = cProfile.Profile()
     for _ in range(PROFILED_STEPS):
         chunk = played_chunk()
@@ -340,7 +354,8 @@ def run(args) -> int:
         f" batch {unit.predictor.batch_size}; RQN hidden {unit.agent.hidden} batch"
         f" {unit.agent.batch_size}, replay_ratio {unit.replay_ratio:g}"
         f" ({unit.replay_ratio / unit.agent.batch_size:.3g} updates per action); {r.worlds_per_worker} worlds x"
-        f" {r.chunk_actions} actions per chunk; learner on {device}; load average {load_before:.1f}"
+        f" {r.chunk_actions} actions per chunk; RQN updates overlapping the predictor step:"
+        f" {actor_learner_overlap(settings) == 'always'}; learner on {device}; load average {load_before:.1f}"
     )
     with tempfile.TemporaryDirectory(prefix="physlearn-bench-") as tmp:
         predictor = fresh_predictor(Path(tmp), settings.model)
@@ -372,7 +387,10 @@ def run(args) -> int:
             for label, r in rows
         ],
     )
-    print(f"\nwhere one learner step's time goes ({PROFILED_STEPS} steps under cProfile, {threads} thread(s)):")
+    print(
+        f"\nwhere one learner step's time goes ({PROFILED_STEPS} steps under cProfile, {threads} thread(s), the RQN's"
+        " updates in the step's own thread):"
+    )
     print_table(["part", "ms per step", "% of the step"], ceilings[threads]["profile"])
     main = results[(1, threads)]
     ceiling = ceilings[threads]["fps"]
@@ -390,6 +408,7 @@ def run(args) -> int:
             "predictor_batch": unit.predictor.batch_size,
             "rqn_batch": unit.agent.batch_size,
             "replay_ratio": unit.replay_ratio,
+            "rqn_overlap": actor_learner_overlap(settings) == "always",
             "fps": round(main["fps"], 1),
             "ceiling_fps": round(ceiling, 1),
             "share": round(main["fps"] / ceiling, 3),

@@ -102,6 +102,10 @@ class ActiveTrainer(LoopParts):
         # The agent's trainer publishes its weights wherever the agent plays, and trains where a phase says so.
         self.agent = RQNTrainer(config, config.seed, self.loop.store.publish) if self.spec.player == "agent" else None
         self.loop.trainer = self.agent
+        #: Whether the RQN's updates overlap the next chunk's predictor step (``rqn_overlap``; :meth:`process`).
+        self.overlaps = self.agent is not None and (
+            config.rqn_overlap == "always" or (config.rqn_overlap == "auto" and not config.serial)
+        )
         if self.agent is not None and config.agent_checkpoint:
             self.agent.load_agent(config.agent_checkpoint)
         self.progress = ActiveCounters()
@@ -286,6 +290,9 @@ class ActiveTrainer(LoopParts):
         phase = self.phases.current
         if self._probes_phase() and self._return_before is None:
             self._return_before = self._probe_return()  # the weights the phase starts from (none learnt yet)
+        # The updates the previous chunk earned, in their own thread while this chunk's predictor step runs: the
+        # replay holds what it held when they were earned, so they are the updates a serial learner would have run.
+        paying = self.agent.pay_in_background() if self.overlaps and self.agent.updates_owed >= 1 else None
         inputs, targets, owner, previous = self._windows(chunk)
         metrics: dict[str, float] = {}
         n_frames = len(inputs)
@@ -308,17 +315,23 @@ class ActiveTrainer(LoopParts):
             )
             if phase.agent_learns:
                 self._phase_intrinsic.add(intrinsic[chunk.transition])
+        if paying is not None:
+            metrics.update(self.agent.settle(paying))
         if self.agent is not None and self.spec.agent_learns:
             # Replay holds the transitions of agent-training phases only, each with the reward it was trained on:
             # a play phase's actions carry no intrinsic reward, so they leave the agent's replay (issue 9).
             if phase.agent_learns:
                 self.agent.observe(chunk)
                 self.progress.agent_actions += chunk.n_transitions
-                metrics.update(self.agent.learn(chunk.n_transitions))
+                if self.overlaps:
+                    self.agent.owe(chunk.n_transitions)  # paid during the next chunk's predictor step
+                else:
+                    metrics.update(self.agent.learn(chunk.n_transitions))
             else:
                 self.agent.skip(chunk)
         ended, loop_ended = self.phases.advance(n_frames)
         if ended is not None and ended.agent_learns and self.agent is not None:
+            metrics.update(self.agent.pay())  # the phase's last updates, before its agent is published and probed
             self.agent.publish()  # the next phase plays with the agent just trained
             if ended.intrinsic_reward:
                 self._close_phase_intrinsic()
@@ -396,7 +409,11 @@ class ActiveTrainer(LoopParts):
         return {"predictor/frames": self.progress.frames}
 
     def finish(self) -> None:
-        """The curve's last point at the budget, if the last evaluation fell before it."""
+        """The updates still owed run (so the counts are a serial learner's); the curve's last point at the budget, if
+        the last evaluation fell before it."""
+        if self.agent is not None:
+            self.agent.pay()
+            self.agent.close()
         if not self.curve["frames"] or (
             self.progress.frames >= self.config.frames and self.curve["frames"][-1] < self.progress.frames
         ):

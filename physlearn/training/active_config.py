@@ -106,6 +106,12 @@ class ActiveConfig(RQNTrainingConfig, LoopConfig):
     log_every_s: float = option(5.0, "cap: a metric line at least this often in seconds (0: no cap)", min=0.0)
     checkpoint_every_s: float = option(60.0, "cap: a checkpoint at least this often in seconds (0: no cap)", min=0.0)
     threads: int = option(1, "torch threads of the learner", min=1)
+    rqn_overlap: str = option(
+        "auto",
+        "the RQN's updates for one chunk run in a thread of their own while the predictor learns from the next "
+        "(the same updates; the actors see them one chunk later); auto: with Ray workers, never serial",
+        choices=["auto", "always", "never"],
+    )
     knowledge: KnowledgeConfig = option(
         KnowledgeConfig(), "the ideal observer's knowledge curve from a sample of the played frames"
     )

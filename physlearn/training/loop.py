@@ -92,6 +92,7 @@ class RunCounters(CounterRecord):
     chunks: int = 0  #: chunks collected
     updates: int = 0  #: RQN updates
     target_copies: int = 0  #: RQN target-network copies
+    updates_owed: float = 0.0  #: RQN updates earned and not yet run (a fraction; with rqn_overlap, a chunk's)
     version: int = 0  #: the next weights version to publish
     seconds: float = 0.0  #: wall seconds of training
 
@@ -243,6 +244,7 @@ class ActorLearnerLoop:
         if self.trainer is not None:
             self.counters.updates = self.trainer.updates
             self.counters.target_copies = self.trainer.target_copies
+            self.counters.updates_owed = self.trainer.updates_owed
 
     def checkpoint_meta(
         self, kind: str, step: int, config: Any, extra_counters: dict | None = None, **more: Any
@@ -255,6 +257,8 @@ class ActorLearnerLoop:
     def restore(self, saved_counters: dict, learner_state: dict | None = None) -> None:
         """Continue from a checkpoint's counters (and the trainer's learner state, if given)."""
         self.counters.update_from(saved_counters)
+        if self.trainer is not None:
+            self.trainer.updates_owed = self.counters.updates_owed
         if self.trainer is not None and learner_state is not None:
             self.trainer.set_state(learner_state, self.counters.updates, self.counters.target_copies)
         elif self.trainer is not None:

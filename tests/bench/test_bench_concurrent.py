@@ -82,3 +82,9 @@ def test_the_batch_one_figure_brackets_the_main_variant():
     bracketed = concurrent._bracketed(before, after)
     assert bracketed["fps"] == 150.0 and bracketed["learner_cpu"] == 0.75 and bracketed["fps_per_cpu_s"] == 200.0
     assert bracketed["drift"] == 0.5
+
+
+def test_the_ceiling_overlaps_the_rqn_updates_as_the_actor_learner_does():
+    assert concurrent.actor_learner_overlap(concurrent.experiment_settings(None, [])) == "always"  # auto, Ray workers
+    never = concurrent.experiment_settings(None, ["active.rqn_overlap=never"])
+    assert concurrent.actor_learner_overlap(never) == "never"

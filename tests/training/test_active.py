@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 from _argv import TINY_TRAIN, set_args
+from under_test import subprocess_env
 
 from physlearn.config import load_config
 from physlearn.errors import InputError
@@ -124,6 +125,7 @@ def test_sigterm_writes_a_last_checkpoint_and_resume_continues_the_counters(tmp_
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        env=subprocess_env(),
     )
     curve_path = tmp_path / "run" / CURVE_FILE
     deadline = time.time() + 90
@@ -144,6 +146,7 @@ def test_sigterm_writes_a_last_checkpoint_and_resume_continues_the_counters(tmp_
         capture_output=True,
         text=True,
         timeout=120,
+        env=subprocess_env(),
     )
     assert resumed.returncode == 0, resumed.stderr
     final = json.loads(resumed.stdout.strip().splitlines()[-1])
@@ -161,6 +164,7 @@ def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path, predictor_check
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        env=subprocess_env(),
     )
     checkpoint = tmp_path / "run" / "checkpoints" / "latest.json"
     deadline = time.time() + 90
@@ -175,6 +179,7 @@ def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path, predictor_check
         capture_output=True,
         text=True,
         timeout=120,
+        env=subprocess_env(),
     )
     assert resumed.returncode == 0, resumed.stderr
     final = json.loads(resumed.stdout.strip().splitlines()[-1])

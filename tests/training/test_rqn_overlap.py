@@ -1,0 +1,84 @@
+"""``rqn_overlap``: the RQN's updates for one chunk run in a thread of their own while the predictor learns from
+the next. On the same chunks they must be the very updates a serial learner runs (same replay contents, same
+samples, same order), phase ends and the run's end must settle what is owed, and a checkpoint must carry it."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import torch
+
+from physlearn.runs import load_checkpoint, prepare_run
+from physlearn.training.active import ActiveTrainer
+from tests.training.test_active import _config
+
+#: Enough chunks (8 worlds x 8 actions each) to pass learn_start and owe several updates a chunk.
+CHUNKS = 12
+
+
+def _played_chunks(config, n: int) -> list:
+    """``n`` chunks played by one trainer's worker, each chunk played once: both learners below see the same ones."""
+    trainer = ActiveTrainer(config, run=None)
+    runner = trainer.runner
+    chunks = []
+    for _ in range(n):
+        runner.submit(0, config.rollout.chunk_actions, 0.5, *trainer.store.latest())
+        chunks.append(runner.collect())
+    runner.shutdown()
+    return chunks
+
+
+def _learner_after(config, chunks) -> tuple[ActiveTrainer, dict]:
+    trainer = ActiveTrainer(config, run=None)
+    for chunk in copy.deepcopy(chunks):  # process() writes the rewards into its chunk
+        trainer.process(chunk)
+    trainer.agent.pay()  # what finish() settles at the end of a run
+    trainer.runner.shutdown()
+    return trainer, trainer.agent.get_state()
+
+
+@pytest.mark.parametrize("method", ["concurrent", "separate"])
+def test_overlapped_updates_are_the_serial_learners_updates(tmp_path, predictor_checkpoint, method):
+    extra = {"agent.batch_size": 16}
+    if method == "separate":  # an agent phase ends inside the chunks: its updates are settled before it is published
+        extra.update({"intrinsic.kind": "loss", "separate.agent_actions_per_loop": 256})
+    chunks = _played_chunks(_config(tmp_path, predictor_checkpoint, method, **extra), CHUNKS)
+    serial, serial_state = _learner_after(
+        _config(tmp_path, predictor_checkpoint, method, rqn_overlap="never", **extra), chunks
+    )
+    overlap, overlap_state = _learner_after(
+        _config(tmp_path, predictor_checkpoint, method, rqn_overlap="always", **extra), chunks
+    )
+    assert not serial.overlaps and overlap.overlaps
+    assert serial.agent.updates == overlap.agent.updates > 20
+    assert serial.agent.updates_owed == overlap.agent.updates_owed < 1
+    assert serial.agent.target_copies == overlap.agent.target_copies
+    for part in ("network", "target"):
+        for name, tensor in serial_state[part].items():
+            assert torch.equal(tensor, overlap_state[part][name]), (part, name)
+
+
+def test_auto_overlaps_with_ray_workers_only(tmp_path, predictor_checkpoint, ray_session):
+    with_ray = ActiveTrainer(_config(tmp_path, predictor_checkpoint, "concurrent", serial=False), run=None)
+    assert with_ray.overlaps
+    with_ray.runner.shutdown()
+    assert not ActiveTrainer(_config(tmp_path, predictor_checkpoint, "concurrent"), run=None).overlaps  # serial
+    assert not ActiveTrainer(_config(tmp_path, predictor_checkpoint, "random", rqn_overlap="always"), run=None).overlaps
+
+
+def test_a_checkpoint_carries_the_updates_owed(tmp_path, predictor_checkpoint):
+    config = _config(tmp_path, predictor_checkpoint, "concurrent", rqn_overlap="always", frames=1500)
+    run, _ = prepare_run(config, resume=False)
+    trainer = ActiveTrainer(config, run)
+    chunks = _played_chunks(config, 4)
+    for chunk in chunks:
+        trainer.process(chunk)
+    owed = trainer.agent.updates_owed
+    assert owed >= 1  # the last chunk's updates, not yet run
+    path = trainer.save()
+    trainer.runner.shutdown()
+    assert load_checkpoint(path)[1]["counters"]["updates_owed"] == owed
+    resumed = ActiveTrainer(config, run, resume_from=path)
+    assert resumed.agent.updates_owed == owed
+    resumed.runner.shutdown()
