@@ -84,6 +84,8 @@ DEFAULT_EXPERIMENT = "compare"
 METHOD = "concurrent"
 #: Learner steps profiled after the ceiling's timed ones.
 PROFILED_STEPS = 6
+#: Chunks the ceiling plays before it times their learner steps back to back.
+CEILING_CHUNKS = 16
 
 #: (row label, module file suffix, function name) of the learner step's parts in the profile table.
 PROFILE_PARTS = (
@@ -250,19 +252,23 @@ def learner_alone(settings: Settings, predictor: str, run_dir: Path, threads: in
 
     while trainer.replay.transitions_added < config.learn_start:  # warm-up: the RQN starts learning after this
         trainer.process(played_chunk())
+    trainer.settle_updates()
     frames0, updates0 = trainer.progress.frames, trainer.agent.updates
     learner_s, cpu_s, actions = 0.0, 0.0, 0
     while learner_s < seconds:
-        chunk = played_chunk()
+        # Chunks played first, then processed back to back with the updates they owe settled in the time: the
+        # background updates (``rqn_overlap``) overlap the learner's own work, never a chunk's play.
+        chunks = [played_chunk() for _ in range(CEILING_CHUNKS)]
         began, cpu0 = time.perf_counter(), time.process_time()
-        trainer.process(chunk)
+        for chunk in chunks:
+            trainer.process(chunk)
+        trainer.settle_updates()
         learner_s += time.perf_counter() - began
         cpu_s += time.process_time() - cpu0
-        actions += chunk.n_transitions
+        actions += sum(chunk.n_transitions for chunk in chunks)
     frames = trainer.progress.frames - frames0
     updates = trainer.agent.updates - updates0
     # cProfile sees only this thread: the profiled steps run their RQN updates in it, so each part is in the table.
-    trainer.agent.pay()
     trainer.overlaps = False
     profile = cProfile.Profile()
     for _ in range(PROFILED_STEPS):

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
@@ -106,6 +107,8 @@ class ActiveTrainer(LoopParts):
         self.overlaps = self.agent is not None and (
             config.rqn_overlap == "always" or (config.rqn_overlap == "auto" and not config.serial)
         )
+        #: The updates running in the background since the last chunk (:meth:`settle_updates` waits for them).
+        self._paying: Future | None = None
         if self.agent is not None and config.agent_checkpoint:
             self.agent.load_agent(config.agent_checkpoint)
         self.progress = ActiveCounters()
@@ -188,6 +191,7 @@ class ActiveTrainer(LoopParts):
     def save(self, name: str = "latest") -> Path | None:
         if self.run is None:
             return None
+        self.settle_updates()
         tensors = {"predictor": self.predictor.get_state()}
         if self.agent is not None:
             tensors["learner"] = self.agent.get_state()
@@ -289,10 +293,8 @@ class ActiveTrainer(LoopParts):
         """Everything the learner side does with one chunk; returns metrics for the log window."""
         phase = self.phases.current
         if self._probes_phase() and self._return_before is None:
+            self.settle_updates()
             self._return_before = self._probe_return()  # the weights the phase starts from (none learnt yet)
-        # The updates the previous chunk earned, in their own thread while this chunk's predictor step runs: the
-        # replay holds what it held when they were earned, so they are the updates a serial learner would have run.
-        paying = self.agent.pay_in_background() if self.overlaps and self.agent.updates_owed >= 1 else None
         inputs, targets, owner, previous = self._windows(chunk)
         metrics: dict[str, float] = {}
         n_frames = len(inputs)
@@ -315,8 +317,7 @@ class ActiveTrainer(LoopParts):
             )
             if phase.agent_learns:
                 self._phase_intrinsic.add(intrinsic[chunk.transition])
-        if paying is not None:
-            metrics.update(self.agent.settle(paying))
+        metrics.update(self.settle_updates())
         if self.agent is not None and self.spec.agent_learns:
             # Replay holds the transitions of agent-training phases only, each with the reward it was trained on:
             # a play phase's actions carry no intrinsic reward, so they leave the agent's replay (issue 9).
@@ -324,7 +325,7 @@ class ActiveTrainer(LoopParts):
                 self.agent.observe(chunk)
                 self.progress.agent_actions += chunk.n_transitions
                 if self.overlaps:
-                    self.agent.owe(chunk.n_transitions)  # paid during the next chunk's predictor step
+                    self.agent.owe(chunk.n_transitions)  # paid in the background, below
                 else:
                     metrics.update(self.agent.learn(chunk.n_transitions))
             else:
@@ -339,7 +340,20 @@ class ActiveTrainer(LoopParts):
             self.progress.epsilon_episodes_offset = self.counters.episodes  # each loop explores afresh
         if self.spec.restarts_epsilon:
             self._maybe_restart_epsilon(metrics.get("agent/intrinsic_reward"))
+        if self.overlaps and self.agent.updates_owed >= 1:
+            # The updates this chunk earned run in their own thread while the loop collects the next chunk and this
+            # method runs its predictor step; the replay holds what it held when they were earned (nothing is added
+            # before they are settled), so they are the updates a serial learner would have run.
+            self._paying = self.agent.pay_in_background()
         return metrics
+
+    def settle_updates(self) -> dict[str, float]:
+        """Wait for the updates running in the background, if any; their metrics (empty if none). Whatever reads the
+        learner or adds to the replay settles first: the next chunk's replay write, a checkpoint, the run's end."""
+        if self._paying is None:
+            return {}
+        paying, self._paying = self._paying, None
+        return self.agent.settle(paying)
 
     def _close_phase_intrinsic(self) -> None:
         """Record the agent phase that just ended: did its intrinsic reward rise while the predictor was frozen?"""
@@ -412,6 +426,7 @@ class ActiveTrainer(LoopParts):
         """The updates still owed run (so the counts are a serial learner's); the curve's last point at the budget, if
         the last evaluation fell before it."""
         if self.agent is not None:
+            self.settle_updates()
             self.agent.pay()
             self.agent.close()
         if not self.curve["frames"] or (

@@ -33,7 +33,8 @@ def _learner_after(config, chunks) -> tuple[ActiveTrainer, dict]:
     trainer = ActiveTrainer(config, run=None)
     for chunk in copy.deepcopy(chunks):  # process() writes the rewards into its chunk
         trainer.process(chunk)
-    trainer.agent.pay()  # what finish() settles at the end of a run
+    trainer.settle_updates()  # what finish() settles at the end of a run
+    trainer.agent.pay()
     trainer.runner.shutdown()
     return trainer, trainer.agent.get_state()
 
@@ -67,18 +68,20 @@ def test_auto_overlaps_with_ray_workers_only(tmp_path, predictor_checkpoint, ray
     assert not ActiveTrainer(_config(tmp_path, predictor_checkpoint, "random", rqn_overlap="always"), run=None).overlaps
 
 
-def test_a_checkpoint_carries_the_updates_owed(tmp_path, predictor_checkpoint):
-    config = _config(tmp_path, predictor_checkpoint, "concurrent", rqn_overlap="always", frames=1500)
+def test_a_checkpoint_settles_the_background_updates_and_carries_the_fraction_owed(tmp_path, predictor_checkpoint):
+    # 64 actions a chunk at 10.5 transitions per action and batch 64: 10.5 updates a chunk, from the second one
+    # (learn_start 100), so after four chunks half an update is owed.
+    config = _config(tmp_path, predictor_checkpoint, "concurrent", rqn_overlap="always", replay_ratio=10.5)
     run, _ = prepare_run(config, resume=False)
     trainer = ActiveTrainer(config, run)
-    chunks = _played_chunks(config, 4)
-    for chunk in chunks:
+    for chunk in _played_chunks(config, 4):
         trainer.process(chunk)
-    owed = trainer.agent.updates_owed
-    assert owed >= 1  # the last chunk's updates, not yet run
+    assert trainer._paying is not None  # the last chunk's updates are running
     path = trainer.save()
     trainer.runner.shutdown()
-    assert load_checkpoint(path)[1]["counters"]["updates_owed"] == owed
+    assert trainer._paying is None and trainer.agent.updates == 10 + 11 + 10
+    counters = load_checkpoint(path)[1]["counters"]
+    assert counters["updates"] == 31 and counters["updates_owed"] == 0.5
     resumed = ActiveTrainer(config, run, resume_from=path)
-    assert resumed.agent.updates_owed == owed
+    assert resumed.agent.updates_owed == 0.5 and resumed.agent.updates == 31
     resumed.runner.shutdown()
