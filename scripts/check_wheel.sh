@@ -14,6 +14,9 @@
 #                       pyproject.toml's bounds from the package index, torch from PyTorch's CPU index first;
 #                       or a site-packages directory whose packages the venv sees through a .pth line (no
 #                       download; the wheel itself is still the only physlearn)
+#   CHECK_WHEEL_TORCH_INDEX  the index torch is installed from first, in index mode (default: PyTorch's CPU wheel
+#                       index, https://download.pytorch.org/whl/cpu); empty: pip's own configuration (a machine
+#                       whose pip finds the CPU wheel locally and cannot reach that index)
 #   CHECK_WHEEL_RUN_SET space-separated KEY=VALUE overrides for `physlearn run` (default: none, the real defaults)
 #   CHECK_WHEEL_PYTEST  pytest arguments, relative to the copy (default: "tests", the whole suite)
 #   CHECK_WHEEL_DIR     work directory (default: a new mktemp -d); it is kept, with the run and the logs
@@ -51,7 +54,8 @@ if [ "$deps" = index ]; then
     torch_req="$("$venv_python" -c 'import sys, zipfile
 z = zipfile.ZipFile(sys.argv[1]); meta = next(n for n in z.namelist() if n.endswith(".dist-info/METADATA"))
 print(next(l.split(": ", 1)[1] for l in z.read(meta).decode().splitlines() if l.startswith("Requires-Dist: torch")))' "$wheel")"
-    "$venv_python" -m pip install --quiet "$torch_req" --index-url https://download.pytorch.org/whl/cpu
+    torch_index="${CHECK_WHEEL_TORCH_INDEX-https://download.pytorch.org/whl/cpu}"
+    "$venv_python" -m pip install --quiet "$torch_req" ${torch_index:+--index-url "$torch_index"}
     "$venv_python" -m pip install --quiet "$wheel[test]"
 else
     "$python" -m venv --without-pip "$root/venv"
