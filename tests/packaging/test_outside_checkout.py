@@ -8,9 +8,9 @@ import shutil
 import subprocess
 import sys
 
-from under_test import CHECKOUT_VARIABLE, TESTS_PARENT, needs_checkout, subprocess_env
+from under_test import CHECKOUT, CHECKOUT_VARIABLE, TESTS_PARENT, needs_checkout, subprocess_env
 
-pytestmark = needs_checkout  # copies this checkout's tests/ and points the copy back at the checkout
+pytestmark = needs_checkout  # copies tests/ and points the copy at the source tree
 
 #: A checkout-only test module that reads the checkout's files and runs in about a second.
 RECIPES = "tests/cluster/test_recipes.py"
@@ -32,7 +32,7 @@ def test_a_copy_of_the_tests_skips_the_checkout_only_ones(tmp_path):
 
 
 def test_a_copy_of_the_tests_runs_them_on_the_source_tree_the_variable_names(tmp_path):
-    done = _pytest_on_a_copy(tmp_path, str(TESTS_PARENT))
+    done = _pytest_on_a_copy(tmp_path, str(CHECKOUT))
     assert done.returncode == 0, done.stdout[-2000:]
     assert " passed" in done.stdout and "skipped" not in done.stdout, done.stdout[-2000:]
 

@@ -85,8 +85,11 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
     )
     deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
     (purelib / "_physlearn_test_deps.pth").write_text("\n".join(sorted(deps)) + "\n")
-    # pip itself comes through the .pth; it installs into the fresh venv (its sys.prefix)
-    _run([str(bin_dir / "python"), "-m", "pip", "install", "--no-deps", "--no-index", str(wheel)], root, env)
+    # pip itself comes through the .pth; it installs into the fresh venv (its sys.prefix). --ignore-installed: the
+    # test environment's own physlearn (editable, or a wheel's under scripts/check_wheel.sh) is visible through the
+    # .pth too, and pip would take it as the requirement met; the fresh venv's copy comes first on sys.path.
+    install = ["install", "--no-deps", "--no-index", "--ignore-installed", str(wheel)]
+    _run([str(bin_dir / "python"), "-m", "pip", *install], root, env)
     env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
     return bin_dir, env, wheel
 
