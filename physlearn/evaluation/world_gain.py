@@ -199,7 +199,11 @@ def run_world_gain(config: WorldGainConfig) -> dict[str, Any]:
 
 
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per (checkpoint, frames): the mean losses and the share's mean with its 95% interval over (world, seed)."""
+    """Per (checkpoint, frames): the mean losses and the share's mean with its 95% interval over worlds.
+
+    The world is the unit of independence, as in the comparison: each world's seeds are averaged first. The
+    (world, seed) units are not independent: one seed's general continuation is every world's control in it.
+    """
     groups: dict[tuple[str, int], list[dict[str, Any]]] = {}
     for row in rows:
         groups.setdefault((row["checkpoint"], row["frames"]), []).append(row)
@@ -214,7 +218,11 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         }
         for key in ("loss_before", "loss_general", "loss_own"):
             entry[key] = float(np.mean([r[key] for r in group]))
-        entry["share"] = mean_interval([r["share"] for r in group])
+        by_world: dict[str, list[float]] = {}
+        for r in group:
+            by_world.setdefault(json.dumps(r["world"]), []).append(r["share"])
+        entry["share"] = mean_interval([float(np.mean(shares)) for shares in by_world.values()])
+        entry["worlds_positive"] = sum(float(np.mean(shares)) > 0 for shares in by_world.values())
         summary.append(entry)
     return summary
 
@@ -222,14 +230,15 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def table(summary: list[dict[str, Any]]) -> list[str]:
     lines = [
         "| Model | Checkpoint | Fresh frames | Units (worlds x seeds) | Loss before | After general frames | After the "
-        "world's frames | World-specific share of the remaining loss (95% interval) |",
-        "|" + " --- |" * 8,
+        "world's frames | World-specific share of the remaining loss (95% interval over worlds) | Worlds above 0 |",
+        "|" + " --- |" * 9,
     ]
     for e in summary:
         share = e["share"]
         interval = f"[{share['ci'][0]:.3f}, {share['ci'][1]:.3f}]" if share["ci"] else "n < 2"
         lines.append(
             f"| {e['kind']} | {e['checkpoint']} | {e['frames']:,} | {e['units']} ({e['worlds']} worlds) | "
-            f"{e['loss_before']:.5f} | {e['loss_general']:.5f} | {e['loss_own']:.5f} | {share['mean']:.3f} {interval} |"
+            f"{e['loss_before']:.5f} | {e['loss_general']:.5f} | {e['loss_own']:.5f} | "
+            f"{share['mean']:.3f} {interval} | {e['worlds_positive']}/{e['worlds']} |"
         )
     return lines

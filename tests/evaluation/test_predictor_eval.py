@@ -110,4 +110,9 @@ def test_world_gain_worlds_and_summary():
     (entry,) = summarise(rows)
     assert entry["share"]["mean"] == pytest.approx(0.15) and entry["units"] == 2 and entry["worlds"] == 2
     assert entry["share"]["ci"][0] < 0.15 < entry["share"]["ci"][1]
-    assert "0.150" in table([entry])[-1]
+    assert "0.150" in table([entry])[-1] and "| 2/2 |" in table([entry])[-1]
+    # A second seed of the first world: its seeds are averaged before the interval, whose n is the worlds'.
+    second_seed = {**rows[0], "seed": 2, "loss_own": 0.5, "share": 0.0}
+    (entry,) = summarise([*rows, second_seed])
+    assert entry["units"] == 3 and entry["share"]["n"] == 2
+    assert entry["share"]["mean"] == pytest.approx((0.1 + 0.1) / 2)  # world A: (0.2 + 0.0) / 2; world B: 0.1
