@@ -14,21 +14,21 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
-from physlearn.bench.concurrent import bench_config, experiment_settings, fresh_predictor
+from physlearn.bench.concurrent import (
+    bench_config,
+    experiment_settings,
+    fresh_predictor,
+    timed_learner_steps,
+    warm_up,
+)
 from physlearn.devices import set_learner_threads
 from physlearn.training.active import ActiveTrainer
 
 CHUNKS_PER_ROUND = 6
-
-
-def played_chunk(trainer: ActiveTrainer):
-    trainer.runner.submit(0, trainer.config.rollout.chunk_actions, trainer.epsilon(), *trainer.store.latest())
-    return trainer.runner.collect()
 
 
 def main() -> None:
@@ -45,21 +45,14 @@ def main() -> None:
             config = bench_config(settings, predictor, Path(tmp) / overlap, 1, 1, serial=True)
             trainers[overlap] = ActiveTrainer(dataclasses.replace(config, rqn_overlap=overlap), run=None)
         for trainer in trainers.values():  # past the RQN's warm-up
-            while trainer.replay.transitions_added < trainer.config.learn_start:
-                trainer.process(played_chunk(trainer))
+            warm_up(trainer)
         fps: dict[str, list[float]] = {key: [] for key in trainers}
         cpu: dict[str, list[float]] = {key: [] for key in trainers}
         for _ in range(args.rounds):
             for key, trainer in trainers.items():
-                chunks = [played_chunk(trainer) for _ in range(CHUNKS_PER_ROUND)]
-                frames0 = trainer.progress.frames
-                began, cpu0 = time.perf_counter(), time.process_time()
-                for chunk in chunks:
-                    trainer.process(chunk)
-                trainer.settle_updates()
-                wall = time.perf_counter() - began
-                fps[key].append((trainer.progress.frames - frames0) / wall)
-                cpu[key].append((time.process_time() - cpu0) / wall)
+                steps = timed_learner_steps(trainer, CHUNKS_PER_ROUND)
+                fps[key].append(steps.frames / steps.wall)
+                cpu[key].append(steps.cpu / steps.wall)
         for key in trainers:
             rounds = ", ".join(f"{x:,.0f}" for x in fps[key])
             median_cpu = np.median(cpu[key])

@@ -237,6 +237,42 @@ def actor_learner(settings: Settings, predictor: str, run_dir: Path, workers: in
     }
 
 
+def played_chunk(trainer: ActiveTrainer):
+    """One chunk played by the trainer's (in-process) worker 0 with its current weights and epsilon."""
+    trainer.runner.submit(0, trainer.config.rollout.chunk_actions, trainer.epsilon(), *trainer.store.latest())
+    return trainer.runner.collect()
+
+
+def warm_up(trainer: ActiveTrainer) -> None:
+    """Process played chunks until the RQN learns (``learn_start``), its background updates settled."""
+    while trainer.replay.transitions_added < trainer.config.learn_start:
+        trainer.process(played_chunk(trainer))
+    trainer.settle_updates()
+
+
+@dataclass
+class LearnerSteps:
+    """What :func:`timed_learner_steps` measured: frames and actions processed, wall and CPU seconds."""
+
+    frames: int
+    actions: int
+    wall: float
+    cpu: float
+
+
+def timed_learner_steps(trainer: ActiveTrainer, n_chunks: int) -> LearnerSteps:
+    """``n_chunks`` chunks played first, then their learner steps timed back to back with the updates they owe
+    settled in the time: the background updates (``rqn_overlap``) overlap the learner's own work, never a play."""
+    chunks = [played_chunk(trainer) for _ in range(n_chunks)]
+    frames0 = trainer.progress.frames
+    began, cpu0 = time.perf_counter(), time.process_time()
+    for chunk in chunks:
+        trainer.process(chunk)
+    trainer.settle_updates()
+    wall, cpu = time.perf_counter() - began, time.process_time() - cpu0
+    return LearnerSteps(trainer.progress.frames - frames0, sum(c.n_transitions for c in chunks), wall, cpu)
+
+
 def learner_alone(settings: Settings, predictor: str, run_dir: Path, threads: int, seconds: float):
     """Frames/s of the learner step alone (the ceiling), and a profile of :data:`PROFILED_STEPS` more steps."""
     config = bench_config(settings, predictor, run_dir, 1, threads, serial=True)
@@ -244,39 +280,23 @@ def learner_alone(settings: Settings, predictor: str, run_dir: Path, threads: in
     # with Ray workers (``rqn_overlap: auto``).
     config = dataclasses.replace(config, rqn_overlap=actor_learner_overlap(settings))
     trainer = ActiveTrainer(config, run=None)
-    runner, chunk_actions = trainer.runner, config.rollout.chunk_actions
-
-    def played_chunk():
-        runner.submit(0, chunk_actions, trainer.epsilon(), *trainer.store.latest())
-        return runner.collect()
-
-    while trainer.replay.transitions_added < config.learn_start:  # warm-up: the RQN starts learning after this
-        trainer.process(played_chunk())
-    trainer.settle_updates()
-    frames0, updates0 = trainer.progress.frames, trainer.agent.updates
-    learner_s, cpu_s, actions = 0.0, 0.0, 0
+    warm_up(trainer)
+    updates0 = trainer.agent.updates
+    frames, actions, learner_s, cpu_s = 0, 0, 0.0, 0.0
     while learner_s < seconds:
-        # Chunks played first, then processed back to back with the updates they owe settled in the time: the
-        # background updates (``rqn_overlap``) overlap the learner's own work, never a chunk's play.
-        chunks = [played_chunk() for _ in range(CEILING_CHUNKS)]
-        began, cpu0 = time.perf_counter(), time.process_time()
-        for chunk in chunks:
-            trainer.process(chunk)
-        trainer.settle_updates()
-        learner_s += time.perf_counter() - began
-        cpu_s += time.process_time() - cpu0
-        actions += sum(chunk.n_transitions for chunk in chunks)
-    frames = trainer.progress.frames - frames0
+        steps = timed_learner_steps(trainer, CEILING_CHUNKS)
+        frames, actions = frames + steps.frames, actions + steps.actions
+        learner_s, cpu_s = learner_s + steps.wall, cpu_s + steps.cpu
     updates = trainer.agent.updates - updates0
     # cProfile sees only this thread: the profiled steps run their RQN updates in it, so each part is in the table.
     trainer.overlaps = False
     profile = cProfile.Profile()
     for _ in range(PROFILED_STEPS):
-        chunk = played_chunk()
+        chunk = played_chunk(trainer)
         profile.enable()
         trainer.process(chunk)
         profile.disable()
-    runner.shutdown()
+    trainer.runner.shutdown()
     return {
         "fps": frames / learner_s,
         "learner_cpu": cpu_s / learner_s,
@@ -351,6 +371,7 @@ def run(args) -> int:
     threads = unit.threads
     other_threads = 2 if threads == 1 else 1  # the other thread count measured beside the config's
     device = resolve_device(unit.device)
+    overlaps = actor_learner_overlap(settings) == "always"
     load_before = os.getloadavg()[0]
     set_learner_threads(threads)
     init_ray(unit.rollout.num_cpus)
@@ -361,7 +382,7 @@ def run(args) -> int:
         f" {unit.agent.batch_size}, replay_ratio {unit.replay_ratio:g}"
         f" ({unit.replay_ratio / unit.agent.batch_size:.3g} updates per action); {r.worlds_per_worker} worlds x"
         f" {r.chunk_actions} actions per chunk; RQN updates overlapping the predictor step:"
-        f" {actor_learner_overlap(settings) == 'always'}; learner on {device}; load average {load_before:.1f}"
+        f" {overlaps}; learner on {device}; load average {load_before:.1f}"
     )
     with tempfile.TemporaryDirectory(prefix="physlearn-bench-") as tmp:
         predictor = fresh_predictor(Path(tmp), settings.model)
@@ -414,7 +435,7 @@ def run(args) -> int:
             "predictor_batch": unit.predictor.batch_size,
             "rqn_batch": unit.agent.batch_size,
             "replay_ratio": unit.replay_ratio,
-            "rqn_overlap": actor_learner_overlap(settings) == "always",
+            "rqn_overlap": overlaps,
             "fps": round(main["fps"], 1),
             "ceiling_fps": round(ceiling, 1),
             "share": round(main["fps"] / ceiling, 3),

@@ -221,8 +221,9 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         by_world: dict[str, list[float]] = {}
         for r in group:
             by_world.setdefault(json.dumps(r["world"]), []).append(r["share"])
-        entry["share"] = mean_interval([float(np.mean(shares)) for shares in by_world.values()])
-        entry["worlds_positive"] = sum(float(np.mean(shares)) > 0 for shares in by_world.values())
+        world_shares = [float(np.mean(shares)) for shares in by_world.values()]
+        entry["share"] = mean_interval(world_shares)
+        entry["worlds_positive"] = sum(share > 0 for share in world_shares)
         summary.append(entry)
     return summary
 
