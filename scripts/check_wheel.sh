@@ -5,7 +5,7 @@
 # files (pyproject.toml, cluster/, the source a wheel is built from) read them from the copy of the source the wheel
 # was built from ($root/src, named by PHYSLEARN_CHECKOUT), so nothing skips for want of a checkout.
 #
-#   scripts/check_wheel.sh                                   # everything at the real defaults (an hour or more)
+#   scripts/check_wheel.sh                                   # everything at the real defaults (18 min here, 2 cores)
 #   CHECK_WHEEL_RUN_SET="worlds=1 active.frames=600" CHECK_WHEEL_PYTEST="tests/world tests/envs" scripts/check_wheel.sh
 #
 # Environment (all optional):
