@@ -6,7 +6,9 @@
 # (the seed: all ~1.7M), so 400 steps of batch 20 per epoch. Runs two trainings at a time, one torch thread each.
 # KINDS and LRS choose the rows (e.g. KINDS=relational LRS=1.0e-4 bash scripts/table_6_1.sh), SCHEDULE
 # the learning-rate schedule (constant, or cosine: runs named KIND_cosine_lrLR); the evaluation scores
-# every trained kind, rate and schedule found under OUT (EVALUATE=0 skips it).
+# every trained kind, rate and schedule found under OUT (EVALUATE=0 skips it). SETS adds --set options to
+# every training and TAG names them (e.g. TAG=_network SETS=model.relational.free_motion=false: runs named
+# relational_network_lr1.0e-3, the relational model without its free-motion rule).
 set -euo pipefail
 OUT=${OUT:-runs/table_6_1}
 TRAIN_TRIALS=${TRAIN_TRIALS:-200}
@@ -17,18 +19,21 @@ KINDS=${KINDS:-additive direct relational}
 LRS=${LRS:-1.0e-3 1.0e-4 1.0e-5}
 SCHEDULE=${SCHEDULE:-constant}
 EVALUATE=${EVALUATE:-1}
+TAG=${TAG:-}
+read -r -a SETS <<< "${SETS:-}"
 mkdir -p "$OUT"
 [ -f "$OUT/train/manifest.json" ] || physlearn data generate --config configs/data/train.yaml --out "$OUT/train" --set trials="$TRAIN_TRIALS" --no-progress
 [ -f "$OUT/test/manifest.json" ] || physlearn data generate --config configs/data/test.yaml --out "$OUT/test" --set trials="$TEST_TRIALS" --no-progress
 physlearn data inspect "$OUT/train"
 train() {  # kind lr (written 1.0e-4: YAML 1.1 reads a bare 1e-4 as a string)
-  local name="$1_lr$2"
-  [ "$SCHEDULE" = constant ] || name="$1_${SCHEDULE}_lr$2"
+  local name="$1${TAG}_lr$2" extra=()
+  [ "$SCHEDULE" = constant ] || name="$1${TAG}_${SCHEDULE}_lr$2"
+  for option in "${SETS[@]}"; do extra+=(--set "$option"); done
   [ -f "$OUT/$name/checkpoints/epoch_$(printf %04d "$EPOCHS").pt" ] && return 0
   physlearn predictor pretrain --config configs/predictor.yaml --no-progress \
     --set run_dir="$OUT/$name" --set train_data="$OUT/train" --set test_data="$OUT/test" \
     --set model.kind="$1" --set lr="$2" --set lr_schedule="$SCHEDULE" --set epochs="$EPOCHS" \
-    --set epoch_samples="$EPOCH_SAMPLES" --set test_samples=5000 --set threads=1 > "$OUT/$name.log" 2>&1
+    --set epoch_samples="$EPOCH_SAMPLES" --set test_samples=5000 --set threads=1 "${extra[@]}" > "$OUT/$name.log" 2>&1
 }
 running=0
 for kind in $KINDS; do

@@ -57,8 +57,15 @@ class LoadedPredictor:
 
     @property
     def label(self) -> str:
+        """The table row's name: the kind, and what sets it apart from the same kind's other rows."""
+        config = self.model.config
+        notes = []
+        if config.kind == "relational" and not config.relational.free_motion:
+            notes.append("network only")
         schedule = self.meta.get("config", {}).get("lr_schedule", "constant")
-        return f"{self.model.config.kind.capitalize()} model" + ("" if schedule == "constant" else f" ({schedule} lr)")
+        if schedule != "constant":
+            notes.append(f"{schedule} lr")
+        return f"{config.kind.capitalize()} model" + (f" ({', '.join(notes)})" if notes else "")
 
 
 def load_predictor(path: str | Path) -> LoadedPredictor:

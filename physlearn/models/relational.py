@@ -47,7 +47,16 @@ import torch
 from torch import nn
 
 from physlearn.config import option
-from physlearn.world.constants import CENTRE_X_MAX, CENTRE_X_MIN, CENTRE_Y_MAX, CENTRE_Y_MIN, DT, N_PUCKS, PUCK_RADIUS
+from physlearn.world.constants import (
+    CENTRE_X_MAX,
+    CENTRE_X_MIN,
+    CENTRE_Y_MAX,
+    CENTRE_Y_MIN,
+    DT,
+    FREE_DAMPING,
+    N_PUCKS,
+    PUCK_RADIUS,
+)
 from physlearn.world.layout import CURSOR, HELD, POS, PUCK_FIELDS, VEL, puck_view
 from physlearn.world.setups import PAIRS
 
@@ -58,6 +67,16 @@ if TYPE_CHECKING:
 WALL_REACH = 0.5
 #: Rim gaps beyond this (m) are clipped: pucks that far apart cannot touch within a frame.
 CONTACT_REACH = 0.5
+#: The free-motion gate (``RelationalConfig.free_motion``): a puck whose nearest wall or rim was at least
+#: ``FREE_FROM`` away at each of the last step's and the next step's ends (and their free-step ends) is in free
+#: motion; one within ``CONTACT_FROM`` may be in contact, and the network predicts it; between, a linear blend.
+#: Measured on Table 6.1's test set (README, "The free-motion gate"): beyond 0.01 m the free-motion rule's
+#: velocity is within 36 mm/s of the truth in every one of 200,000 windows, nearer it is off by metres per
+#: second where contacts begin (a wall's 0.01 m skin, the 0.005 m slop between pucks).
+CONTACT_FROM = 0.01
+FREE_FROM = 0.02
+#: A free puck's velocity is multiplied by this each step (DESIGN: ``v *= 1 - dt c``).
+FREE_DAMPING_FACTOR = 1.0 - DT * FREE_DAMPING
 #: Ordered pairs (receiver, sender), grouped by receiver so the sum over senders is a reshape.
 EDGES: tuple[tuple[int, int], ...] = tuple((i, j) for i in range(N_PUCKS) for j in range(N_PUCKS) if i != j)
 SENDERS_PER_PUCK = N_PUCKS - 1
@@ -85,6 +104,12 @@ class RelationalConfig:
 
     width: int = option(
         64, "width of the node encoder, edge function and node function (two hidden layers each)", min=1
+    )
+    free_motion: bool = option(
+        True,
+        "a puck far from walls and other pucks and not held moves by the free-motion rule (damped velocity "
+        "plus the last step's force, carried on by the learned pair forces) instead of the network's output; "
+        "checkpoints from before this option load with it off",
     )
 
 
@@ -165,6 +190,30 @@ def edge_features(frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tens
     return torch.cat(parts, dim=-1)
 
 
+def nearest_surface(pos: torch.Tensor) -> torch.Tensor:
+    """Per puck (B, 4): the smaller of its nearest wall distance and its nearest rim gap, at positions (B, 4, 2)."""
+    walls = _wall_distances(pos).amin(dim=-1)
+    _, dist = pair_geometry(pos)
+    rims = (dist[..., 0] - 2 * PUCK_RADIUS).reshape(len(pos), N_PUCKS, SENDERS_PER_PUCK).amin(dim=-1)
+    return torch.minimum(walls, rims)
+
+
+def contact_gate(frames: torch.Tensor) -> torch.Tensor:
+    """Per puck (B, 4, 1): 1 where it may touch a wall or a puck or is held, 0 in free motion, blended between.
+
+    The free-motion rule carries the last step's force on, so that step must have been free too: the
+    distances are taken at the last two frames and after a free step from each (a fast puck can bounce
+    off a wall within the step), and a puck held in any of the 5 frames is never free.
+    """
+    pucks = puck_view(frames[:, -2:])  # (B, 2, 4, 4)
+    pos, vel = pucks[..., POS], pucks[..., VEL]
+    instants = torch.cat([pos, pos + DT * vel], dim=1)  # (B, 4 instants, 4 pucks, 2)
+    nearest = nearest_surface(instants.reshape(-1, N_PUCKS, 2)).reshape(len(frames), -1, N_PUCKS).amin(dim=1)
+    near = ((FREE_FROM - nearest) / (FREE_FROM - CONTACT_FROM)).clamp(0.0, 1.0)
+    held = frames[..., HELD].amax(dim=1)
+    return torch.maximum(near, held)[..., None]
+
+
 def _std(values: torch.Tensor) -> torch.Tensor:
     """Standard deviation per column; a constant column gets 1 (it carries no scale)."""
     std = values.std(dim=0)
@@ -233,12 +282,31 @@ class RelationalPredictor(nn.Module):
         effects = nn.functional.linear(summed, last.weight) + gains.sum(dim=1, keepdim=True) * last.bias
         return self.node_function(torch.cat([nodes, effects], dim=-1))
 
+    def _free_motion(self, frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
+        """Each puck's next velocity (B, 4, 2) if it moves freely: the world's step ``v' = (v + a) (1 - dt c)``.
+
+        ``a``, the force's velocity change, is the last step's (read back from it) carried on by the learned
+        pair forces: ``a = a_last + K(x) - K(x_last)``, ``K`` the sum of ``k_ij d/r^3``. With ``K`` unlearned
+        (pre-trained on random worlds) that repeats the last step's force; with ``K`` the world's own it
+        follows the force as the distances change.
+        """
+        previous = puck_view(frames[:, -2])
+        vel = puck_view(frames[:, -1])[..., VEL]
+        last_force = vel / FREE_DAMPING_FACTOR - previous[..., VEL]
+        force = last_force + self._inverse_square(*geometry) - self._inverse_square(*pair_geometry(previous[..., POS]))
+        return (vel + force) * FREE_DAMPING_FACTOR
+
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
         last = puck_view(frames[:, -1])
         geometry = pair_geometry(last[..., POS])
         change = self._decoded_change(frames, geometry) * self.change_std + self.change_mean
         vel = last[..., VEL] + change[..., VEL] + self._inverse_square(*geometry)
-        pos = last[..., POS] + DT * vel + change[..., POS]
+        dpos = change[..., POS]
+        if self.config.relational.free_motion:
+            gate = contact_gate(frames)
+            vel = self._free_motion(frames, geometry).lerp(vel, gate)
+            dpos = gate * dpos  # a free step moves by dt v' exactly
+        pos = last[..., POS] + DT * vel + dpos
         return torch.cat([pos, vel], dim=-1).reshape(len(frames), -1)
 
     @staticmethod

@@ -116,3 +116,18 @@ def test_world_gain_worlds_and_summary():
     (entry,) = summarise([*rows, second_seed])
     assert entry["units"] == 3 and entry["share"]["n"] == 2
     assert entry["share"]["mean"] == pytest.approx((0.1 + 0.1) / 2)  # world A: (0.2 + 0.0) / 2; world B: 0.1
+
+
+def test_table_rows_name_what_sets_a_run_apart():
+    """Rows of one kind are told apart: the relational model without its free-motion rule, the lr schedule."""
+    from physlearn.models.predictor import build_predictor
+    from physlearn.models.relational import RelationalConfig
+
+    def label(free_motion, schedule):
+        model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(8, free_motion)))
+        return LoadedPredictor("r.pt", model, torch.ones(4), {"config": {"lr_schedule": schedule}}).label
+
+    assert label(True, "constant") == "Relational model"
+    assert label(False, "constant") == "Relational model (network only)"
+    assert label(False, "cosine") == "Relational model (network only, cosine lr)"
+    assert _zero_additive().label == "Additive model"

@@ -1,5 +1,6 @@
-"""The relational predictor: shapes, selection by kind, checkpoint round trip, and that it learns a
-pair force law from simulated data (better than the LSTM at the same steps, and tied to which pair)."""
+"""The relational predictor: shapes, selection by kind, checkpoint round trip, that its network learns a
+pair force law from simulated data (better than the LSTM at the same steps, and tied to which pair), and
+that its free-motion rule is the world's own step where no contact, wall or hold can act."""
 
 import numpy as np
 import pytest
@@ -24,13 +25,22 @@ from physlearn.models.relational import (
     NODE_FEATURES,
     RelationalConfig,
     RelationalPredictor,
+    contact_gate,
     edge_features,
     node_features,
     pair_geometry,
 )
-from physlearn.world.constants import CENTRE_X_MAX, CENTRE_X_MIN, CENTRE_Y_MAX, CENTRE_Y_MIN, PUCK_RADIUS
+from physlearn.world.constants import (
+    CENTRE_X_MAX,
+    CENTRE_X_MIN,
+    CENTRE_Y_MAX,
+    CENTRE_Y_MIN,
+    DT,
+    PUCK_AREA,
+    PUCK_RADIUS,
+)
 from physlearn.world.cursor import Action
-from physlearn.world.layout import puck_view
+from physlearn.world.layout import HELD, puck_view
 from physlearn.world.setups import WorldSetup
 from physlearn.world.simulator import BatchedWorlds
 from physlearn.world.start_states import sample_starts
@@ -40,6 +50,10 @@ WEIGHTS = torch.full((4,), 0.25)
 CLEARANCE = 0.05
 #: Only pucks A and B attract (G = 3): a world whose law depends on which pair it is.
 PAIR_LAW = WorldSetup.parse([3, 0, 0, 0, 0, 0, "same"])
+#: The PAIR_LAW world's true pair-force coefficient ``dt G M_j`` (G = 3, light pucks), for both A <- B and B <- A.
+TRUE_K_AB = DT * 3 * PUCK_AREA
+#: The network alone (no free-motion rule), so that what is tested is what the network learns.
+NETWORK_ONLY = RelationalConfig(width=32, free_motion=False)
 
 
 def _simulated(worlds=96, frames=40, seed=0):
@@ -98,7 +112,7 @@ def pair_law_data():
 def trained_relational(pair_law_data):
     (x, y), _ = pair_law_data
     torch.manual_seed(0)
-    return _train(build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=32))), x, y)
+    return _train(build_predictor(ModelConfig(kind="relational", relational=NETWORK_ONLY)), x, y)
 
 
 def _loss(model, x, y):
@@ -146,8 +160,8 @@ def test_the_fast_edge_computation_is_the_literal_interaction_network():
 
 
 def test_zero_output_is_semi_implicit_free_motion():
-    """With a zero node function and no learned forces, the model moves each puck on at its velocity."""
-    model = build_predictor(ModelConfig(kind="relational", zero_init_output=True))
+    """With a zero node function and no learned forces, the network moves each puck on at its velocity."""
+    model = build_predictor(ModelConfig(kind="relational", zero_init_output=True, relational=NETWORK_ONLY))
     frames = torch.rand(4, INPUT_FRAMES, 22) * 3 + 0.5
     last = puck_view(frames[:, -1])
     expected = torch.cat([last[..., :2] + last[..., 2:] / 60, last[..., 2:]], dim=-1).reshape(4, 16)
@@ -176,6 +190,8 @@ def test_learns_a_pair_force_law_better_than_the_lstm(pair_law_data, trained_rel
     free_motion = float(weighted_loss(constant_velocity(x_test), y_test, WEIGHTS))
     assert relational < 0.5 * _loss(lstm, x_test, y_test)
     assert relational < 0.5 * free_motion  # it learned the attraction, not only free motion
+    k_ab, k_ba = (trained_relational.pair_force[EDGES.index(edge)].item() for edge in ((0, 1), (1, 0)))
+    assert k_ab == pytest.approx(TRUE_K_AB, rel=0.05) and k_ba == pytest.approx(TRUE_K_AB, rel=0.05)
 
 
 def test_which_pair_attracts_matters(pair_law_data, trained_relational):
@@ -221,3 +237,92 @@ def test_pretrain_by_config_fits_the_normalisers_and_resumes(tmp_path):
     second = pretrain(config, resume=True, progress=False)
     assert second["epochs"] == 2 and second["steps"] == 2 * first["steps"]
     torch.testing.assert_close(load_predictor(second["checkpoint"]).model.node_mean, loaded.model.node_mean)
+
+
+def _frames(pos, vel=None, held=None, batch=1):
+    """Five identical-looking input frames (1, 5, 22) of pucks at ``pos`` (4, 2) moving at ``vel`` (4, 2);
+    each frame's positions are the next one's moved back by ``dt vel``, so the motion is consistent."""
+    pos = torch.tensor(pos, dtype=torch.float32)
+    vel = torch.zeros(4, 2) if vel is None else torch.tensor(vel, dtype=torch.float32)
+    frames = torch.zeros(batch, INPUT_FRAMES, 22)
+    frames[..., :2] = 3.0
+    for k in range(INPUT_FRAMES):
+        pucks = puck_view(frames[:, k])
+        pucks[..., :2] = pos - (INPUT_FRAMES - 1 - k) * DT * vel
+        pucks[..., 2:] = vel
+    if held is not None:
+        frames[:, held[1], HELD.start + held[0]] = 1.0
+    return frames
+
+
+#: Four pucks well apart and away from the walls.
+APART = [[1.5, 1.2], [4.5, 1.2], [1.5, 2.8], [4.5, 2.8]]
+
+
+def test_contact_gate_opens_near_walls_and_pucks_and_while_held():
+    assert contact_gate(_frames(APART)).flatten().tolist() == [0.0] * 4
+    near_wall = [[CENTRE_X_MIN + 0.005, 1.2], *APART[1:]]
+    assert contact_gate(_frames(near_wall)).flatten().tolist() == [1.0, 0.0, 0.0, 0.0]
+    touching = [APART[0], [1.5 + 2 * PUCK_RADIUS + 0.003, 1.2], *APART[2:]]
+    assert contact_gate(_frames(touching)).flatten().tolist() == [1.0, 1.0, 0.0, 0.0]
+    # 0.015 m of clearance: half way between contact (0.01) and free motion (0.02)
+    between = [[CENTRE_X_MIN + 0.015, 1.2], *APART[1:]]
+    assert contact_gate(_frames(between)).flatten()[0].item() == pytest.approx(0.5, abs=1e-3)
+    # held two frames ago, free now: the last step still carried the cursor's pull
+    assert contact_gate(_frames(APART, held=(2, 2))).flatten().tolist() == [0.0, 0.0, 1.0, 0.0]
+    # heading for the wall at 3 m/s, 0.03 m from it: the next free step ends past it
+    heading = [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [3.0, 0.0]]
+    at_wall = [*APART[:3], [CENTRE_X_MAX - 0.03, 2.8]]
+    assert contact_gate(_frames(at_wall, vel=heading)).flatten().tolist() == [0.0, 0.0, 0.0, 1.0]
+
+
+def test_free_motion_rule_is_the_worlds_step_and_follows_the_learned_forces():
+    """Untrained, with the gate shut, the model repeats the last step's force under damping: far better than
+    constant velocity in the attracting world, and better still once the pair forces hold the world's value."""
+    torch.manual_seed(0)
+    x, y = _windows(_simulated(worlds=48, seed=3))  # free flight 0.05 m clear of contacts
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=16))).eval()
+    assert model.config.relational.free_motion  # the default
+    assert float(contact_gate(x).max()) == 0.0
+    untrained = _loss(model, x, y)
+    assert untrained < 0.01 * float(weighted_loss(constant_velocity(x), y, WEIGHTS))
+    with torch.no_grad():
+        for edge in ((0, 1), (1, 0)):
+            model.pair_force[EDGES.index(edge)] = TRUE_K_AB
+    with_forces = _loss(model, x, y)
+    assert with_forces < 0.5 * untrained
+    # the network's output is ignored in free motion: shifting its decoder changes nothing
+    with torch.no_grad():
+        model.node_function[-1].bias.add_(5.0)
+        assert _loss(model, x, y) == with_forces
+        torch.testing.assert_close(model(x), _reference_free_step(x, model))
+
+
+def _reference_free_step(x, model):
+    """The world's step written out for one puck at a time: ``v' = (v + a)(1 - dt c)``, ``x' = x + dt v'``."""
+    from physlearn.world.constants import FREE_DAMPING
+
+    damping = 1 - DT * FREE_DAMPING
+    out = torch.empty(len(x), 4, 4)
+    pucks = puck_view(x)
+    for i in range(4):
+        force_now, force_before = torch.zeros(len(x), 2), torch.zeros(len(x), 2)
+        for k, (receiver, sender) in enumerate(EDGES):
+            if receiver != i:
+                continue
+            for force, frame in ((force_now, -1), (force_before, -2)):
+                rel = pucks[:, frame, sender, :2] - pucks[:, frame, i, :2]
+                force += model.pair_force[k].detach() * rel / rel.norm(dim=-1, keepdim=True) ** 3
+        last_force = pucks[:, -1, i, 2:] / damping - pucks[:, -2, i, 2:]
+        vel = (pucks[:, -1, i, 2:] + last_force + force_now - force_before) * damping
+        out[:, i] = torch.cat([pucks[:, -1, i, :2] + DT * vel, vel], dim=-1)
+    return out.reshape(len(x), 16)
+
+
+def test_checkpoints_from_before_the_free_motion_rule_load_without_it():
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=8)))
+    meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(model.config)}
+    tensors = checkpoint_tensors(model, WEIGHTS)
+    assert model_from_checkpoint("new.pt", tensors, meta)[0].config.relational.free_motion
+    del meta["model"]["relational"]["free_motion"]
+    assert not model_from_checkpoint("old.pt", tensors, meta)[0].config.relational.free_motion
