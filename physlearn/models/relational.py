@@ -35,6 +35,15 @@ indices; one learned coefficient per ordered pair multiplying ``d/r^3`` in the v
 learned gain per ordered pair on the edge function's effect (a collision's impulse scales with the
 mass ratio, so a heavier sender gives a larger effect). Pre-trained on random worlds these average
 out (near zero and one); in one world they are free to take that world's values.
+
+The free-motion rule (``RelationalConfig.free_motion``, on by default). Away from walls and other pucks,
+and not held, a puck obeys the world's step exactly: ``v' = (v + a)(1 - dt c)``, ``x' = x + dt v'``, with
+``a`` the pair forces' velocity change, which moves little in one frame. So there the model carries the
+last step's ``a`` on (read back from the last two frames, corrected by the learned pair forces' change)
+instead of asking the network. The network is trained for collisions, whose changes are metres per second,
+and its output in free flight carried noise of a few cm/s: a tenth of a millimetre per frame, more than
+constant velocity's own error there, and too little of the loss for training to remove. Where a contact,
+the wall's skin or the cursor's pull may act (:func:`contact_gate`), the network predicts as before.
 """
 
 from __future__ import annotations
