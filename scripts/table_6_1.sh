@@ -6,8 +6,10 @@
 # (the seed: all ~1.7M), so 400 steps of batch 20 per epoch. Runs two trainings at a time, one torch thread each.
 # KINDS and LRS choose the rows (e.g. KINDS=relational LRS=1.0e-4 bash scripts/table_6_1.sh), SCHEDULE
 # the learning-rate schedule (constant, or cosine: runs named KIND_cosine_lrLR); the evaluation scores
-# every trained kind, rate and schedule found under OUT (EVALUATE=0 skips it). SETS adds --set options to
-# every training and TAG names them (e.g. TAG=_network SETS=model.relational.free_motion=false: runs named
+# every trained kind, rate and schedule found under OUT (EVALUATE=0 skips it), from 8,192 rollout starts: with
+# 512, the 1-frame means of the best models and of constant velocity (about 1 mm) were within sampling noise of
+# each other; the evaluation prints each model's difference from constant velocity with its interval.
+# SETS adds --set options to every training and TAG names them (e.g. TAG=_network SETS=model.relational.free_motion=false: runs named
 # relational_network_lr1.0e-3, the relational model without its free-motion rule).
 set -euo pipefail
 OUT=${OUT:-runs/table_6_1}
@@ -46,4 +48,4 @@ done
 wait
 [ "$EVALUATE" = 1 ] || exit 0
 physlearn predictor evaluate "$OUT"/*_lr*/checkpoints/epoch_00[1-5]0.pt \
-  --data "$OUT/test" --rollouts 512 --json "$OUT/evaluation.json" | tee "$OUT/table.md"
+  --data "$OUT/test" --rollouts 8192 --json "$OUT/evaluation.json" | tee "$OUT/table.md"

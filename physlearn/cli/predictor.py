@@ -76,6 +76,7 @@ def _evaluate(args) -> int:
     from physlearn.evaluation.predictor import (
         HORIZONS,
         compute_test_losses,
+        difference_table,
         load_predictor,
         rollout_errors,
         rollout_table,
@@ -108,16 +109,25 @@ def _evaluate(args) -> int:
     reference = predictors[0].weights
     if any(not torch.allclose(p.weights, reference) for p in predictors):
         print("note: the checkpoints carry different loss weights; baselines use the first checkpoint's")
-    errors = rollout_errors(predictors, trials, starts=args.rollouts, seed=args.seed)
+    rollouts = rollout_errors(predictors, trials, starts=args.rollouts, seed=args.seed)
+    errors = rollouts.means
+    differences = rollouts.minus("constant_velocity", [p.path for p in predictors])
     print()
     print(f"Open-loop rollout: mean puck position error (m) after 1, 5, 30, 60 frames, {args.rollouts} rollouts")
     print("\n".join(rollout_table(predictors, errors)))
+    print()
+    print(
+        "Rollout error minus constant velocity's from the same starts (mm), mean [95% interval over the "
+        f"{rollouts.n_trials} test trials the starts lie in]"
+    )
+    print("\n".join(difference_table(predictors, differences)))
     if args.json:
         from physlearn.atomic import write_text
 
         figures = {
             "test_loss": losses,
             "rollout_error_m": errors,
+            "rollout_minus_constant_velocity_m": differences,
             "checkpoints": {
                 p.path: {"kind": p.model.config.kind, "lr": p.meta.get("lr"), "epoch": p.meta.get("epoch")}
                 for p in predictors

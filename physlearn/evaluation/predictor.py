@@ -27,6 +27,7 @@ import torch
 from physlearn.data.shards import TrialSet
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
 from physlearn.evaluation.oracle import oracle_rollouts, trial_setups
+from physlearn.evaluation.statistics import mean_interval
 from physlearn.models.baselines import (
     constant_velocity,
     constant_velocity_step,
@@ -35,7 +36,7 @@ from physlearn.models.baselines import (
     random_frames,
 )
 from physlearn.models.predictor import Predictor, model_from_checkpoint, weighted_loss
-from physlearn.models.rollout import open_loop, position_errors, rollout_starts, rollout_windows
+from physlearn.models.rollout import open_loop, rollout_starts, rollout_windows, start_position_errors
 from physlearn.runs import load_checkpoint
 from physlearn.world.layout import puck_view
 
@@ -114,19 +115,65 @@ def compute_test_losses(
     return {key: value / len(index) for key, value in totals.items()}
 
 
+@dataclass
+class RolloutErrors:
+    """Open-loop rollout errors of every model and baseline from the same starts.
+
+    ``per_start[key]`` (S, len(horizons)): each start's mean puck position error (m) per horizon, ``key`` a
+    checkpoint path or a baseline's name; ``trials`` (S,): the test trial each start lies in, the unit of the
+    intervals (starts within one trial share its world and its play).
+    """
+
+    per_start: dict[str, np.ndarray]
+    trials: np.ndarray
+    horizons: tuple[int, ...]
+
+    @property
+    def n_trials(self) -> int:
+        """How many test trials the starts lie in."""
+        return len(np.unique(self.trials))
+
+    @property
+    def means(self) -> dict[str, dict[int, float]]:
+        """Mean error (m) per key and horizon."""
+        return {
+            key: {h: float(e) for h, e in zip(self.horizons, errors.mean(axis=0), strict=True)}
+            for key, errors in self.per_start.items()
+        }
+
+    def minus(self, baseline: str, keys: list[str]) -> dict[str, dict[int, dict]]:
+        """Per key and horizon, its error minus ``baseline``'s from the same starts (m): the mean over starts and
+        a 95% t-interval over the test trials (each trial's starts averaged first)."""
+        trial_ids, per_trial = np.unique(self.trials, return_inverse=True)
+        counts = np.bincount(per_trial, minlength=len(trial_ids))
+        out = {}
+        for key in keys:
+            difference = self.per_start[key] - self.per_start[baseline]  # (S, H)
+            trial_means = np.stack(
+                [np.bincount(per_trial, weights=difference[:, k]) / counts for k in range(len(self.horizons))],
+                axis=1,
+            )
+            out[key] = {}
+            for k, h in enumerate(self.horizons):
+                stats = mean_interval(trial_means[:, k])
+                stats["mean"] = float(difference[:, k].mean())  # the table's own difference, start-weighted
+                out[key][h] = stats
+        return out
+
+
 def rollout_errors(
     predictors: list[LoadedPredictor], trials: TrialSet, starts: int = 512, horizons=HORIZONS, seed: int = 0
-) -> dict:
-    """Mean puck position error (m) after each horizon of an open-loop rollout, per model, baseline and oracle."""
+) -> RolloutErrors:
+    """Open-loop rollout errors per start, for every model, baseline and the oracle, from the same ``starts``."""
     frames = trials.frames
     n, t_len, _ = frames.shape
     longest = max(horizons)
     trial, start = rollout_starts(n, t_len, starts, longest, seed)
     window = rollout_windows(frames, trial, start, longest)  # (S, 5 + H, 22)
-    errors: dict[str, dict[int, float]] = {}
+    per_start: dict[str, np.ndarray] = {}
 
     def record(key: str, predicted: torch.Tensor) -> None:
-        errors[key] = position_errors(predicted, window, horizons)
+        per_start[key] = start_position_errors(predicted, window, horizons)
 
     for p in predictors:
         record(p.path, open_loop(_model_fn(p.model), window, longest))
@@ -144,7 +191,7 @@ def rollout_errors(
     setups = trial_setups(trials)
     if setups:
         record("oracle", torch.from_numpy(oracle_rollouts(trials, trial, start, longest, setups)).float())
-    return errors
+    return RolloutErrors(per_start, np.asarray(trial), tuple(horizons))
 
 
 def _fmt(value: float) -> str:
@@ -167,6 +214,26 @@ def table_6_1(predictors: list[LoadedPredictor], losses: dict) -> list[str]:
     for key, label in BASELINE_LABELS.items():
         if key in losses:
             lines.append(f"| {label} | | {_fmt(losses[key])} |" + " |" * (len(epochs) - 1))
+    return lines
+
+
+def difference_table(predictors: list[LoadedPredictor], differences: dict, horizons=HORIZONS) -> list[str]:
+    """Rows of each model's rollout error minus constant velocity's, in mm, with the 95% interval over trials."""
+
+    def cell(stats: dict) -> str:
+        low, high = (1000 * bound for bound in stats["ci"]) if stats["ci"] else (float("nan"),) * 2
+        return f"{1000 * stats['mean']:+.2f} [{low:+.2f}, {high:+.2f}]"
+
+    lines = [
+        "| Model | Learning rate | Epochs | " + " | ".join(f"{h} frame{'s' if h > 1 else ''}" for h in horizons) + " |",
+        "|" + " --- |" * (3 + len(horizons)),
+    ]
+    for p in predictors:
+        lines.append(
+            f"| {p.label} | {p.meta.get('lr', float('nan')):g} | {p.meta.get('epoch', '')} | "
+            + " | ".join(cell(differences[p.path][h]) for h in horizons)
+            + " |"
+        )
     return lines
 
 

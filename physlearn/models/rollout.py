@@ -47,9 +47,14 @@ def open_loop(step: StepFn, window: np.ndarray, horizon: int) -> torch.Tensor:
     return puck_view(seq[:, INPUT_FRAMES : INPUT_FRAMES + horizon])
 
 
-def position_errors(predicted: torch.Tensor, window: np.ndarray, horizons: Sequence[int]) -> dict[int, float]:
-    """Mean puck-centre distance (m) after each horizon between ``predicted`` (S, H, 4, 4) and the true window."""
+def start_position_errors(predicted: torch.Tensor, window: np.ndarray, horizons: Sequence[int]) -> np.ndarray:
+    """Per rollout start (S, len(horizons)): its mean puck-centre distance (m) from the truth after each horizon."""
     truth = torch.from_numpy(np.ascontiguousarray(puck_view(window[:, INPUT_FRAMES:]), dtype=np.float32))
     dist = torch.linalg.norm(predicted[..., POS].float() - truth[:, : predicted.shape[1], :, POS], dim=-1)
-    per_horizon = dist.mean(dim=(0, 2))
-    return {h: float(per_horizon[h - 1]) for h in horizons}
+    return dist.mean(dim=2)[:, [h - 1 for h in horizons]].numpy()
+
+
+def position_errors(predicted: torch.Tensor, window: np.ndarray, horizons: Sequence[int]) -> dict[int, float]:
+    """Mean puck-centre distance (m) after each horizon between ``predicted`` (S, H, 4, 4) and the true window."""
+    per_horizon = start_position_errors(predicted, window, horizons).mean(axis=0)
+    return {h: float(e) for h, e in zip(horizons, per_horizon, strict=True)}

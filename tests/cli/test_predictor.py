@@ -86,6 +86,12 @@ def test_evaluate_prints_table_and_rollouts(trained, capsys, tmp_path):
     assert "Infinite inertia baseline" in out and "60 frames" in out
     figures = json.loads((tmp_path / "e.json").read_text())
     assert set(figures["rollout_error_m"]["infinite_inertia"]) == {"1", "5", "30", "60"}
+    # each model's paired difference from constant velocity, printed and saved with its interval over trials
+    assert "Rollout error minus constant velocity's from the same starts (mm)" in out
+    difference = figures["rollout_minus_constant_velocity_m"][ckpts[0]]["60"]
+    errors = figures["rollout_error_m"]
+    assert difference["mean"] == pytest.approx(errors[ckpts[0]]["60"] - errors["constant_velocity"]["60"], abs=1e-6)
+    assert difference["ci"][0] <= difference["ci"][1]
 
 
 def test_bad_checkpoints_exit_2_with_one_line(trained, capsys, tmp_path):

@@ -32,13 +32,21 @@ def _zero_additive():
 def test_rollouts_of_baselines_on_free_motion():
     trials = _free_trials()
     predictor = _zero_additive()
-    errors = rollout_errors([predictor], trials, starts=32)
+    rollouts = rollout_errors([predictor], trials, starts=32)
+    errors = rollouts.means
     assert errors["constant_velocity"][60] < 1e-4
     # Inertia's error grows with the horizon; a zero-init Additive model is inertia exactly.
     assert errors["infinite_inertia"][1] < errors["infinite_inertia"][60]
     for h in (1, 5, 30, 60):
         assert errors["zero.pt"][h] == pytest.approx(errors["infinite_inertia"][h], abs=1e-6)
     assert errors["random"][1] > errors["infinite_inertia"][60]
+    # The paired difference from constant velocity: inertia's own gap, an interval over the 3 trials around it.
+    difference = rollouts.minus("constant_velocity", ["zero.pt"])["zero.pt"]
+    for h in (1, 60):
+        gap = errors["infinite_inertia"][h] - errors["constant_velocity"][h]
+        assert difference[h]["mean"] == pytest.approx(gap, rel=1e-5)
+        assert difference[h]["n"] == rollouts.n_trials == 3
+        assert difference[h]["ci"][0] < gap < difference[h]["ci"][1] and difference[h]["ci"][0] > 0
 
 
 def test_losses_and_table():
@@ -75,7 +83,7 @@ def test_oracle_follows_the_simulator(tmp_path):
     predictor = _zero_additive()
     losses = compute_test_losses([predictor], trials)
     assert losses["oracle"] < 0.05 * losses["constant_velocity"]
-    errors = rollout_errors([predictor], trials, starts=16)
+    errors = rollout_errors([predictor], trials, starts=16).means
     for h in (1, 5, 30, 60):
         assert errors["oracle"][h] < errors["constant_velocity"][h]
     assert any(line.startswith("| Oracle") for line in table_6_1([predictor], losses))
