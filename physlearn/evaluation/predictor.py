@@ -247,10 +247,10 @@ def rollout_table(predictors: list[LoadedPredictor], errors: dict, horizons=HORI
     for p in predictors:
         lines.append(
             f"| {p.label} | {p.meta.get('lr', float('nan')):g} | {p.meta.get('epoch', '')} | "
-            + " | ".join(f"{errors[p.path][h]:.3f}" for h in horizons)
+            + " | ".join(f"{errors[p.path][h]:.4f}" for h in horizons)
             + " |"
         )
     for key, label in BASELINE_LABELS.items():
         if key in errors:
-            lines.append(f"| {label} | | | " + " | ".join(f"{errors[key][h]:.3f}" for h in horizons) + " |")
+            lines.append(f"| {label} | | | " + " | ".join(f"{errors[key][h]:.4f}" for h in horizons) + " |")
     return lines

@@ -191,7 +191,21 @@ def test_learns_a_pair_force_law_better_than_the_lstm(pair_law_data, trained_rel
     assert relational < 0.5 * _loss(lstm, x_test, y_test)
     assert relational < 0.5 * free_motion  # it learned the attraction, not only free motion
     k_ab, k_ba = (trained_relational.pair_force[EDGES.index(edge)].item() for edge in ((0, 1), (1, 0)))
-    assert k_ab == pytest.approx(TRUE_K_AB, rel=0.05) and k_ba == pytest.approx(TRUE_K_AB, rel=0.05)
+    assert k_ab == pytest.approx(TRUE_K_AB, rel=0.02) and k_ba == pytest.approx(TRUE_K_AB, rel=0.02)
+
+
+def test_with_the_free_motion_rule_the_pair_forces_learn_the_law(pair_law_data):
+    """In free flight the rule carries the last step's force on by the learned pair forces' change, so training
+    on it fits ``k_ij`` to the world's ``dt G M_j``: the hidden force law, read off the model's parameters."""
+    (x, y), (x_test, y_test) = pair_law_data
+    torch.manual_seed(0)
+    model = _train(build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=32))), x, y)
+    for edge in ((0, 1), (1, 0)):
+        assert model.pair_force[EDGES.index(edge)].item() == pytest.approx(TRUE_K_AB, rel=0.01)
+    others = [model.pair_force[k].item() for k, edge in enumerate(EDGES) if set(edge) != {0, 1}]
+    assert max(abs(k) for k in others) < 0.05 * TRUE_K_AB  # the pairs that do not attract learn no force
+    free_motion = float(weighted_loss(constant_velocity(x_test), y_test, WEIGHTS))
+    assert _loss(model, x_test, y_test) < 0.01 * free_motion
 
 
 def test_which_pair_attracts_matters(pair_law_data, trained_relational):
