@@ -157,7 +157,8 @@ def experiment_settings(
 ) -> Settings:
     """The concurrent unit (world, seed 0) of the experiment config ``config`` (default ``compare``).
 
-    The predictor is the one the comparison pre-trains (``pretrain.kind``, ``pretrain.hidden``), unless ``kind``
+    The predictor is the one the comparison pre-trains (``pretrain.kind``, ``pretrain.hidden``,
+    ``pretrain.free_motion``), unless ``kind``
     names another; ``width`` sizes a relational one (default: the model's own).
     """
     if kind is not None and kind not in KINDS:
@@ -169,8 +170,9 @@ def experiment_settings(
     units = unit_configs(compare, [compare.active.setup], predictor="", agent="")
     unit = next(u for u in units if u.method == METHOD)
     model = ModelConfig(kind=kind or compare.pretrain.kind, hidden=compare.pretrain.hidden)
-    if width is not None:
-        model.relational = RelationalConfig(width=width)
+    model.relational = RelationalConfig(
+        width=width if width is not None else model.relational.width, free_motion=compare.pretrain.free_motion
+    )
     return Settings(name=str(path), unit=unit, model=model)
 
 

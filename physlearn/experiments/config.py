@@ -34,6 +34,9 @@ class PretrainStageConfig:
         "additive", "predictor kind to pre-train (README, 'The world predictor': relational learns more)", choices=KINDS
     )
     hidden: int = option(22, "predictor LSTM hidden size", min=1)
+    free_motion: bool = option(
+        True, "relational kind: the free-motion rule (README, 'The relational predictor'); false: the network only"
+    )
     catch_actions: int = option(
         1_000_000, "budget: environment actions (all worlds) of catch pre-training (a resumed stage continues)", min=1
     )

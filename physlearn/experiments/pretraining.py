@@ -83,6 +83,7 @@ def pretrain_predictor(config: CompareConfig, excluded: list[list[Any]], progres
     )
     pre.model.kind = p.kind
     pre.model.hidden = p.hidden
+    pre.model.relational.free_motion = p.free_motion
     resume = Run(run_dir, tensorboard=False).latest_checkpoint() is not None
     # pretrain() handles SIGINT/SIGTERM itself (it writes a last checkpoint and returns "stopped"), so a signal here
     # may reach only its flag: both are checked.
