@@ -35,7 +35,9 @@ class PretrainStageConfig:
     )
     hidden: int = option(22, "predictor LSTM hidden size", min=1)
     free_motion: bool = option(
-        True, "relational kind: the free-motion rule (README, 'The relational predictor'); false: the network only"
+        False,
+        "relational kind: the free-motion rule (off: the network alone learns more of a world's own part, README "
+        "'The relational predictor')",
     )
     catch_actions: int = option(
         1_000_000, "budget: environment actions (all worlds) of catch pre-training (a resumed stage continues)", min=1

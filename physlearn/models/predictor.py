@@ -102,18 +102,6 @@ def checkpoint_tensors(
     return tensors
 
 
-def saved_model_config(values: dict[str, Any]) -> ModelConfig:
-    """The ``ModelConfig`` a checkpoint's meta saved, read as the code of its time meant it.
-
-    A relational checkpoint saved before ``relational.free_motion`` existed was trained without it, so a
-    missing key means off (the option's default, on, is for new models).
-    """
-    relational = values.get("relational")
-    if values.get("kind") == "relational" and isinstance(relational, dict) and "free_motion" not in relational:
-        values = {**values, "relational": {**relational, "free_motion": False}}
-    return config_from_dict(ModelConfig, values)
-
-
 def model_from_checkpoint(path: str, tensors: dict[str, Any], meta: dict[str, Any]) -> tuple[Predictor, torch.Tensor]:
     """Rebuild a predictor and its loss weights; another kind of checkpoint raises InputError naming ``path``."""
 
@@ -126,7 +114,7 @@ def model_from_checkpoint(path: str, tensors: dict[str, Any], meta: dict[str, An
     if "model" not in tensors or "loss_weights" not in tensors or "model" not in meta:
         raise InputError(str(path), "world predictor checkpoint lacks its model state or loss weights")
     try:
-        config = saved_model_config(meta["model"])
+        config = config_from_dict(ModelConfig, meta["model"])
     except InputError as exc:
         raise InputError(str(path), f"bad model config in checkpoint ({exc})") from None
     model = build_predictor(config)

@@ -36,7 +36,7 @@ learned gain per ordered pair on the edge function's effect (a collision's impul
 mass ratio, so a heavier sender gives a larger effect). Pre-trained on random worlds these average
 out (near zero and one); in one world they are free to take that world's values.
 
-The free-motion rule (``RelationalConfig.free_motion``, on by default). Away from walls and other pucks,
+The free-motion rule (``RelationalConfig.free_motion``, off by default). Away from walls and other pucks,
 and not held, a puck obeys the world's step exactly: ``v' = (v + a)(1 - dt c)``, ``x' = x + dt v'``, with
 ``a`` the pair forces' velocity change, which moves little in one frame. So there the model carries the
 last step's ``a`` on (read back from the last two frames, corrected by the learned pair forces' change)
@@ -115,10 +115,10 @@ class RelationalConfig:
         64, "width of the node encoder, edge function and node function (two hidden layers each)", min=1
     )
     free_motion: bool = option(
-        True,
+        False,
         "a puck far from walls and other pucks and not held moves by the free-motion rule (damped velocity "
-        "plus the last step's force, carried on by the learned pair forces) instead of the network's output; "
-        "checkpoints from before this option load with it off",
+        "plus the last step's force, carried on by the learned pair forces) instead of the network's output "
+        "(README: a lower one-step loss at constant learning rates, but less world-specific learning)",
     )
 
 

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from physlearn.config import config_to_dict, option
+from physlearn.config import config_from_dict, config_to_dict, option
 from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples, loss_weights
 from physlearn.devices import DEVICES, resolve_device, set_learner_threads
@@ -36,7 +36,6 @@ from physlearn.models.predictor import (
     build_predictor,
     checkpoint_tensors,
     model_from_checkpoint,
-    saved_model_config,
     weighted_loss,
 )
 from physlearn.progress import ProgressBar
@@ -172,7 +171,7 @@ def _pretrain(config: PretrainConfig, run, latest, train, test, progress: bool, 
     if latest is not None:
         tensors, meta = load_checkpoint(latest)
         model, weights = model_from_checkpoint(str(latest), tensors, meta)
-        saved = saved_model_config(meta["model"])
+        saved = config_from_dict(ModelConfig, meta["model"])
         if saved != config.model:
             raise InputError(
                 str(latest),

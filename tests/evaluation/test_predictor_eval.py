@@ -127,7 +127,7 @@ def test_world_gain_worlds_and_summary():
 
 
 def test_table_rows_name_what_sets_a_run_apart():
-    """Rows of one kind are told apart: the relational model without its free-motion rule, the lr schedule."""
+    """Rows of one kind are told apart: the relational model with its free-motion rule, the lr schedule."""
     from physlearn.models.predictor import build_predictor
     from physlearn.models.relational import RelationalConfig
 
@@ -135,7 +135,7 @@ def test_table_rows_name_what_sets_a_run_apart():
         model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(8, free_motion)))
         return LoadedPredictor("r.pt", model, torch.ones(4), {"config": {"lr_schedule": schedule}}).label
 
-    assert label(True, "constant") == "Relational model"
-    assert label(False, "constant") == "Relational model (network only)"
-    assert label(False, "cosine") == "Relational model (network only, cosine lr)"
+    assert label(False, "constant") == "Relational model"
+    assert label(True, "constant") == "Relational model (free-motion rule)"
+    assert label(True, "cosine") == "Relational model (free-motion rule, cosine lr)"
     assert _zero_additive().label == "Additive model"

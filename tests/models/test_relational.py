@@ -54,6 +54,8 @@ PAIR_LAW = WorldSetup.parse([3, 0, 0, 0, 0, 0, "same"])
 TRUE_K_AB = DT * 3 * PUCK_AREA
 #: The network alone (no free-motion rule), so that what is tested is what the network learns.
 NETWORK_ONLY = RelationalConfig(width=32, free_motion=False)
+#: The same with the free-motion rule.
+WITH_RULE = RelationalConfig(width=32, free_motion=True)
 
 
 def _simulated(worlds=96, frames=40, seed=0):
@@ -199,7 +201,7 @@ def test_with_the_free_motion_rule_the_pair_forces_learn_the_law(pair_law_data):
     on it fits ``k_ij`` to the world's ``dt G M_j``: the hidden force law, read off the model's parameters."""
     (x, y), (x_test, y_test) = pair_law_data
     torch.manual_seed(0)
-    model = _train(build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=32))), x, y)
+    model = _train(build_predictor(ModelConfig(kind="relational", relational=WITH_RULE)), x, y)
     for edge in ((0, 1), (1, 0)):
         assert model.pair_force[EDGES.index(edge)].item() == pytest.approx(TRUE_K_AB, rel=0.01)
     others = [model.pair_force[k].item() for k, edge in enumerate(EDGES) if set(edge) != {0, 1}]
@@ -295,8 +297,7 @@ def test_free_motion_rule_is_the_worlds_step_and_follows_the_learned_forces():
     constant velocity in the attracting world, and better still once the pair forces hold the world's value."""
     torch.manual_seed(0)
     x, y = _windows(_simulated(worlds=48, seed=3))  # free flight 0.05 m clear of contacts
-    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=16))).eval()
-    assert model.config.relational.free_motion  # the default
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(16, free_motion=True))).eval()
     assert float(contact_gate(x).max()) == 0.0
     untrained = _loss(model, x, y)
     assert untrained < 0.01 * float(weighted_loss(constant_velocity(x), y, WEIGHTS))
@@ -333,8 +334,9 @@ def _reference_free_step(x, model):
     return out.reshape(len(x), 16)
 
 
-def test_checkpoints_from_before_the_free_motion_rule_load_without_it():
-    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=8)))
+def test_the_rule_travels_with_a_checkpoint_and_older_checkpoints_load_without_it():
+    assert not RelationalConfig().free_motion  # off by default: the network alone learns more of a world's own part
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(8, free_motion=True)))
     meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(model.config)}
     tensors = checkpoint_tensors(model, WEIGHTS)
     assert model_from_checkpoint("new.pt", tensors, meta)[0].config.relational.free_motion
