@@ -9,9 +9,9 @@
 # every trained kind, rate and schedule found under OUT (EVALUATE=0 skips it), from 8,192 rollout starts: with
 # 512, the 1-frame means of the best models and of constant velocity (about 1 mm) were within sampling noise of
 # each other; the evaluation prints each model's difference from constant velocity with its interval.
-# SETS adds --set options to every training and TAG names them (e.g. TAG=_free
-# SETS=model.relational.free_motion=true: runs named relational_free_lr1.0e-3, the relational model with
-# its free-motion rule).
+# SETS adds --set options to every training and TAG names them (e.g. TAG=_predict
+# SETS=model.relational.free_motion=predict: runs named relational_predict_lr1.0e-3, the relational model
+# with its free-motion rule when predicting).
 set -euo pipefail
 OUT=${OUT:-runs/table_6_1}
 TRAIN_TRIALS=${TRAIN_TRIALS:-200}

@@ -61,8 +61,8 @@ class LoadedPredictor:
         """The table row's name: the kind, and what sets it apart from the same kind's other rows."""
         config = self.model.config
         notes = []
-        if config.kind == "relational" and config.relational.free_motion:
-            notes.append("free-motion rule")
+        if config.kind == "relational" and config.relational.free_motion != "none":
+            notes.append(f"free-motion rule: {config.relational.free_motion}")
         schedule = self.meta.get("config", {}).get("lr_schedule", "constant")
         if schedule != "constant":
             notes.append(f"{schedule} lr")

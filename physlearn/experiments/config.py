@@ -10,6 +10,7 @@ from physlearn.config import option
 from physlearn.errors import InputError
 from physlearn.methods import METHODS
 from physlearn.models.predictor import KINDS
+from physlearn.models.relational import FREE_MOTION
 from physlearn.training.active import ActiveConfig
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.knowledge import KnowledgeConfig
@@ -34,10 +35,11 @@ class PretrainStageConfig:
         "additive", "predictor kind to pre-train (README, 'The world predictor': relational learns more)", choices=KINDS
     )
     hidden: int = option(22, "predictor LSTM hidden size", min=1)
-    free_motion: bool = option(
-        False,
-        "relational kind: the free-motion rule (off: the network alone learns more of a world's own part, README "
-        "'The relational predictor')",
+    free_motion: str = option(
+        "none",
+        "relational kind: where the free-motion rule takes the free pucks (none, predict, always; README 'The "
+        "free-motion rule': with always the network learns less of a world's own part)",
+        choices=FREE_MOTION,
     )
     catch_actions: int = option(
         1_000_000, "budget: environment actions (all worlds) of catch pre-training (a resumed stage continues)", min=1

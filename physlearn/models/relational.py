@@ -36,7 +36,7 @@ learned gain per ordered pair on the edge function's effect (a collision's impul
 mass ratio, so a heavier sender gives a larger effect). Pre-trained on random worlds these average
 out (near zero and one); in one world they are free to take that world's values.
 
-The free-motion rule (``RelationalConfig.free_motion``, off by default). Away from walls and other pucks,
+The free-motion rule (``RelationalConfig.free_motion``, ``none`` by default). Away from walls and other pucks,
 and not held, a puck obeys the world's step exactly: ``v' = (v + a)(1 - dt c)``, ``x' = x + dt v'``, with
 ``a`` the pair forces' velocity change, which moves little in one frame. So there the model carries the
 last step's ``a`` on (read back from the last two frames, corrected by the learned pair forces' change)
@@ -44,6 +44,10 @@ instead of asking the network. The network is trained for collisions, whose chan
 and its output in free flight carried noise of a few cm/s: a tenth of a millimetre per frame, more than
 constant velocity's own error there, and too little of the loss for training to remove. Where a contact,
 the wall's skin or the cursor's pull may act (:func:`contact_gate`), the network predicts as before.
+With ``predict`` the network trains as it would without the rule (on every window: torch's train mode) and
+the rule takes the free pucks when the model predicts (eval mode: evaluation, rollouts, test losses); with
+``always`` the rule is in place in training too, so the network learns only near contacts, which it then
+does worse (README, "The free-motion rule").
 """
 
 from __future__ import annotations
@@ -83,6 +87,8 @@ CONTACT_REACH = 0.5
 #: velocity is within 36 mm/s of the truth in every one of 200,000 windows, nearer it is off by metres per
 #: second where contacts begin (a wall's 0.01 m skin, the 0.005 m slop between pucks).
 CONTACT_FROM = 0.01
+#: ``RelationalConfig.free_motion``: never, when predicting (eval mode) only, or always (training too).
+FREE_MOTION = ("none", "predict", "always")
 FREE_FROM = 0.02
 #: A free puck's velocity is multiplied by this each step (DESIGN: ``v *= 1 - dt c``).
 FREE_DAMPING_FACTOR = 1.0 - DT * FREE_DAMPING
@@ -109,16 +115,18 @@ assert len(EDGES) == len(list(itertools.permutations(range(N_PUCKS), 2)))
 
 @dataclass
 class RelationalConfig:
-    """The relational predictor's size (used when ``kind`` is relational)."""
+    """The relational predictor's size and its free-motion rule (used when ``kind`` is relational)."""
 
     width: int = option(
         64, "width of the node encoder, edge function and node function (two hidden layers each)", min=1
     )
-    free_motion: bool = option(
-        False,
-        "a puck far from walls and other pucks and not held moves by the free-motion rule (damped velocity "
-        "plus the last step's force, carried on by the learned pair forces) instead of the network's output "
-        "(README: a lower one-step loss at constant learning rates, but less world-specific learning)",
+    free_motion: str = option(
+        "none",
+        "where a puck far from walls and other pucks and not held moves by the free-motion rule (damped velocity "
+        "plus the last step's force, carried on by the learned pair forces) instead of the network's output: "
+        "none; predict (only when predicting, model.eval(): the network trains alone on every window); always "
+        "(in training too: the network then learns only near contacts). README 'The free-motion rule'",
+        choices=FREE_MOTION,
     )
 
 
@@ -291,6 +299,12 @@ class RelationalPredictor(nn.Module):
         effects = nn.functional.linear(summed, last.weight) + gains.sum(dim=1, keepdim=True) * last.bias
         return self.node_function(torch.cat([nodes, effects], dim=-1))
 
+    @property
+    def uses_free_motion(self) -> bool:
+        """Whether the free-motion rule takes the free pucks now: always, or with ``predict`` in eval mode."""
+        mode = self.config.relational.free_motion
+        return mode == "always" or (mode == "predict" and not self.training)
+
     def _free_motion(self, frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
         """Each puck's next velocity (B, 4, 2) if it moves freely: the world's step ``v' = (v + a) (1 - dt c)``.
 
@@ -311,7 +325,7 @@ class RelationalPredictor(nn.Module):
         change = self._decoded_change(frames, geometry) * self.change_std + self.change_mean
         vel = last[..., VEL] + change[..., VEL] + self._inverse_square(*geometry)
         dpos = change[..., POS]
-        if self.config.relational.free_motion:
+        if self.uses_free_motion:
             gate = contact_gate(frames)
             vel = self._free_motion(frames, geometry).lerp(vel, gate)
             dpos = gate * dpos  # a free step moves by dt v' exactly

@@ -26,9 +26,9 @@ def test_settings_come_from_the_experiment_config():
     assert settings.unit.method == "concurrent"
     assert settings.unit.replay_ratio == 51.2  # the override reaches the unit
     assert settings.model.kind == "relational"  # configs/compare.yaml pre-trains the relational model, not the default
-    assert not settings.model.relational.free_motion  # the network alone, unless the config asks for the rule
-    with_rule = concurrent.experiment_settings(None, ["pretrain.free_motion=true"], width=16)
-    assert with_rule.model.relational.free_motion and with_rule.model.relational.width == 16
+    assert settings.model.relational.free_motion == "none"  # the network alone, unless the config asks for the rule
+    with_rule = concurrent.experiment_settings(None, ["pretrain.free_motion=predict"], width=16)
+    assert with_rule.model.relational.free_motion == "predict" and with_rule.model.relational.width == 16
     assert settings.unit.predictor.batch_size == 256
     assert settings.unit.intrinsic.kind == "loss_drop"  # the comparison's concurrent reward, not the unit default
 

@@ -135,7 +135,7 @@ def test_table_rows_name_what_sets_a_run_apart():
         model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(8, free_motion)))
         return LoadedPredictor("r.pt", model, torch.ones(4), {"config": {"lr_schedule": schedule}}).label
 
-    assert label(False, "constant") == "Relational model"
-    assert label(True, "constant") == "Relational model (free-motion rule)"
-    assert label(True, "cosine") == "Relational model (free-motion rule, cosine lr)"
+    assert label("none", "constant") == "Relational model"
+    assert label("always", "constant") == "Relational model (free-motion rule: always)"
+    assert label("predict", "cosine") == "Relational model (free-motion rule: predict, cosine lr)"
     assert _zero_additive().label == "Additive model"

@@ -14,7 +14,7 @@ def test_the_stage_pretrains_the_configured_relational_model(tmp_path):
         "serial=true",
         "parallel_units=1",
         "pretrain.kind=relational",
-        "pretrain.free_motion=true",  # not the default: the stage must pass it on
+        "pretrain.free_motion=always",  # not the default: the stage must pass it on
         "pretrain.train_trials=2",
         "pretrain.test_trials=1",
         "pretrain.frames_per_trial=60",
@@ -25,4 +25,4 @@ def test_the_stage_pretrains_the_configured_relational_model(tmp_path):
     config = load_config(CompareConfig, resolve_config_path("compare"), overrides)
     loaded = load_predictor(pretrain_predictor(config, excluded=[], progress=False))
     assert isinstance(loaded.model, RelationalPredictor)
-    assert loaded.model.config.relational.free_motion is True
+    assert loaded.model.config.relational.free_motion == "always"

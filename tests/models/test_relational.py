@@ -53,9 +53,9 @@ PAIR_LAW = WorldSetup.parse([3, 0, 0, 0, 0, 0, "same"])
 #: The PAIR_LAW world's true pair-force coefficient ``dt G M_j`` (G = 3, light pucks), for both A <- B and B <- A.
 TRUE_K_AB = DT * 3 * PUCK_AREA
 #: The network alone (no free-motion rule), so that what is tested is what the network learns.
-NETWORK_ONLY = RelationalConfig(width=32, free_motion=False)
-#: The same with the free-motion rule.
-WITH_RULE = RelationalConfig(width=32, free_motion=True)
+NETWORK_ONLY = RelationalConfig(width=32, free_motion="none")
+#: The same with the free-motion rule in place in training too.
+WITH_RULE = RelationalConfig(width=32, free_motion="always")
 
 
 def _simulated(worlds=96, frames=40, seed=0):
@@ -297,7 +297,7 @@ def test_free_motion_rule_is_the_worlds_step_and_follows_the_learned_forces():
     constant velocity in the attracting world, and better still once the pair forces hold the world's value."""
     torch.manual_seed(0)
     x, y = _windows(_simulated(worlds=48, seed=3))  # free flight 0.05 m clear of contacts
-    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(16, free_motion=True))).eval()
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(16, "always"))).eval()
     assert float(contact_gate(x).max()) == 0.0
     untrained = _loss(model, x, y)
     assert untrained < 0.01 * float(weighted_loss(constant_velocity(x), y, WEIGHTS))
@@ -335,10 +335,26 @@ def _reference_free_step(x, model):
 
 
 def test_the_rule_travels_with_a_checkpoint_and_older_checkpoints_load_without_it():
-    assert not RelationalConfig().free_motion  # off by default: the network alone learns more of a world's own part
-    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(8, free_motion=True)))
+    assert RelationalConfig().free_motion == "none"  # the default: the network predicts every puck
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(8, "predict")))
     meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(model.config)}
     tensors = checkpoint_tensors(model, WEIGHTS)
-    assert model_from_checkpoint("new.pt", tensors, meta)[0].config.relational.free_motion
+    assert model_from_checkpoint("new.pt", tensors, meta)[0].config.relational.free_motion == "predict"
     del meta["model"]["relational"]["free_motion"]
-    assert not model_from_checkpoint("old.pt", tensors, meta)[0].config.relational.free_motion
+    assert model_from_checkpoint("old.pt", tensors, meta)[0].config.relational.free_motion == "none"
+
+
+def test_with_the_rule_when_predicting_the_network_trains_as_alone(pair_law_data):
+    """``predict``: training (train mode) makes exactly the network-only model's updates; when the model predicts
+    (eval mode) the rule takes the free pucks, so on free flight it beats the same weights without the rule."""
+    (x, y), (x_test, y_test) = pair_law_data
+    trained = {}
+    for mode in ("none", "predict"):
+        torch.manual_seed(0)
+        config = ModelConfig(kind="relational", relational=RelationalConfig(width=16, free_motion=mode))
+        trained[mode] = _train(build_predictor(config), x, y, steps=30)
+    for name, weights in trained["none"].state_dict().items():
+        assert torch.equal(weights, trained["predict"].state_dict()[name]), name
+    network_alone, with_rule = _loss(trained["none"], x_test, y_test), _loss(trained["predict"], x_test, y_test)
+    assert with_rule < 0.5 * network_alone  # these windows are free flight: the rule takes every puck
+    assert _loss(trained["predict"].train(), x_test, y_test) == network_alone  # train mode: the network alone
