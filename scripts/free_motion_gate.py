@@ -22,8 +22,13 @@ from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples
 from physlearn.evaluation.predictor import load_predictor
 from physlearn.models.baselines import constant_velocity
-from physlearn.models.relational import FREE_DAMPING_FACTOR, contact_gate, nearest_surface
-from physlearn.world.constants import DT, N_PUCKS
+from physlearn.models.relational import (
+    FREE_DAMPING_FACTOR,
+    contact_gate,
+    free_step_velocity,
+    nearest_surface_over_steps,
+)
+from physlearn.world.constants import N_PUCKS
 from physlearn.world.layout import HELD, POS, VEL, puck_view
 
 #: Bin edges (m) of the nearest-surface distance.
@@ -33,15 +38,10 @@ CHUNK = 20_000
 
 
 def rule_alone(x: torch.Tensor, y: torch.Tensor) -> None:
-    pucks = puck_view(x)
-    pos, vel = pucks[..., POS], pucks[..., VEL]
-    last_force = vel[:, -1] / FREE_DAMPING_FACTOR - vel[:, -2]
-    rule = (vel[:, -1] + last_force) * FREE_DAMPING_FACTOR
     truth = y[..., VEL]
-    rule_error = (rule - truth).norm(dim=-1) * 1000  # mm/s
-    cv_error = (vel[:, -1] * FREE_DAMPING_FACTOR - truth).norm(dim=-1) * 1000
-    instants = torch.cat([pos[:, -2:], pos[:, -2:] + DT * vel[:, -2:]], dim=1)
-    nearest = nearest_surface(instants.reshape(-1, N_PUCKS, 2)).reshape(len(x), -1, N_PUCKS).amin(dim=1)
+    rule_error = (free_step_velocity(x) - truth).norm(dim=-1) * 1000  # mm/s
+    cv_error = (puck_view(x[:, -1])[..., VEL] * FREE_DAMPING_FACTOR - truth).norm(dim=-1) * 1000
+    nearest = nearest_surface_over_steps(x)
     free = x[..., HELD].amax(dim=1) == 0
     print("the rule alone, pucks not held, by nearest wall or rim (velocity error, mm/s)")
     print("  distance (m)      share   rule mean   rule p99   rule max   constant velocity mean")

@@ -217,6 +217,17 @@ def table_6_1(predictors: list[LoadedPredictor], losses: dict) -> list[str]:
     return lines
 
 
+def _horizon_header(first: str, horizons) -> list[str]:
+    """A rollout table's header and rule: ``first``, learning rate, epochs, one column per horizon."""
+    columns = " | ".join(f"{h} frame{'s' if h > 1 else ''}" for h in horizons)
+    return [f"| {first} | Learning rate | Epochs | {columns} |", "|" + " --- |" * (3 + len(horizons))]
+
+
+def _model_row(p: LoadedPredictor, cells: list[str]) -> str:
+    """A rollout table's row for model ``p``: its label, learning rate and epoch, then ``cells``."""
+    return f"| {p.label} | {p.meta.get('lr', float('nan')):g} | {p.meta.get('epoch', '')} | " + " | ".join(cells) + " |"
+
+
 def difference_table(predictors: list[LoadedPredictor], differences: dict, horizons=HORIZONS) -> list[str]:
     """Rows of each model's rollout error minus constant velocity's, in mm, with the 95% interval over trials."""
 
@@ -224,32 +235,14 @@ def difference_table(predictors: list[LoadedPredictor], differences: dict, horiz
         low, high = (1000 * bound for bound in stats["ci"]) if stats["ci"] else (float("nan"),) * 2
         return f"{1000 * stats['mean']:+.2f} [{low:+.2f}, {high:+.2f}]"
 
-    lines = [
-        "| Model | Learning rate | Epochs | " + " | ".join(f"{h} frame{'s' if h > 1 else ''}" for h in horizons) + " |",
-        "|" + " --- |" * (3 + len(horizons)),
-    ]
-    for p in predictors:
-        lines.append(
-            f"| {p.label} | {p.meta.get('lr', float('nan')):g} | {p.meta.get('epoch', '')} | "
-            + " | ".join(cell(differences[p.path][h]) for h in horizons)
-            + " |"
-        )
-    return lines
+    rows = [_model_row(p, [cell(differences[p.path][h]) for h in horizons]) for p in predictors]
+    return _horizon_header("Model", horizons) + rows
 
 
 def rollout_table(predictors: list[LoadedPredictor], errors: dict, horizons=HORIZONS) -> list[str]:
-    lines = [
-        "| Model & baseline | Learning rate | Epochs | "
-        + " | ".join(f"{h} frame{'s' if h > 1 else ''}" for h in horizons)
-        + " |"
-    ]
-    lines.append("|" + " --- |" * (3 + len(horizons)))
+    lines = _horizon_header("Model & baseline", horizons)
     for p in predictors:
-        lines.append(
-            f"| {p.label} | {p.meta.get('lr', float('nan')):g} | {p.meta.get('epoch', '')} | "
-            + " | ".join(f"{errors[p.path][h]:.4f}" for h in horizons)
-            + " |"
-        )
+        lines.append(_model_row(p, [f"{errors[p.path][h]:.4f}" for h in horizons]))
     for key, label in BASELINE_LABELS.items():
         if key in errors:
             lines.append(f"| {label} | | | " + " | ".join(f"{errors[key][h]:.4f}" for h in horizons) + " |")

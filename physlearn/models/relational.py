@@ -87,9 +87,9 @@ CONTACT_REACH = 0.5
 #: velocity is within 36 mm/s of the truth in every one of 200,000 windows, nearer it is off by metres per
 #: second where contacts begin (a wall's 0.01 m skin, the 0.005 m slop between pucks).
 CONTACT_FROM = 0.01
+FREE_FROM = 0.02
 #: ``RelationalConfig.free_motion``: never, when predicting (eval mode) only, or always (training too).
 FREE_MOTION = ("none", "predict", "always")
-FREE_FROM = 0.02
 #: A free puck's velocity is multiplied by this each step (DESIGN: ``v *= 1 - dt c``).
 FREE_DAMPING_FACTOR = 1.0 - DT * FREE_DAMPING
 #: Ordered pairs (receiver, sender), grouped by receiver so the sum over senders is a reshape.
@@ -215,20 +215,43 @@ def nearest_surface(pos: torch.Tensor) -> torch.Tensor:
     return torch.minimum(walls, rims)
 
 
-def contact_gate(frames: torch.Tensor) -> torch.Tensor:
-    """Per puck (B, 4, 1): 1 where it may touch a wall or a puck or is held, 0 in free motion, blended between.
+def nearest_surface_over_steps(frames: torch.Tensor) -> torch.Tensor:
+    """Per puck (B, 4): its nearest wall or rim over the last step and the next, from frames (B, 5, 22).
 
     The free-motion rule carries the last step's force on, so that step must have been free too: the
     distances are taken at the last two frames and after a free step from each (a fast puck can bounce
-    off a wall within the step), and a puck held in any of the 5 frames is never free.
+    off a wall within the step).
     """
     pucks = puck_view(frames[:, -2:])  # (B, 2, 4, 4)
     pos, vel = pucks[..., POS], pucks[..., VEL]
     instants = torch.cat([pos, pos + DT * vel], dim=1)  # (B, 4 instants, 4 pucks, 2)
-    nearest = nearest_surface(instants.reshape(-1, N_PUCKS, 2)).reshape(len(frames), -1, N_PUCKS).amin(dim=1)
+    return nearest_surface(instants.reshape(-1, N_PUCKS, 2)).reshape(len(frames), -1, N_PUCKS).amin(dim=1)
+
+
+def contact_gate(frames: torch.Tensor) -> torch.Tensor:
+    """Per puck (B, 4, 1): 1 where it may touch a wall or a puck or is held, 0 in free motion, blended between.
+
+    A puck near a surface over the last step or the next (:func:`nearest_surface_over_steps`), or held in any
+    of the 5 frames, is not free.
+    """
+    nearest = nearest_surface_over_steps(frames)
     near = ((FREE_FROM - nearest) / (FREE_FROM - CONTACT_FROM)).clamp(0.0, 1.0)
     held = frames[..., HELD].amax(dim=1)
     return torch.maximum(near, held)[..., None]
+
+
+def free_step_velocity(
+    frames: torch.Tensor, force_now: torch.Tensor | float = 0.0, force_before: torch.Tensor | float = 0.0
+) -> torch.Tensor:
+    """Each puck's next velocity (B, 4, 2) by the world's free step ``v' = (v + a)(1 - dt c)``.
+
+    ``a`` is the last step's force (its velocity change, read back from the last two frames) moved on by
+    what a force model expects of it now, ``force_now``, against what it expected then, ``force_before``.
+    """
+    previous_vel = puck_view(frames[:, -2])[..., VEL]
+    vel = puck_view(frames[:, -1])[..., VEL]
+    force = vel / FREE_DAMPING_FACTOR - previous_vel + force_now - force_before
+    return (vel + force) * FREE_DAMPING_FACTOR
 
 
 def _std(values: torch.Tensor) -> torch.Tensor:
@@ -313,11 +336,9 @@ class RelationalPredictor(nn.Module):
         (pre-trained on random worlds) that repeats the last step's force; with ``K`` the world's own it
         follows the force as the distances change.
         """
-        previous = puck_view(frames[:, -2])
-        vel = puck_view(frames[:, -1])[..., VEL]
-        last_force = vel / FREE_DAMPING_FACTOR - previous[..., VEL]
-        force = last_force + self._inverse_square(*geometry) - self._inverse_square(*pair_geometry(previous[..., POS]))
-        return (vel + force) * FREE_DAMPING_FACTOR
+        previous_pos = puck_view(frames[:, -2])[..., POS]
+        before = self._inverse_square(*pair_geometry(previous_pos))
+        return free_step_velocity(frames, self._inverse_square(*geometry), before)
 
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
         last = puck_view(frames[:, -1])

@@ -257,11 +257,12 @@ class ActorLearnerLoop:
     def restore(self, saved_counters: dict, learner_state: dict | None = None) -> None:
         """Continue from a checkpoint's counters (and the trainer's learner state, if given)."""
         self.counters.update_from(saved_counters)
-        if self.trainer is not None:
-            self.trainer.updates_owed = self.counters.updates_owed
-        if self.trainer is not None and learner_state is not None:
+        if self.trainer is None:
+            return
+        self.trainer.updates_owed = self.counters.updates_owed
+        if learner_state is not None:
             self.trainer.set_state(learner_state, self.counters.updates, self.counters.target_copies)
-        elif self.trainer is not None:
+        else:
             self.trainer.learner.updates = self.counters.updates
             self.trainer.learner.target_copies = self.counters.target_copies
 
