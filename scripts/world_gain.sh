@@ -1,17 +1,20 @@
 #!/usr/bin/env bash
-# World-specific learning (README, predictor section): each model kind's Table 6.1 checkpoint
-# (epochs EPOCH, learning rate LR) is continued on FRAMES fresh frames of each of WORLDS held-out
+# World-specific learning (docs/world-gain.md): each model kind's Table 6.1 checkpoint (epochs EPOCH,
+# learning rate LR) is continued on FRAMES fresh frames (a comma-separated list) of each of WORLDS held-out
 # worlds and, as the control, on as many frames of other random worlds; SEEDS seeds per world.
+# With no variables set it makes the published table: the relational model without the free-motion rule, with it
+# in training (always) and when predicting (predict), and the Additive LSTM, at 100,000 and 600,000 frames,
+# 5 worlds x 2 seeds (about 26 minutes on an otherwise idle 2-core machine).
 # Needs scripts/table_6_1.sh to have run (TABLE). One torch thread.
 set -euo pipefail
 TABLE=${TABLE:-runs/table_6_1}
-KINDS=${KINDS:-relational additive}
+KINDS=${KINDS:-relational relational_always relational_predict additive}
 LR=${LR:-1.0e-3}
 EPOCH=${EPOCH:-0050}
-FRAMES=${FRAMES:-100000}
-WORLDS=${WORLDS:-3}
+FRAMES=${FRAMES:-100000,600000}
+WORLDS=${WORLDS:-5}
 SEEDS=${SEEDS:-2}
-OUT=${OUT:-runs/world_gain_$FRAMES}
+OUT=${OUT:-runs/world_gain}
 LABEL=$(echo $KINDS | tr ' ' '_')
 mkdir -p "$OUT"
 checkpoints=""
