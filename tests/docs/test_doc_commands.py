@@ -2,7 +2,9 @@
 line of their ``bash`` code blocks, and each command of the README's table of published results, is parsed by the
 CLI's own parser (a misspelt subcommand, option or choice fails here, with the file and line). Nothing is run:
 parsing checks the interface sentences, the Python code blocks run as tests of their own (pytest-markdown-docs),
-and what the commands compute is tested where the commands are.
+and what the commands compute is tested where the commands are. And every code fence is one that both the docs
+build and the docs tests read: mkdocs' superfences silently renders a fence with an unknown bare option
+(```` ```python notest ````) as a paragraph of raw text, and --strict does not warn.
 """
 
 from __future__ import annotations
@@ -93,6 +95,18 @@ def _cases() -> list:
 
 
 CASES = _cases()
+
+
+#: Fence openings both readers take: a language alone, or the superfences form with pytest-markdown-docs' notest.
+FENCE = re.compile(r"```(\w*|\{\.python notest\})")
+
+
+@pytest.mark.parametrize(
+    "path", [*_documents(), *(CHECKOUT / "docs" / name for name in HISTORY)], ids=lambda p: str(p.relative_to(CHECKOUT))
+)
+def test_code_fences_render_and_are_read_by_the_docs_tests(path):
+    fences = [line.strip() for line in path.read_text().splitlines() if line.lstrip().startswith("```")]
+    assert [f for f in fences if not FENCE.fullmatch(f)] == []
 
 
 def test_the_docs_show_commands_of_every_kind():
