@@ -109,6 +109,16 @@ def test_code_fences_render_and_are_read_by_the_docs_tests(path):
     assert [f for f in fences if not FENCE.fullmatch(f)] == []
 
 
+@pytest.mark.parametrize("name", ["README.md", "cluster/README.md", "CHANGELOG.md"])
+def test_relative_links_outside_the_site_lead_to_files(name):
+    # the docs build checks the links of docs/; these files are read on the repository's web page instead
+    path = CHECKOUT / name
+    targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", path.read_text())
+    local = [t for t in targets if "://" not in t]
+    assert local or name != "README.md"
+    assert [t for t in local if not (path.parent / t).exists()] == []
+
+
 def test_the_docs_show_commands_of_every_kind():
     # a parser for bash blocks that found nothing would pass every check below vacuously
     shown = {args[0] for args in (case.values[0] for case in CASES)}
