@@ -222,13 +222,15 @@ def save_config(config: Any, path: str | Path) -> None:
     write_text(path, yaml.safe_dump(config_to_dict(config), sort_keys=False))
 
 
-def describe(cls: type) -> list[str]:
-    """One line per field, ``key (type, default): doc``, nested sections flattened.
+def describe(cls: type, config: Any = None) -> list[str]:
+    """One line per field, ``key (type, default): doc``, nested sections flattened; with ``config`` (an instance
+    of ``cls``, as loaded), ``key = value (type, default): doc``: the values a run of it would use.
 
     A nested section's keys show the defaults of that field's own default instance (the values a config really
     starts from), not its class's: ``ActiveConfig.epsilon`` starts at 0.5 though ``EpsilonConfig()`` starts at 0.99.
+    The keys are the ones ``--set KEY=VALUE`` takes.
     """
-    return _describe_fields(cls, None)
+    return _describe_fields(cls, None, config)
 
 
 def _field_default(field: dataclasses.Field) -> Any:
@@ -239,8 +241,9 @@ def _field_default(field: dataclasses.Field) -> Any:
     return dataclasses.MISSING
 
 
-def _describe_fields(cls: type, defaults: Any) -> list[str]:
-    """:func:`describe`'s lines for ``cls``, with each field's default read from ``defaults`` where given."""
+def _describe_fields(cls: type, defaults: Any, values: Any) -> list[str]:
+    """:func:`describe`'s lines for ``cls``, with each field's default read from ``defaults`` where given and its
+    value from ``values`` where given."""
     lines = []
     hints = typing.get_type_hints(cls)
     for field in dataclasses.fields(cls):
@@ -248,8 +251,10 @@ def _describe_fields(cls: type, defaults: Any) -> list[str]:
         default = getattr(defaults, field.name) if defaults is not None else _field_default(field)
         if dataclasses.is_dataclass(tp):
             section = default if dataclasses.is_dataclass(default) else None
-            lines.extend(f"{field.name}.{line}" for line in _describe_fields(tp, section))
+            value = getattr(values, field.name) if values is not None else None
+            lines.extend(f"{field.name}.{line}" for line in _describe_fields(tp, section, value))
             continue
         shown = "no default" if default is dataclasses.MISSING else f"default {default!r}"
-        lines.append(f"{field.name} ({_type_name(tp)}, {shown}): {field.metadata.get('doc', '')}")
+        value = f" = {getattr(values, field.name)!r}" if values is not None else ""
+        lines.append(f"{field.name}{value} ({_type_name(tp)}, {shown}): {field.metadata.get('doc', '')}")
     return lines

@@ -25,7 +25,7 @@ def register(subparsers) -> None:
     )
     pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
     pre.add_argument("--serial", action="store_true", help="run workers in this process without Ray")
-    add_print_config(pre, "physlearn.training.catch:CatchConfig")
+    add_print_config(pre, _catch_config)
     pre.set_defaults(handler=_pretrain)
 
     ev = sub.add_parser(
@@ -44,12 +44,17 @@ def register(subparsers) -> None:
     ev.set_defaults(handler=_evaluate)
 
 
+def _catch_config(args):
+    from physlearn.training.catch import load_catch_config
+
+    return load_catch_config(args.config, list(args.overrides) + (["serial=true"] if args.serial else []))
+
+
 def _pretrain(args) -> int:
     from physlearn.runs import prepare_run
-    from physlearn.training.catch import CatchTrainer, load_catch_config
+    from physlearn.training.catch import CatchTrainer
 
-    overrides = list(args.overrides) + (["serial=true"] if args.serial else [])
-    config = load_catch_config(args.config, overrides)
+    config = _catch_config(args)
     run, checkpoint = prepare_run(config, args.resume, overwrite=args.overwrite)
     from physlearn.progress import ProgressBar
     from physlearn.runs import graceful_stop

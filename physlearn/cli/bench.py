@@ -6,7 +6,8 @@ import importlib
 import importlib.util
 
 from physlearn.cli.numbers import integer_in, number_in
-from physlearn.cli.options import add_config_options
+from physlearn.cli.options import add_config_options, add_print_config
+from physlearn.config_files import resolve_config_path
 from physlearn.errors import InputError
 
 #: Bench name -> what it compares.
@@ -58,15 +59,38 @@ def register(subparsers) -> None:
         config_help="concurrent, rqn: the experiment config whose concurrent unit is measured (default compare)",
         example="active.replay_ratio=51.2",
         progress=False,
+        overwrite=False,
     )
+    add_print_config(parser, _experiment_config)
     parser.set_defaults(handler=_run)
+
+
+def _experiment_config(args):
+    """The experiment config bench concurrent and rqn measure a unit of (the others read none)."""
+    from physlearn.bench.concurrent import DEFAULT_EXPERIMENT
+    from physlearn.config import load_config
+
+    _check_reads_config(args, "--print-config")
+    from physlearn.experiments.config import CompareConfig
+
+    return load_config(CompareConfig, args.config or resolve_config_path(DEFAULT_EXPERIMENT), args.overrides)
 
 
 #: The options only ``bench concurrent`` reads; another bench given one would silently ignore it.
 CONCURRENT_ONLY = ("kind", "width")
+#: The benches that measure a unit of an experiment config (``--config``, ``--set``); the others read none.
+CONFIG_BENCHES = ("concurrent", "rqn")
+
+
+def _check_reads_config(args, option: str) -> None:
+    if args.name not in CONFIG_BENCHES:
+        raise InputError(option, f"bench {args.name} reads no config (only {', '.join(CONFIG_BENCHES)} do)")
 
 
 def _run(args) -> int:
+    for option, value in (("--config", args.config), ("--set", args.overrides)):
+        if value:
+            _check_reads_config(args, option)
     for option in CONCURRENT_ONLY:
         if args.name != "concurrent" and getattr(args, option) is not None:
             raise InputError(f"--{option}", f"is an option of bench concurrent, not of bench {args.name}")

@@ -28,7 +28,7 @@ def register(subparsers) -> None:
     gen.add_argument(
         "--out", help="output directory: new, empty, or a partial set of the same config to finish (required)"
     )
-    add_print_config(gen, "physlearn.data.generate:DataConfig")
+    add_print_config(gen, _data_config)
     gen.set_defaults(handler=_generate)
     add_config_keys_to_help(gen, "physlearn.data.generate:DataConfig")
 
@@ -42,9 +42,15 @@ def register(subparsers) -> None:
     ins.set_defaults(handler=_inspect)
 
 
-def _generate(args) -> int:
+def _data_config(args):
     from physlearn.config import load_config
-    from physlearn.data.generate import DataConfig, generate
+    from physlearn.data.generate import DataConfig
+
+    return load_config(DataConfig, args.config, args.overrides)
+
+
+def _generate(args) -> int:
+    from physlearn.data.generate import generate
     from physlearn.errors import InputError
     from physlearn.progress import wanted
     from physlearn.runs import graceful_stop
@@ -52,7 +58,7 @@ def _generate(args) -> int:
     for option, value in (("--config", args.config), ("--out", args.out)):
         if not value:
             raise InputError(option, "is required")
-    config = load_config(DataConfig, args.config, args.overrides)
+    config = _data_config(args)
     config.validate()
     with graceful_stop() as stop:
         manifest = generate(config, args.out, progress=wanted(args.no_progress), stop=stop, overwrite=args.overwrite)

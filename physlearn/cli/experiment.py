@@ -6,6 +6,9 @@ import sys
 
 from physlearn.cli.options import add_config_options, add_print_config
 
+#: The comparison's defaults: the packaged config of that name (configs/compare.yaml), found from any directory.
+COMPARE_CONFIG = "compare"
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
@@ -19,12 +22,18 @@ def register(subparsers) -> None:
         description=(
             "Pre-trains (or reuses) a predictor and a catch agent, runs every method in N held-out worlds x S seeds on "
             "equal frame budgets, and writes report.md, plots, curves.jsonl and a video. Re-running the same command "
-            "resumes: finished stages and units are kept. Ctrl-C or SIGTERM stops the whole job (one `stopped:` line, "
+            "resumes: finished stages and units are kept. Ctrl-C or SIGTERM stops the whole job (one 'stopped:' line, "
             "exit status 0)."
         ),
     )
-    add_config_options(cmp, config_help="YAML config (configs/compare.yaml); defaults otherwise", example="worlds=3")
-    add_print_config(cmp, "physlearn.experiments.config:CompareConfig")
+    add_config_options(
+        cmp,
+        config_help=f"YAML config (default: the packaged {COMPARE_CONFIG!r}, configs/{COMPARE_CONFIG}.yaml)",
+        example="worlds=3",
+        default=COMPARE_CONFIG,
+        overwrite=False,
+    )
+    add_print_config(cmp, _compare_config)
     cmp.set_defaults(handler=_compare)
     fig = sub.add_parser(
         "figure-6-3",
@@ -33,26 +42,41 @@ def register(subparsers) -> None:
             "Per world and seed, loops of: the RQN trains against the frozen predictor's loss, it and the random agent "
             "record episodes, a copy of the predictor continues on each recording for many epochs, tested every few. "
             "Writes report.md, summary.json and figure_6_3.png. Re-running resumes; Ctrl-C or SIGTERM stops the job "
-            "with one `stopped:` line and exit status 0."
+            "with one 'stopped:' line and exit status 0."
         ),
     )
-    add_config_options(fig, config_help="YAML config (figure_6_3); defaults otherwise", example="loops=2")
-    add_print_config(fig, "physlearn.experiments.figure_6_3:Figure63Config")
+    add_config_options(
+        fig,
+        config_help="YAML config (e.g. figure_6_3, the published protocol); defaults otherwise",
+        example="loops=2",
+        overwrite=False,
+    )
+    add_print_config(fig, _figure_6_3_config)
     fig.set_defaults(handler=_figure_6_3)
 
 
-def _compare(args) -> int:
+def _compare_config(args):
     from physlearn.config import load_config
     from physlearn.experiments.config import CompareConfig
 
-    return run_comparison(load_config(CompareConfig, args.config, args.overrides), args.no_progress)
+    return load_config(CompareConfig, args.config, args.overrides)
+
+
+def _compare(args) -> int:
+    return run_comparison(_compare_config(args), args.no_progress)
+
+
+def _figure_6_3_config(args):
+    from physlearn.config import load_config
+    from physlearn.experiments.figure_6_3 import Figure63Config
+
+    return load_config(Figure63Config, args.config, args.overrides)
 
 
 def _figure_6_3(args) -> int:
-    from physlearn.config import load_config
-    from physlearn.experiments.figure_6_3 import Figure63Config, figure_6_3
+    from physlearn.experiments.figure_6_3 import figure_6_3
 
-    return run_stoppable(figure_6_3, load_config(Figure63Config, args.config, args.overrides), args.no_progress)
+    return run_stoppable(figure_6_3, _figure_6_3_config(args), args.no_progress)
 
 
 def run_comparison(config, no_progress: bool) -> int:

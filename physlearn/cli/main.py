@@ -2,7 +2,8 @@
 
 Each subcommand lives in its own module under :mod:`physlearn.cli` with a ``register(subparsers)``
 function that adds its parser and sets ``handler``. Bad input anywhere (an
-:class:`~physlearn.errors.InputError`) ends in one line on stderr and exit status 2.
+:class:`~physlearn.errors.InputError`) ends in one line on stderr and exit status 2. ``--print-config`` on a
+config-driven command runs :func:`physlearn.cli.options.print_config` instead of its handler.
 """
 
 from __future__ import annotations
@@ -10,9 +11,12 @@ from __future__ import annotations
 import argparse
 import errno
 import importlib
+import importlib.metadata
 import importlib.util
 import sys
 
+from physlearn.cli.helptext import plain
+from physlearn.cli.options import print_config
 from physlearn.errors import InputError
 from physlearn.runs import Stopped
 
@@ -53,7 +57,23 @@ _PATH_ERRNOS = {
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse whose usage errors are one line (``physlearn CMD: error: ...``) and exit status 2."""
+    """argparse whose usage errors are one line (``physlearn CMD: error: ...``) and exit status 2, and whose help is
+    plain text: the docstrings it is made of lose their reST markup (:func:`~physlearn.cli.helptext.plain`), before
+    argparse wraps them where it can (descriptions, epilogs, arguments' help), and in the whole help after."""
+
+    def __init__(self, *args, **kwargs):
+        for text in ("description", "epilog"):
+            if kwargs.get(text):
+                kwargs[text] = plain(kwargs[text])
+        super().__init__(*args, **kwargs)
+
+    def add_argument(self, *args, **kwargs):  # noqa: D102 - argparse's hook
+        if kwargs.get("help"):
+            kwargs["help"] = plain(kwargs["help"])
+        return super().add_argument(*args, **kwargs)
+
+    def format_help(self) -> str:  # noqa: D102 - argparse's hook
+        return plain(super().format_help())
 
     def error(self, message: str):  # noqa: D102 - argparse's hook
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
@@ -61,6 +81,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="physlearn", description="Learning the physics of a pucks world through curious interaction.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subparsers.required = True
     for name in COMMAND_MODULES:
@@ -71,14 +92,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def version() -> str:
+    """The installed distribution's version (pyproject.toml's, through the package metadata)."""
+    try:
+        return importlib.metadata.version("physlearn")
+    except importlib.metadata.PackageNotFoundError:  # imported from a source tree that was never installed
+        return "unknown (not installed)"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # a usage error (one line, status 2) or --help (0): a status, also in-process
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    handler = print_config if getattr(args, "print_config", False) else args.handler
     try:
-        return int(args.handler(args) or 0)
+        return int(handler(args) or 0)
     except InputError as exc:
         print(f"physlearn {args.command}: error: {_one_line(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -3,7 +3,7 @@
 FRAMES is a ``.npy`` of frames (N, T, 22) or (T, 22) in the project's layout, a trial-spec JSON as
 ``physlearn simulate`` takes (replayed first; its setups are the truth), or a data-set directory as
 ``physlearn data generate`` writes (its manifest's setups are the truth). For every trial the observer
-scores all 3,645 setups (README, "The ideal observer") and prints the MAP setup, the probability of the
+scores all 3,645 setups and prints the MAP setup, the probability of the
 truth (when known), the posterior's entropy in nats and the marginals of each pair force and of the heavy
 puck. ``--truth`` (a JSON list of setups, one per trial) gives or overrides the truth; when a truth is
 known the last line of stdout is one JSON object with the trials, force and mass accuracy (each question

@@ -31,7 +31,7 @@ def register(subparsers) -> None:
         default="configs/predictor.yaml",
     )
     pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
-    add_print_config(pre, "physlearn.training.predictor:PretrainConfig")
+    add_print_config(pre, _pretrain_config)
     pre.set_defaults(handler=_pretrain)
     add_config_keys_to_help(pre, "physlearn.training.predictor:PretrainConfig")
 
@@ -50,12 +50,18 @@ def register(subparsers) -> None:
     ev.set_defaults(handler=_evaluate)
 
 
-def _pretrain(args) -> int:
+def _pretrain_config(args):
     from physlearn.config import load_config
-    from physlearn.progress import wanted
-    from physlearn.training.predictor import PretrainConfig, pretrain
+    from physlearn.training.predictor import PretrainConfig
 
-    config = load_config(PretrainConfig, args.config, args.overrides)
+    return load_config(PretrainConfig, args.config, args.overrides)
+
+
+def _pretrain(args) -> int:
+    from physlearn.progress import wanted
+    from physlearn.training.predictor import pretrain
+
+    config = _pretrain_config(args)
     result = pretrain(config, resume=args.resume, progress=wanted(args.no_progress), overwrite=args.overwrite)
     state = "stopped early" if result["stopped"] else "done"
     print(

@@ -1,23 +1,29 @@
 """``physlearn train METHOD``: a pre-trained predictor keeps learning in one new world, fed by a method.
 
-``concurrent`` and ``separate`` are the dissertation's frameworks (5.2, 5.1); ``random`` and
-``passive`` are the baselines on the same budget of frames. See :mod:`physlearn.training.active`.
+Every method feeds the predictor the same budget of frames; the methods are the rows of the method table
+(:data:`physlearn.training.methods.METHOD_SPECS`), listed under ``--help``. See :mod:`physlearn.training.active`.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
+import textwrap
 
 from physlearn.cli.options import add_config_options, add_print_config
-from physlearn.training.methods import METHODS
+from physlearn.training.methods import METHOD_SPECS, METHODS
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
-        "train", help="active learning in one new world (concurrent, separate, random, passive)", description=__doc__
+        "train",
+        help=f"active learning in one new world ({', '.join(METHODS)})",
+        description=__doc__,
+        epilog="methods:\n" + "\n".join(f"  {name}: {spec.doc}" for name, spec in METHOD_SPECS.items()),
+        formatter_class=_MethodsEpilog,
     )
-    parser.add_argument("method", choices=METHODS, help="who feeds the predictor")
+    parser.add_argument("method", choices=METHODS, help="who feeds the predictor (see methods below)")
     add_config_options(
         parser,
         config_help="YAML config (configs/concurrent.yaml, configs/separate.yaml); defaults otherwise",
@@ -25,17 +31,35 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
     parser.add_argument("--serial", action="store_true", help="run the rollout workers in this process without Ray")
-    add_print_config(parser, "physlearn.training.active_config:ActiveConfig")
+    add_print_config(parser, _config)
     parser.set_defaults(handler=_train)
 
 
-def _train(args) -> int:
+class _MethodsEpilog(argparse.HelpFormatter):
+    """The epilog keeps its lines (one method a line); the description is wrapped as usual."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if text.startswith("methods:"):
+            return "\n".join(
+                textwrap.fill(line, width, initial_indent=indent, subsequent_indent=indent + "    ")
+                for line in text.splitlines()
+            )
+        return super()._fill_text(text, width, indent)
+
+
+def _config(args):
     from physlearn.config import load_config
-    from physlearn.runs import graceful_stop, prepare_run
-    from physlearn.training.active import ActiveConfig, ActiveTrainer
+    from physlearn.training.active_config import ActiveConfig
 
     overrides = [f"method={args.method}"] + list(args.overrides) + (["serial=true"] if args.serial else [])
-    config = load_config(ActiveConfig, args.config, overrides)
+    return load_config(ActiveConfig, args.config, overrides)
+
+
+def _train(args) -> int:
+    from physlearn.runs import graceful_stop, prepare_run
+    from physlearn.training.active import ActiveTrainer
+
+    config = _config(args)
     run, checkpoint = prepare_run(config, args.resume, overwrite=args.overwrite)
     from physlearn.progress import ProgressBar
 

@@ -31,14 +31,12 @@ class PretrainStageConfig:
     epoch_samples: int = option(100_000, "windows per epoch (0: all)", min=0)
     batch_size: int = option(64, "predictor pre-training batch", min=1)
     lr: float = option(1e-3, "predictor pre-training learning rate", min=0.0)
-    kind: str = option(
-        "additive", "predictor kind to pre-train (README, 'The world predictor': relational learns more)", choices=KINDS
-    )
+    kind: str = option("additive", "predictor kind to pre-train (relational learns more)", choices=KINDS)
     hidden: int = option(22, "predictor LSTM hidden size", min=1)
     free_motion: str = option(
         "none",
-        "relational kind: where the free-motion rule takes the free pucks (none, predict, always; README 'The "
-        "free-motion rule': with always the network learns less of a world's own part)",
+        "relational kind: where the free-motion rule takes the free pucks (none, predict, always; with always the "
+        "network learns less of a world's own part)",
         choices=FREE_MOTION,
     )
     catch_actions: int = option(
@@ -89,8 +87,7 @@ class CompareConfig:
     separate_intrinsic: IntrinsicConfig = option(
         IntrinsicConfig(kind="loss", lambda_free=1.0, lambda_held=1.5, extrinsic_weight=0.0),
         "the separate framework's reward: the frozen predictor's loss alone (with the catch reward added, as in the "
-        "dissertation, the agent phase kept catching and its curiosity return did not rise: README, 'An agent that "
-        "learns its reward')",
+        "dissertation, the agent phase kept catching and its curiosity return did not rise)",
     )
     concurrent_intrinsic: IntrinsicConfig = option(
         IntrinsicConfig(kind="loss_drop", lambda_free=1000.0, lambda_held=1500.0),

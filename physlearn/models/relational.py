@@ -125,7 +125,7 @@ class RelationalConfig:
         "where a puck far from walls and other pucks and not held moves by the free-motion rule (damped velocity "
         "plus the last step's force, carried on by the learned pair forces) instead of the network's output: "
         "none; predict (only when predicting, model.eval(): the network trains alone on every window); always "
-        "(in training too: the network then learns only near contacts). README 'The free-motion rule'",
+        "(in training too: the network then learns only near contacts)",
         choices=FREE_MOTION,
     )
 

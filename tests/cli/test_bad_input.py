@@ -326,7 +326,7 @@ def test_duplicate_yaml_keys_are_refused(tmp_path, capsys, text):
 
 @pytest.mark.parametrize(
     "command, key",
-    [(["predictor", "pretrain"], "checkpoint_steps (int"), (["data", "generate"], "exclude_setups (list")],
+    [(["predictor", "pretrain"], "checkpoint_steps = 5000 (int"), (["data", "generate"], "exclude_setups = [] (list")],
 )
 def test_print_config_lists_every_key(capsys, command, key):
     assert main([*command, "--print-config"]) == 0

@@ -21,6 +21,7 @@ TINY_COMPARISON = [
     "methods=[random, passive]",
     "parallel_units=2",
     "video_actions=0",
+    "active.knowledge.hypotheses=0",  # compare defaults to configs/compare.yaml, which scores the observer's knowledge
     *TINY_UNIT,
 ]
 

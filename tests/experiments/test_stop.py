@@ -33,6 +33,10 @@ TINY = [
     "pretrain.hidden=8",
     "pretrain.catch_minutes=2.0",
     "pretrain.catch_worlds=4",
+    # compare defaults to configs/compare.yaml: back to the small predictor and no knowledge evaluation
+    "pretrain.kind=additive",
+    "pretrain.epochs=4",
+    "active.knowledge.hypotheses=0",
     *TINY_UNIT,
 ]
 
