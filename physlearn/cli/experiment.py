@@ -21,9 +21,9 @@ def register(subparsers) -> None:
         help="learning curves of the predictor in held-out worlds for each method; writes runs/<name>/report.md",
         description=(
             "Pre-trains (or reuses) a predictor and a catch agent, runs every method in N held-out worlds x S seeds on "
-            "equal frame budgets, and writes report.md, plots, curves.jsonl and a video. Re-running the same command "
-            "resumes: finished stages and units are kept. Ctrl-C or SIGTERM stops the whole job (one 'stopped:' line, "
-            "exit status 0)."
+            "equal frame budgets, and writes report.md (and the same as one page, report.html), plots, curves.jsonl "
+            "and a video. Re-running the same command resumes: finished stages and units are kept. Ctrl-C or SIGTERM "
+            "stops the whole job (one 'stopped:' line, exit status 0)."
         ),
     )
     add_config_options(

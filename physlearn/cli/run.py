@@ -1,12 +1,12 @@
 """``physlearn run``: the main job, on the small default of configs/run.yaml that finishes in minutes on 2 cores.
 
-It pre-trains a small predictor (general data that never shows the held-out world) and a catch agent, then
-continues the predictor in one held-out world fed by each method of the config's ``methods`` on equal frame
-budgets, and writes ``runs/main/``: ``report.md`` with the table and plots, ``episode.mp4``, ``curves.jsonl``
-and TensorBoard logs (``tensorboard --logdir runs``: groups predictor/, agent/,
-rollout/, perf/, and the units' hparams). Any key of ``physlearn experiment compare`` can be changed with
-``--set``; re-running resumes. Ctrl-C or SIGTERM stops the whole job (one line, exit status 0, as every long
-command); re-run to resume.
+It pre-trains a small predictor (general data that never shows the held-out world) and a catch agent, then continues
+the predictor in one held-out world fed by each method of the config's ``methods`` on equal frame budgets, and
+writes ``runs/main/``: ``report.md`` with the verdict, table and plots, ``report.html`` (the same report as one
+self-contained page, figures and video inside), ``episode.mp4``, ``curves.jsonl`` and TensorBoard logs
+(``tensorboard --logdir runs``: groups predictor/, agent/, rollout/, perf/, and the units' hparams). Any key of
+``physlearn experiment compare`` can be changed with ``--set``; re-running resumes. Ctrl-C or SIGTERM stops the
+whole job (one line, exit status 0, as every long command); re-run to resume.
 """
 
 from __future__ import annotations

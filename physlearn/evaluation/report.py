@@ -1,12 +1,16 @@
-"""The report of a comparison run: ``report.md`` with its plots, and ``summary.json``.
+"""The report of a comparison run: ``report.md`` with its plots, the same report as one self-contained
+``report.html``, and ``summary.json``.
 
 :func:`write_report` is what the comparison calls once every unit has run to its budget (the run directory
-``runs/<name>/`` holds plots, videos and ``report.md``; see ``docs/architecture.md``). The report says what was run,
-gives the table of :func:`physlearn.evaluation.statistics.summarise` with 95% intervals, states the
-verdict in sentences and embeds the plots; ``summary.json`` holds the same numbers unrounded for
-anything that wants to read them back. Every file is written atomically and ``report.md`` last,
-so bad curves (found by :func:`summarise` before anything is written) leave an earlier report
-untouched, and a report never links a plot that was not written.
+``runs/<name>/`` holds plots, videos and ``report.md``; see ``docs/architecture.md``). The report is written for a
+reader who starts at the top and stops when they know enough: the main figure, a verdict of one line per method,
+one table with the columns that decide (each method's final loss and AUC and their paired differences with random,
+95% intervals from :func:`physlearn.evaluation.statistics.summarise`), then the detail (the other measures, the full
+statistics table with sign tests, the oracle, the other plots, the video, notes) and what was run with its config
+last. When there are too few worlds for intervals it says so once. ``summary.json`` holds the same numbers unrounded
+for anything that wants to read them back. Every file is written atomically and ``report.md`` last, so bad curves
+(found by :func:`summarise` before anything is written) leave an earlier report untouched, and a report never links a
+plot that was not written.
 """
 
 from __future__ import annotations
@@ -22,9 +26,10 @@ import yaml
 from physlearn.atomic import write_text
 from physlearn.evaluation.curves import MEASURES, Curve, world_key
 from physlearn.evaluation.figures import plot_concurrent, plot_learning_curves, plot_per_world
+from physlearn.evaluation.html import write_html
 from physlearn.evaluation.knowledge import knowledge_sections, knowledge_statistics, knowledge_summary
 from physlearn.evaluation.statistics import GENERAL, apply_holm, summarise
-from physlearn.evaluation.verdicts import fmt, fmt_stats, verdict_lines
+from physlearn.evaluation.verdicts import fmt, fmt_stats, too_few_note, verdict_lines
 from physlearn.methods import BASELINE
 from physlearn.viz.plots import X_UNITS
 
@@ -64,6 +69,17 @@ def _config_block(config: Mapping[str, Any]) -> str:
     return "```yaml\n" + yaml.safe_dump(plain, sort_keys=False, default_flow_style=None).rstrip() + "\n```"
 
 
+def _scale_line(summary: Mapping[str, Any]) -> str:
+    """What was run, in one line under the title."""
+    first, last = summary["frames"]
+    worlds, seeds = summary["n_worlds"], len(summary["seeds"])
+    return (
+        f"{len(summary['methods'])} methods ({', '.join(summary['methods'])}) in {worlds} held-out "
+        f"world{'s' if worlds != 1 else ''} x {seeds} seed{'s' if seeds != 1 else ''}, from {fmt(first)} to "
+        f"{fmt(last)} {X_UNITS[_x_unit(summary)]}; what was run and the config are at the end."
+    )
+
+
 def _what_was_run(summary: Mapping[str, Any], config: Mapping[str, Any]) -> str:
     worlds = "\n".join(f"  - `{json.dumps(w)}`" for w in summary["worlds"])
     first, last = summary["frames"]
@@ -74,7 +90,7 @@ def _what_was_run(summary: Mapping[str, Any], config: Mapping[str, Any]) -> str:
         f"- units (world x seed): {summary['n_units']}",
         f"- span: {fmt(first)} to {fmt(last)} {X_UNITS[_x_unit(summary)]} (the span the AUC averages over)",
     ]
-    return "## What was run\n\n" + "\n".join(lines) + "\n\n" + _config_block(config)
+    return "## What was run\n\n" + "\n".join(lines) + "\n\nThe config:\n\n" + _config_block(config)
 
 
 def _cell(text: str) -> str:
@@ -123,8 +139,35 @@ def _table_row(method: str, summary: Mapping[str, Any]) -> str:
     return "| " + " | ".join(_cell(c) for c in cells) + " |"
 
 
+def decision_header(value: str = "final loss") -> tuple[str, ...]:
+    """The columns that decide: each method's own final ``value`` and AUC, their paired differences with random, and
+    in how many worlds it was lower."""
+    return ("method", "n", value, f"minus {BASELINE}", "AUC", f"minus {BASELINE}", f"worlds lower than {BASELINE}")
+
+
+def _decision_row(method: str, summary: Mapping[str, Any]) -> list[str]:
+    stats = summary["per_method"][method]
+    versus = summary["vs_random"].get(method)
+    if method == BASELINE:
+        paired = ["(baseline)", "(baseline)", "-"]
+    elif versus is None:
+        paired = ["n/a", "n/a", "n/a"]
+    else:
+        final, area = versus["final_loss"], versus["auc"]
+        wins = f"{final['wins']}/{versus['n']} / {area['wins']}/{versus['n']}"
+        paired = [fmt_stats(final["difference"]), fmt_stats(area["difference"]), wins]
+    own = [fmt_stats(stats["final_loss"]), fmt_stats(stats["auc"])]
+    return [method, str(stats["n"]), own[0], paired[0], own[1], paired[1], paired[2]]
+
+
+def decision_table(summary: Mapping[str, Any], value: str = "final loss") -> str:
+    """The markdown table a reader decides by: one row per method, the columns of :func:`decision_header`."""
+    return _markdown_table(decision_header(value), [_decision_row(m, summary) for m in summary["methods"]])
+
+
 def results_table(summary: Mapping[str, Any]) -> str:
-    """The markdown table: one row per method, paired columns against random."""
+    """The full markdown table: one row per method, paired columns against random with sign tests, frames to
+    reach and the gain beyond the general arm."""
     columns = table_header(_x_unit(summary))
     header = "| " + " | ".join(columns) + " |"
     rule = "|" + "|".join("---" for _ in columns) + "|"
@@ -133,6 +176,19 @@ def results_table(summary: Mapping[str, Any]) -> str:
 
 
 def _results(summary: Mapping[str, Any]) -> str:
+    """The decision table and how to read it; the report's warnings under it."""
+    explain = (
+        f"Test loss of the world predictor on the held-out world's test trials: final is at the end of the budget, "
+        f"AUC the mean over the whole {_x_unit(summary)[:-1]} span (lower is better, and a lower AUC is faster "
+        f"learning). minus {BASELINE}: paired by world, negative is better; worlds lower: by final loss / by AUC. "
+        "Means over worlds [95% interval]."
+    )
+    warnings = "".join(f"\n\n> Note: {w}" for w in summary["warnings"])
+    return "## Results\n\n" + decision_table(summary) + "\n\n" + explain + warnings
+
+
+def _detail(summary: Mapping[str, Any]) -> str:
+    """The full test-loss table and every definition behind it."""
     holm = summary.get("holm", {})
     family = f"{holm.get('family', 0)} sign tests ({holm.get('scope', 'this table')})"
     unit = _x_unit(summary)
@@ -147,12 +203,13 @@ def _results(summary: Mapping[str, Any]) -> str:
         "which continued the same predictor on as many fresh frames of other, random worlds: what is left is "
         "world-specific learning."
     )
-    warnings = "".join(f"\n\n> Note: {w}" for w in summary["warnings"])
-    return "## Results\n\n" + results_table(summary) + "\n\n" + explain + warnings
+    return "## Test loss in detail\n\n" + results_table(summary) + "\n\n" + explain
 
 
 def _verdict(summary: Mapping[str, Any]) -> str:
-    return "## Verdict\n\n" + "\n".join(f"- {line}" for line in verdict_lines(summary))
+    note = too_few_note(summary)
+    lines = "\n".join(f"- {line}" for line in verdict_lines(summary))
+    return "## Verdict\n\n" + (f"> {note}\n\n" if note else "") + lines
 
 
 def _make_plots(
@@ -186,8 +243,12 @@ def _make_plots(
     return [(caption, path.name) for caption, path in figures]
 
 
+def _figure(caption: str, name: str) -> str:
+    return f"![{caption}]({name})"
+
+
 def _plots_section(figures: Sequence[tuple[str, str]]) -> str:
-    return "## Plots\n\n" + "\n\n".join(f"![{caption}]({name})" for caption, name in figures)
+    return "## Other plots\n\n" + "\n\n".join(_figure(caption, name) for caption, name in figures)
 
 
 def _video_section(out_dir: Path, video: str | Path) -> str:
@@ -220,7 +281,7 @@ def write_report(
     extra_sections: Sequence[tuple[str, str]] = (),
     x_unit: str = "frames",
 ) -> Path:
-    """Write ``report.md``, ``summary.json`` and the plots into ``out_dir``; returns the report path.
+    """Write ``report.md``, ``report.html``, ``summary.json`` and the plots into ``out_dir``; returns the report path.
 
     Beside the test loss, every optional measure that all curves carry (:data:`MEASURES`: free-flight and contact
     loss, rollout errors) gets the same table and verdict (``summary.json``'s ``measures``), and the oracle row
@@ -246,23 +307,30 @@ def write_report(
     summary["oracle"] = oracle_rows(curves)
     figures = _make_plots(out_dir, curves, summary["methods"], title, x_unit)
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    (main_caption, main_figure), *other_figures = figures
     sections = [
         f"# {title}",
-        _what_was_run(summary, config),
-        _results(summary),
+        _scale_line(summary),
+        _figure(main_caption, main_figure),
         _verdict(summary),
+        _results(summary),
     ]
     sections.extend(_measure_section(name, measure) for name, measure in measures.items())
+    sections.append(_detail(summary))
     if summary["oracle"]:
         sections.append(_oracle_section(summary["oracle"], summary))
-    sections.append(_plots_section(figures))
+    if other_figures:
+        sections.append(_plots_section(other_figures))
     sections.extend(knowledge_sections(out_dir, curves, summary))
     if video is not None:
         sections.append(_video_section(out_dir, video))
     sections.extend(f"## {heading}\n\n{body.strip()}" for heading, body in extra_sections)
     if notes:
         sections.append(_notes_section(notes))
-    return write_text(out_dir / "report.md", "\n\n".join(sections) + "\n")
+    sections.append(_what_was_run(summary, config))
+    markdown = "\n\n".join(sections) + "\n"
+    write_html(out_dir / "report.html", markdown, title)
+    return write_text(out_dir / "report.md", markdown)
 
 
 # --------------------------------------------------------------------------------------------
@@ -306,10 +374,9 @@ def measure_summaries(curves: Sequence[Curve]) -> dict[str, dict[str, Any]]:
 
 
 def _measure_section(name: str, summary: Mapping[str, Any]) -> str:
+    """A measure beside the test loss: what it is, and the decision table over it."""
     heading, doc = MEASURE_DOCS.get(name, (name, ""))
-    lines = [f"## {heading}", "", doc, "", results_table(summary), ""]
-    lines.extend(f"- {line}" for line in verdict_lines(summary))
-    return "\n".join(lines)
+    return "\n".join([f"## {heading}", "", doc, "", decision_table(summary, "final")])
 
 
 def oracle_rows(curves: Sequence[Curve]) -> list[dict[str, Any]]:

@@ -9,7 +9,7 @@ import pytest
 
 from physlearn.errors import InputError
 from physlearn.evaluation.curves import Curve
-from physlearn.evaluation.report import table_header, write_report
+from physlearn.evaluation.report import decision_header, table_header, write_report
 from physlearn.evaluation.statistics import summarise
 
 WORLDS = ([0, 3, 0, 3, -3, 0, "B"], [0, 0, 0, 0, 0, 0, "same"], [3, -3, 0, 0, 3, 0, "A"])
@@ -44,28 +44,72 @@ def report(tmp_path_factory):
     return out, path.read_text(), curves
 
 
-def test_report_has_table_and_every_method_row(report):
+def section(text: str, heading: str) -> str:
+    """The body of the report's ``## heading`` section."""
+    return text.split(f"\n## {heading}\n", 1)[1].split("\n## ", 1)[0]
+
+
+def table_rows(body: str) -> list[list[str]]:
+    """The cells of a markdown table's body rows in ``body``."""
+    lines = [line for line in body.splitlines() if line.startswith("| ")][1:]
+    return [[cell.strip() for cell in line.strip("|").split(" | ")] for line in lines]
+
+
+def test_report_leads_with_the_figure_and_the_verdict_and_ends_with_the_config(report):
     _, text, _ = report
-    assert "| " + " | ".join(table_header()) + " |" in text
-    assert "frames to reach the halfway target" in text and "epochs" not in text
-    rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| method")]
+    headings = [line for line in text.splitlines() if line.startswith("## ")]
+    assert headings[:3] == ["## Verdict", "## Results", "## Test loss in detail"]
+    assert headings[-1] == "## What was run"
+    assert text.index("](curves.png)") < text.index("## Verdict")  # the main figure comes first
+    assert text.index("frames_budget: 10000") > text.index("## Notes")  # the config is last
+    assert "no interval" not in text  # 3 worlds: every number has its interval
+
+
+def test_the_decision_table_has_the_deciding_columns_in_method_order(report):
+    out, text, _ = report
+    results = section(text, "Results")
+    assert "| " + " | ".join(decision_header()) + " |" in results
+    rows = table_rows(results)
     # the method table's order: the dissertation's 5.1 and 5.2, then the baselines
-    assert [row.split(" | ")[0][2:] for row in rows] == ["separate", "concurrent", "random", "passive"]
-    separate = rows[0].split(" | ")
+    assert [row[0] for row in rows] == ["separate", "concurrent", "random", "passive"]
+    summary = json.loads((out / "summary.json").read_text())
+    separate = rows[0]
     assert separate[1] == "3"  # worlds: seeds are averaged within a world
+    difference = summary["vs_random"]["separate"]["final_loss"]["difference"]
+    assert separate[3].startswith(f"{difference['mean']:.4g} [") and separate[6] == "3/3 / 3/3"
+    assert rows[2][3] == "(baseline)"
+
+
+def test_the_detail_has_the_full_table_with_sign_tests(report):
+    _, text, _ = report
+    detail = section(text, "Test loss in detail")
+    assert "| " + " | ".join(table_header()) + " |" in detail
+    assert "frames to reach the halfway target" in detail and "epochs" not in text
+    separate = table_rows(detail)[0]
     # 3/3 worlds lower on both measures; sign test p = 2 / 2**3 = 0.25, Holm over the 6 comparisons: 1.
     assert separate[-2] == "3/3 / 3/3 (0.25, 1; 0.25, 1)"
-    assert separate[-1].rstrip(" |") == "n/a"  # no general arm in these curves
+    assert separate[-1] == "n/a"  # no general arm in these curves
 
 
-def test_report_states_verdicts_and_config(report):
+def test_report_states_verdicts_one_line_a_method_and_the_config(report):
     _, text, _ = report
-    assert "## Verdict" in text
-    assert "excludes 0: the predictor learns faster with separate than with random" in text
-    assert "excludes 0: passive is worse than random" in text
+    verdict = [line for line in section(text, "Verdict").splitlines() if line.startswith("- ")]
+    assert [line.split(":")[0] for line in verdict] == ["- separate", "- concurrent", "- passive"]
+    assert "the predictor learns faster with separate than with random (AUC interval excludes 0)" in verdict[0]
+    assert "passive ends higher than random (final loss interval excludes 0)" in verdict[2]
     assert "frames_budget: 10000" in text
     assert '`[0, 3, 0, 3, -3, 0, "B"]`' in text
     assert "- seeds: 0, 1" in text
+
+
+def test_one_world_says_once_that_there_is_no_interval(tmp_path):
+    curves = [c for c in make_curves() if c.world == WORLDS[0] and c.seed == 0]
+    text = write_report(tmp_path, curves, title="one world", config={}).read_text()
+    assert text.count("no 95% interval or sign test can be given") == 1
+    assert section(text, "Verdict").index("With 1 world") < section(text, "Verdict").index("- separate")
+    assert "no interval" not in text and "n=1" not in text
+    separate = table_rows(section(text, "Results"))[0]
+    assert "[" not in separate[2] and separate[6] == "1/1 / 1/1"
 
 
 def test_report_embeds_existing_plots_and_links(report):

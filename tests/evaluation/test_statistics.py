@@ -102,7 +102,6 @@ def test_never_reached_is_none_and_counted():
     assert frames_to_reach(curves[1], 0.6) is None
     reach = summarise(curves)["per_method"]["separate"]["frames_to_reach"]
     assert reach == {"n": 1, "reached": 0, "median": None}
-    assert "reached the halfway target in 0/1" in " ".join(verdict_lines(summarise(curves)))
 
 
 def test_reach_target_is_halfway_to_the_best_final_loss_and_favours_no_method():
@@ -171,7 +170,7 @@ def test_method_better_in_every_unit_wins_everywhere_with_ci_below_zero():
         assert versus[measure]["difference"]["mean"] == pytest.approx(np.mean(offsets))
         assert versus[measure]["difference"]["ci"][1] < 0
     lines = verdict_lines(summary)
-    assert any("excludes 0" in line and "learns faster with separate" in line for line in lines)
+    assert any("learns faster with separate than with random (AUC interval excludes 0)" in line for line in lines)
     assert not any("includes 0" in line for line in lines)
     assert summary["per_method"]["separate"]["frames_to_reach"]["reached"] == 3
 
@@ -180,7 +179,7 @@ def test_worse_method_is_called_worse():
     summary = summarise(comparison({"passive": [0.02, 0.03, 0.025, 0.02, 0.04, 0.03]}))
     assert summary["vs_random"]["passive"]["final_loss"]["wins"] == 0
     lines = verdict_lines(summary)
-    assert any("excludes 0: passive is worse than random" in line for line in lines)
+    assert any("passive ends higher than random (final loss interval excludes 0)" in line for line in lines)
 
 
 def test_mixed_differences_include_zero():
@@ -190,7 +189,7 @@ def test_mixed_differences_include_zero():
     assert versus["wins"] == 1 and versus["losses"] == 2
     lines = [line for line in verdict_lines(summary) if line.startswith("concurrent: final loss")]
     assert len(lines) == 1
-    assert "includes 0: no evidence of a difference" in lines[0]
+    assert "final loss: no evidence of a difference from random (interval includes 0)" in lines[0]
     assert "lower in 1/3 worlds (sign test p=1" in lines[0]
 
 
