@@ -114,12 +114,13 @@ class HypothesisWorlds(BatchedWorlds):
     def restart(self, frame: np.ndarray, first: bool = False) -> None:
         """Every world takes the state of observed ``frame`` (22,), then the held puck's drag impulse.
 
-        ``first``: the trial's first frame, whose spins are guessed (:func:`initial_spin`); otherwise each
-        world keeps its own.
+        ``first``: the trial's first frame, whose spins are guessed (:func:`initial_spin`) and where no puck has been
+        held yet; otherwise each world keeps its own spins and the damping of the pucks held so far.
         """
         pucks = puck_view(frame)
         if first:
             self.spin[:] = initial_spin(frame)
+            self.damped[:] = False  # a new trial: no puck has been held yet
         self.pos[:] = pucks[:, POS]
         self.vel[:] = pucks[:, VEL]
         self.cursor_pos[:] = frame[CURSOR]

@@ -27,9 +27,11 @@ CENTRE_X_MAX = WALL_X_MAX - PUCK_RADIUS
 CENTRE_Y_MIN = WALL_Y_MIN + PUCK_RADIUS
 CENTRE_Y_MAX = WALL_Y_MAX - PUCK_RADIUS
 
-#: Box2D polygons carry a skin of 2 * linearSlop; a puck within it of a wall is in
-#: (discrete) contact at the start of a step, even before it touches the face.
-POLYGON_SKIN = 0.01
+#: Box2D polygons carry a skin (their radius); a puck within it of a wall is in (discrete) contact at the start
+#: of a step, even before it touches the face. Box2D 2.1 meant 2 * linearSlop (b2_polygonRadius), but Box2DWeb
+#: computes that before it defines b2_linearSlop (NaN) and never uses it: polygons keep b2Shape's default radius,
+#: b2_linearSlop itself. The reference's bounces agree (the wall contact arm, walls.CONTACT_ARM).
+POLYGON_SKIN = 0.005
 
 FPS = 60
 DT = 1.0 / FPS

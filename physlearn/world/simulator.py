@@ -9,8 +9,14 @@ Box2D and Chipmunk order a step differently. Box2D: ``v += dt F/m``; damping; so
 at the current positions; ``x += dt v``. Chipmunk: ``x += dt v``; find contacts there; solve.
 To get Box2D's order from Chipmunk, each frame the bodies are placed at ``x - dt u`` with
 velocity ``u`` (forces and damping already applied), so Chipmunk's own position update lands
-them on ``x`` (plus its overlap correction) where it finds and solves the contacts; numpy then
-performs ``x += dt v`` with the solved velocity, bouncing off the walls at the moment of impact.
+them on ``x`` where it finds and solves the contacts; numpy then performs ``x += dt v`` with the solved
+velocity, pushes apart the pucks of this step's contacts that still overlap (Box2D's position correction,
+:mod:`physlearn.world.position_correction`), and sweeps from the start to that end for wall impacts, bouncing at
+the moment of impact (Box2D's time of impact).
+
+A puck once held keeps the held puck's damping after it is let go (``damped``): the reference sets a grabbed
+body's damping to 10 and never sets it back (control_world.js compares a frame index with an undefined length),
+and its trajectories show released pucks slowing by 1 - 10/60 per step.
 
 Per frame: physics step; move the cursor; click handling (first frame of an action); record the
 frame; the drag impulse on the held puck (docs/world.md, "Order within a frame": the reference
@@ -46,6 +52,7 @@ from physlearn.world.constants import (
 from physlearn.world.cursor import Action, move_cursors
 from physlearn.world.forces import pair_accelerations
 from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, POS, VEL, pack_frames, puck_view
+from physlearn.world.position_correction import correct_puck_overlaps
 from physlearn.world.setups import WorldSetup, setup_batch_arrays
 from physlearn.world.start_states import StartState
 
@@ -65,8 +72,13 @@ NOTHING_HELD = -1
 #: Chipmunk's spatial hash (cell size about a puck's diameter) rather than its default tree.
 HASH_CELL = 2 * PUCK_RADIUS
 HASH_CELLS_PER_PUCK = 16
-#: Fraction of a puck overlap Chipmunk leaves uncorrected after one second.
-PUCK_OVERLAP_BIAS = (1.0 - 0.2) ** 60
+#: Fraction of a puck overlap Chipmunk leaves uncorrected after one second: all of it. Chipmunk's correction (a
+#: bias velocity from the overlap before the move, applied on the next step) is off; Box2D's, after the move, is
+#: :mod:`physlearn.world.position_correction`. Chipmunk's pushed every colliding pair apart by a fifth of its overlap
+#: at detection, which Box2D does not (passive agreement 50 -> 60 frames when it went).
+PUCK_OVERLAP_BIAS = 1.0
+#: Velocity iterations of the contact solve: control_world.js steps Box2D with b2World.Step(dt, 3, 3).
+VELOCITY_ITERATIONS = 3
 #: Chipmunk multiplies the two shapes' friction and elasticity; each puck carries the square root.
 _SHAPE_FRICTION = float(np.sqrt(PUCK_PUCK_FRICTION))
 _SHAPE_ELASTICITY = float(np.sqrt(PUCK_PUCK_RESTITUTION))
@@ -132,6 +144,8 @@ class BatchedWorlds:
         self.cursor_pos = np.tile(CURSOR_START, (n_worlds, 1)).astype(float)
         self.cursor_vel = np.zeros((n_worlds, 2))
         self.held = np.full(n_worlds, NOTHING_HELD)
+        #: Pucks held at some step of this episode: they keep the held damping after they are let go (module doc).
+        self.damped = np.zeros((n_worlds, N_PUCKS), dtype=bool)
         self.masses = np.ones((n_worlds, N_PUCKS))
         self.strengths = np.zeros((n_worlds, N_PUCKS, N_PUCKS))
         self.setups: list[WorldSetup | None] = [None] * n_worlds
@@ -150,6 +164,7 @@ class BatchedWorlds:
         space.damping = 1.0
         space.collision_slop = LINEAR_SLOP
         space.collision_bias = PUCK_OVERLAP_BIAS
+        space.iterations = VELOCITY_ITERATIONS
         # The spatial hash finds a world's contacts in the same order whatever else is in the Space
         # far more often than Chipmunk's default tree (see PYMUNK_ORIGIN for the exception).
         space.use_spatial_hash(HASH_CELL, HASH_CELLS_PER_PUCK * N_PUCKS * self.n_worlds)
@@ -209,6 +224,7 @@ class BatchedWorlds:
         self.cursor_pos[worlds] = CURSOR_START
         self.cursor_vel[worlds] = 0.0
         self.held[worlds] = NOTHING_HELD
+        self.damped[worlds] = False
         for m, setup in zip(worlds, setups):
             self.setups[m] = setup
             for k in range(N_PUCKS):
@@ -291,12 +307,8 @@ class BatchedWorlds:
         """
         vel = self.vel + DT * pair_accelerations(self.pos, self.strengths, self.masses)
         holding = np.nonzero(self.held != NOTHING_HELD)[0]
-        if len(holding):
-            damping = np.full((self.n_worlds, N_PUCKS, 1), _FREE_DAMPING_FACTOR)
-            damping[holding, self.held[holding]] = _HELD_DAMPING_FACTOR
-            vel *= damping
-        else:
-            vel *= _FREE_DAMPING_FACTOR
+        self.damped[holding, self.held[holding]] = True
+        vel *= np.where(self.damped, _HELD_DAMPING_FACTOR, _FREE_DAMPING_FACTOR)[..., None]
         walls.resolve_discrete_contacts(self.pos, vel, self.spin)
         self._update_elasticity(vel)
         if not contact_solve:
@@ -318,7 +330,10 @@ class BatchedWorlds:
         solved_pos = solved[:, _POS_COLS].reshape(self.n_worlds, N_PUCKS, 2) - self._offset
         self.vel = np.ascontiguousarray(solved[:, _VEL_COLS]).reshape(self.n_worlds, N_PUCKS, 2)
         self.spin = np.ascontiguousarray(solved[:, _SPIN_COL]).reshape(self.n_worlds, N_PUCKS)
-        self.pos = walls.advance_with_impacts(solved_pos, self.vel, self.spin)
+        # Box2D's order: move, correct the overlaps of this step's contacts, then sweep for wall impacts.
+        moved = solved_pos + DT * self.vel
+        correct_puck_overlaps(self.pos, moved)
+        self.pos = walls.advance_along(solved_pos, moved, self.vel, self.spin)
 
     def _click(self, clicking: np.ndarray) -> None:
         """Worlds in ``clicking`` (bool, M) let go of their puck, or grab the nearest puck within reach."""
@@ -359,7 +374,8 @@ class BatchedWorlds:
 
         Pucks, cursor and held puck are set from the frame (spin, which frames do not record, is taken as 0; with
         ``keep_pucks`` the pucks keep their simulated state, spin included, and only cursor and held come from the
-        frame: an open-loop rollout), the drag impulse that followed the frame's record is applied, and one physics
+        frame: an open-loop rollout; without it, no puck is taken to have been held before, which a frame does not
+        record either), the drag impulse that followed the frame's record is applied, and one physics
         step runs; the cursor and held columns of the result are the input frame's (a caller with the data takes
         the next ones from there). The worlds' setups are those of the last :meth:`reset_worlds`.
         """
@@ -368,6 +384,7 @@ class BatchedWorlds:
             self.pos = np.ascontiguousarray(pucks[..., POS])
             self.vel = np.ascontiguousarray(pucks[..., VEL])
             self.spin = np.zeros((self.n_worlds, N_PUCKS))
+            self.damped = np.zeros((self.n_worlds, N_PUCKS), dtype=bool)  # a frame does not show who was held
         self.cursor_pos = np.ascontiguousarray(frames[:, CURSOR], dtype=np.float64)
         held = np.asarray(frames[:, HELD]) > 0.5
         self.held = np.where(held.any(axis=1), held.argmax(axis=1), NOTHING_HELD)

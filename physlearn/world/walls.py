@@ -39,15 +39,14 @@ _CENTRE_LOW = np.array([CENTRE_X_MIN, CENTRE_Y_MIN])
 _CENTRE_HIGH = np.array([CENTRE_X_MAX, CENTRE_Y_MAX])
 #: Sign of (omega x r) along the tangent for each axis's contact, r = -normal * arm.
 _SPIN_SIGN = np.array([-1.0, 1.0])
-#: Distance from a puck's centre to its wall contact point. Box2D puts the contact point
-#: between the circle's surface and the polygon's skin, a little inside the rim. The value is
-#: fitted to the reference trajectories: a puck's first bounce keeps 0.6615 of its tangential
-#: velocity (sticking friction with this arm), where a contact at the rim would keep 0.6661.
-CONTACT_ARM = 0.2474
+#: Distance from a puck's centre to its wall contact point at an impact. Box2D puts the contact point halfway
+#: between the circle's surface and the polygon's skin (b2WorldManifold): ``(d + PUCK_RADIUS - POLYGON_SKIN) / 2``
+#: for a centre ``d`` from the face, a little inside the rim. At an impact the centre is ``PUCK_RADIUS`` from the
+#: face; a discrete contact in the skin is solved where the puck is (:func:`_contact_arm`). Checked against the
+#: reference's bounces: the tangential velocity a first bounce keeps gives the arm to 1e-5 m in both cases.
+CONTACT_ARM = PUCK_RADIUS - POLYGON_SKIN / 2
 #: Moment of inertia of a solid disc per unit mass.
 _INERTIA_PER_MASS = PUCK_RADIUS**2 / 2
-#: Tangential effective mass per unit mass at the contact point: 1 / (1 + arm^2 m / I).
-_TANGENT_MASS_FRACTION = 1.0 / (1.0 + CONTACT_ARM**2 / _INERTIA_PER_MASS)
 #: Most bounces one puck can make within one step (a corner takes two).
 MAX_IMPACTS = 3
 
@@ -63,8 +62,14 @@ def rolling_spin(tangent_velocity: np.ndarray, axis: int, normal: float) -> np.n
 
 
 @njit(cache=True)
-def _bounce(vel, spin, k, axis, normal):
-    """One wall contact impulse on puck ``k`` along ``axis`` (normal +1 or -1), if it approaches.
+def _contact_arm(gap):
+    """The contact arm of a puck whose centre is ``gap`` from a face (see CONTACT_ARM)."""
+    return 0.5 * (gap + PUCK_RADIUS - POLYGON_SKIN)
+
+
+@njit(cache=True)
+def _bounce(vel, spin, k, axis, normal, arm):
+    """One wall contact impulse on puck ``k`` along ``axis`` (normal +1 or -1) at contact arm ``arm``, if it approaches.
 
     Normal: the approach speed is reversed times restitution, or stopped when slower than the
     threshold. Tangent: friction drives the contact point's slip towards zero, bounded by mu
@@ -77,12 +82,14 @@ def _bounce(vel, spin, k, axis, normal):
     new_normal_speed = -PUCK_WALL_RESTITUTION * normal_speed if -normal_speed > RESTITUTION_VELOCITY_THRESHOLD else 0.0
     normal_impulse = new_normal_speed - normal_speed
     tangent = 1 - axis
-    slip = vel[k, tangent] + _SPIN_SIGN[axis] * spin[k] * normal * CONTACT_ARM
+    slip = vel[k, tangent] + _SPIN_SIGN[axis] * spin[k] * normal * arm
     limit = PUCK_WALL_FRICTION * normal_impulse
-    tangent_impulse = min(max(-slip * _TANGENT_MASS_FRACTION, -limit), limit)
+    # Tangential effective mass per unit mass at the contact point: 1 / (1 + arm^2 m / I).
+    tangent_mass_fraction = 1.0 / (1.0 + arm * arm / _INERTIA_PER_MASS)
+    tangent_impulse = min(max(-slip * tangent_mass_fraction, -limit), limit)
     vel[k, axis] += normal_impulse * normal
     vel[k, tangent] += tangent_impulse
-    spin[k] += _SPIN_SIGN[axis] * normal * tangent_impulse * (CONTACT_ARM / _INERTIA_PER_MASS)
+    spin[k] += _SPIN_SIGN[axis] * normal * tangent_impulse * (arm / _INERTIA_PER_MASS)
 
 
 @njit(cache=True)
@@ -90,43 +97,46 @@ def _discrete(pos, vel, spin):
     for k in range(pos.shape[0]):
         for axis in range(2):
             if pos[k, axis] < _CENTRE_LOW[axis] + POLYGON_SKIN:
-                _bounce(vel, spin, k, axis, 1.0)
+                _bounce(vel, spin, k, axis, 1.0, _contact_arm(pos[k, axis] - _CENTRE_LOW[axis] + PUCK_RADIUS))
             elif pos[k, axis] > _CENTRE_HIGH[axis] - POLYGON_SKIN:
-                _bounce(vel, spin, k, axis, -1.0)
+                _bounce(vel, spin, k, axis, -1.0, _contact_arm(_CENTRE_HIGH[axis] - pos[k, axis] + PUCK_RADIUS))
 
 
 @njit(cache=True)
-def _advance(start, vel, spin, end):
+def _advance(start, displacement, vel, spin, end):
     for k in range(start.shape[0]):
         x = min(max(start[k, 0], _CENTRE_LOW[0]), _CENTRE_HIGH[0])
         y = min(max(start[k, 1], _CENTRE_LOW[1]), _CENTRE_HIGH[1])
+        dx, dy = displacement[k, 0], displacement[k, 1]
         remaining = 1.0
         for _ in range(MAX_IMPACTS):
             p = (x, y)
+            d = (dx, dy)
             first, first_axis, face = 2.0, -1, 0.0
             for axis in range(2):
-                travel = vel[k, axis] * DT * remaining
-                target = p[axis] + travel
+                target = p[axis] + d[axis]
                 if target < _CENTRE_LOW[axis]:
-                    fraction, limit = (_CENTRE_LOW[axis] - p[axis]) / travel, _CENTRE_LOW[axis]
+                    fraction, limit = (_CENTRE_LOW[axis] - p[axis]) / d[axis], _CENTRE_LOW[axis]
                 elif target > _CENTRE_HIGH[axis]:
-                    fraction, limit = (_CENTRE_HIGH[axis] - p[axis]) / travel, _CENTRE_HIGH[axis]
+                    fraction, limit = (_CENTRE_HIGH[axis] - p[axis]) / d[axis], _CENTRE_HIGH[axis]
                 else:
                     continue
                 if fraction < first:
                     first, first_axis, face = max(fraction, 0.0), axis, limit
             if first_axis < 0:
                 break
-            x += vel[k, 0] * DT * remaining * first
-            y += vel[k, 1] * DT * remaining * first
+            x += dx * first
+            y += dy * first
             if first_axis == 0:
                 x = face
             else:
                 y = face
             remaining *= 1.0 - first
-            _bounce(vel, spin, k, first_axis, 1.0 if face == _CENTRE_LOW[first_axis] else -1.0)
-        end[k, 0] = min(max(x + vel[k, 0] * DT * remaining, _CENTRE_LOW[0]), _CENTRE_HIGH[0])
-        end[k, 1] = min(max(y + vel[k, 1] * DT * remaining, _CENTRE_LOW[1]), _CENTRE_HIGH[1])
+            _bounce(vel, spin, k, first_axis, 1.0 if face == _CENTRE_LOW[first_axis] else -1.0, CONTACT_ARM)
+            # After the impact the puck travels the rest of the step with its new velocity.
+            dx, dy = vel[k, 0] * DT * remaining, vel[k, 1] * DT * remaining
+        end[k, 0] = min(max(x + dx, _CENTRE_LOW[0]), _CENTRE_HIGH[0])
+        end[k, 1] = min(max(y + dy, _CENTRE_LOW[1]), _CENTRE_HIGH[1])
 
 
 def resolve_discrete_contacts(pos: np.ndarray, vel: np.ndarray, spin: np.ndarray) -> None:
@@ -143,6 +153,23 @@ def advance_with_impacts(start: np.ndarray, vel: np.ndarray, spin: np.ndarray) -
     ``vel`` and ``spin`` (contiguous) are updated in place for the pucks that hit; returns the end
     positions. A puck that starts beyond a face (pushed there by a puck contact) is put back on it.
     """
-    end = np.empty_like(start)
-    _advance(np.ascontiguousarray(start).reshape(-1, 2), vel.reshape(-1, 2), spin.reshape(-1), end.reshape(-1, 2))
-    return end
+    return advance_along(start, start + DT * vel, vel, spin)
+
+
+def advance_along(start: np.ndarray, end: np.ndarray, vel: np.ndarray, spin: np.ndarray) -> np.ndarray:
+    """Move pucks along the straight paths from ``start`` to ``end`` (Box2D's sweep of a step), bouncing at impact.
+
+    A puck whose path crosses a face stops where it touches it, bounces with ``vel`` (updated in place with
+    ``spin``), and travels the rest of the step with its new velocity; returns the end positions. Box2D sweeps a
+    step from where a body started to where it ended after the position correction, which is why the path is
+    given as its two ends.
+    """
+    out = np.empty_like(start)
+    _advance(
+        np.ascontiguousarray(start).reshape(-1, 2),
+        np.ascontiguousarray(end - start).reshape(-1, 2),
+        vel.reshape(-1, 2),
+        spin.reshape(-1),
+        out.reshape(-1, 2),
+    )
+    return out

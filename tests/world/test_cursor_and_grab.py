@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from physlearn.world.constants import CURSOR_START, DT, HELD_DAMPING, PUCK_AREA
+from physlearn.world.constants import CURSOR_START, DT, FREE_DAMPING, HELD_DAMPING, PUCK_AREA
 from physlearn.world.cursor import Action, move_cursors
 from physlearn.world.layout import CURSOR, HELD, POS, VEL, puck_view
 from physlearn.world.simulator import NOTHING_HELD
+from physlearn.world.start_states import StartState
 
 from .helpers import PARKED, run_frames, world
 
@@ -85,4 +86,22 @@ def test_dragged_puck_follows_the_cursor_and_flies_on_when_let_go():
     run_frames(worlds, 10, Action.PLUS_X)
     run_frames(worlds, 5, Action.CLICK)  # let go while moving: a throw
     assert worlds.held[0] == NOTHING_HELD
-    assert worlds.vel[0, 2, 0] > 1.0
+    assert worlds.vel[0, 2, 0] > 0.5
+
+
+def test_a_puck_let_go_keeps_the_held_damping_as_in_the_reference():
+    """control_world.js sets a grabbed body's damping to 10 and never sets it back (the reset it meant to do
+    compares a frame index with an undefined length), so a puck once held stays damped; the reference
+    trajectories show it (a released puck keeps 1 - 10/60 of its speed per step)."""
+    worlds = _with_puck_under_cursor()
+    run_frames(worlds, 5, Action.CLICK)
+    run_frames(worlds, 10, Action.PLUS_X)
+    run_frames(worlds, 5, Action.CLICK)  # let go
+    assert worlds.held[0] == NOTHING_HELD
+    before = worlds.vel[0].copy()
+    run_frames(worlds, 1, Action.NONE)
+    assert worlds.vel[0, 2] == pytest.approx(before[2] * (1 - DT * HELD_DAMPING), rel=1e-12)
+    assert worlds.vel[0, 0] == pytest.approx(before[0] * (1 - DT * FREE_DAMPING), rel=1e-12)
+    # A new episode forgets it.
+    worlds.reset_worlds([0], [worlds.setups[0]], [StartState(PARKED.copy(), np.ones((4, 2)))])
+    assert not worlds.damped.any()
