@@ -19,6 +19,8 @@ from pathlib import Path
 REFERENCE_DIR = Path(__file__).resolve().parent / "reference"
 
 BOX2D_TRAJECTORIES = REFERENCE_DIR / "box2d_trajectories.json"
+#: 60 more Box2D cases with the reference's own perturbed twins (docs/fidelity.md), first 300 frames, xz-compressed.
+BOX2D_DEV_TRIALS = REFERENCE_DIR / "box2d_dev_trials.json.xz"
 DISSERTATION_WORLD_SETUPS = REFERENCE_DIR / "world_setups.json"
 DISSERTATION_STARTING_STATES = REFERENCE_DIR / "starting_states.json"
 BRAMLEY_STRATEGIES = REFERENCE_DIR / "bramley_strategies.json"

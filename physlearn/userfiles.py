@@ -8,6 +8,7 @@ deep to parse) becomes one :class:`InputError` naming the file, never a tracebac
 from __future__ import annotations
 
 import json
+import lzma
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +31,14 @@ def read_bytes(path: str | Path, what: str = "file") -> bytes:
 
 
 def read_text(path: str | Path, what: str = "file") -> str:
-    """The UTF-8 text of ``path``; see :func:`read_bytes` for the errors, plus bytes that are not UTF-8."""
+    """The UTF-8 text of ``path``, decompressed first if its name ends in ``.xz`` (the package's larger reference
+    files); see :func:`read_bytes` for the errors, plus bytes that are not xz or not UTF-8."""
     data = read_bytes(path, what)
+    if str(path).endswith(".xz"):
+        try:
+            data = lzma.decompress(data)
+        except lzma.LZMAError as exc:
+            raise InputError(str(path), f"is not xz-compressed data ({exc})") from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
