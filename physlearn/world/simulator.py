@@ -1,18 +1,13 @@
-"""The batched simulator: M pucks worlds side by side in one pymunk Space.
+"""The batched simulator: M pucks worlds stepped together, as the reference's Box2D steps one.
 
-One frame of all worlds costs one Chipmunk step plus a few numpy operations and compiled loops,
-whatever M is. pymunk resolves only puck-puck contacts; forces, damping, the cursor, dragging and
-the walls are computed over all worlds at once (see :mod:`physlearn.world.forces` and
-:mod:`physlearn.world.walls`).
+State lives in numpy arrays over all worlds; one frame of all worlds is a few numpy operations and compiled
+loops (numba), whatever M is: forces (:mod:`physlearn.world.forces`), damping, the contact solve and move
+(:mod:`physlearn.world.contacts`: Box2D 2.1's island order, warm starting, 3 velocity and 3 position
+iterations), the sweep for wall impacts (:mod:`physlearn.world.walls`), the cursor and dragging. Each world is
+computed on its own, so **a world in a batch gives bit for bit the frames it gives alone**, whatever the batch.
 
-Box2D and Chipmunk order a step differently. Box2D: ``v += dt F/m``; damping; solve contacts
-at the current positions; ``x += dt v``. Chipmunk: ``x += dt v``; find contacts there; solve.
-To get Box2D's order from Chipmunk, each frame the bodies are placed at ``x - dt u`` with
-velocity ``u`` (forces and damping already applied), so Chipmunk's own position update lands
-them on ``x`` where it finds and solves the contacts; numpy then performs ``x += dt v`` with the solved
-velocity, pushes apart the pucks of this step's contacts that still overlap (Box2D's position correction,
-:mod:`physlearn.world.position_correction`), and sweeps from the start to that end for wall impacts, bouncing at
-the moment of impact (Box2D's time of impact).
+Box2D's order within a step: ``v += dt F/m``; damping; solve the contacts found at the current positions;
+``x += dt v``; position correction; time of impact against the walls.
 
 A puck once held keeps the held puck's damping after it is let go (``damped``): the reference sets a grabbed
 body's damping to 10 and never sets it back (control_world.js compares a frame index with an undefined length),
@@ -22,6 +17,10 @@ Per frame: physics step; move the cursor; click handling (first frame of an acti
 frame; the drag impulse on the held puck (docs/world.md, "Order within a frame": the reference
 trajectories show the cursor already moved and a grabbed puck already held in the
 frame of the action, so the cursor move and the click come before the record.)
+
+(Until wave 7 the puck contacts were Chipmunk's, through pymunk, in one Space holding every world; its overlap
+correction, contact points and solver order departed from Box2D's, and it made the batch exact only up to the
+order its spatial index found contacts in.)
 """
 
 from __future__ import annotations
@@ -29,9 +28,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import pymunk
-import pymunk.batch
-from numba import njit
 
 from physlearn.world import walls
 from physlearn.world.constants import (
@@ -42,89 +38,33 @@ from physlearn.world.constants import (
     FREE_DAMPING,
     GRAB_RADIUS,
     HELD_DAMPING,
-    LINEAR_SLOP,
     N_PUCKS,
-    PUCK_PUCK_FRICTION,
-    PUCK_PUCK_RESTITUTION,
-    PUCK_RADIUS,
-    RESTITUTION_VELOCITY_THRESHOLD,
 )
+from physlearn.world.contacts import N_CONTACTS, solve_contacts
 from physlearn.world.cursor import Action, move_cursors
 from physlearn.world.forces import pair_accelerations
 from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, POS, VEL, pack_frames, puck_view
-from physlearn.world.position_correction import correct_puck_overlaps
 from physlearn.world.setups import WorldSetup, setup_batch_arrays
 from physlearn.world.start_states import StartState
 
-#: Where pymunk places world 0, and how far apart worlds sit (along x, then in rows along y) so
-#: that pucks of different worlds never meet. Every world's pymunk coordinates lie in the same
-#: binade [1024, 2048) and the spacing is a multiple of that binade's ulp, so Chipmunk's
-#: arithmetic is exactly translation-invariant: a world computes bit for bit the same frames
-#: whatever its index and however many worlds share the Space. One exception remains: when three
-#: or more pucks of a world touch at once, Chipmunk solves their contacts in the order its
-#: spatial index finds them, which can depend on the other worlds; the results then differ in the
-#: last bits (seen in 3 of 192 worlds over 1800 frames, from frame 1525 on) and chaos grows that.
-PYMUNK_ORIGIN = 1024.0
-WORLD_SPACING = 8.0
-WORLDS_PER_ROW = 128
-MAX_WORLDS = WORLDS_PER_ROW * WORLDS_PER_ROW
+#: The most worlds one simulator holds (a bound on what a caller may ask for, e.g. the specs of one replay).
+MAX_WORLDS = 128 * 128
 NOTHING_HELD = -1
-#: Chipmunk's spatial hash (cell size about a puck's diameter) rather than its default tree.
-HASH_CELL = 2 * PUCK_RADIUS
-HASH_CELLS_PER_PUCK = 16
-#: Fraction of a puck overlap Chipmunk leaves uncorrected after one second: all of it. Chipmunk's correction (a
-#: bias velocity from the overlap before the move, applied on the next step) is off; Box2D's, after the move, is
-#: :mod:`physlearn.world.position_correction`. Chipmunk's pushed every colliding pair apart by a fifth of its overlap
-#: at detection, which Box2D does not (passive agreement 50 -> 60 frames when it went).
-PUCK_OVERLAP_BIAS = 1.0
-#: Velocity iterations of the contact solve: control_world.js steps Box2D with b2World.Step(dt, 3, 3).
-VELOCITY_ITERATIONS = 3
-#: Chipmunk multiplies the two shapes' friction and elasticity; each puck carries the square root.
-_SHAPE_FRICTION = float(np.sqrt(PUCK_PUCK_FRICTION))
-_SHAPE_ELASTICITY = float(np.sqrt(PUCK_PUCK_RESTITUTION))
-_STATE_FIELDS = (
-    pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.ANGULAR_VELOCITY
-)
-_LAYOUT = pymunk.batch.get_body_layout(_STATE_FIELDS)
-_POS_COLS = slice(_LAYOUT[pymunk.batch.BodyFields.POSITION][0], _LAYOUT[pymunk.batch.BodyFields.POSITION][0] + 2)
-_VEL_COLS = slice(_LAYOUT[pymunk.batch.BodyFields.VELOCITY][0], _LAYOUT[pymunk.batch.BodyFields.VELOCITY][0] + 2)
-_SPIN_COL = _LAYOUT[pymunk.batch.BodyFields.ANGULAR_VELOCITY][0]
-_RECORD_SIZE = _LAYOUT.float_stride
 _PARKED = np.array([[1.5, 1.2], [4.5, 1.2], [1.5, 2.8], [4.5, 2.8]])
 #: Box2D's linear damping per step: v *= max(0, 1 - dt c).
 _FREE_DAMPING_FACTOR = max(0.0, 1.0 - DT * FREE_DAMPING)
 _HELD_DAMPING_FACTOR = max(0.0, 1.0 - DT * HELD_DAMPING)
 #: Row k is the held flags while puck k is held; the last row (index NOTHING_HELD) is all zero.
 _HELD_ONE_HOT = np.vstack([np.eye(N_PUCKS), np.zeros(N_PUCKS)])
-
-
-@njit(cache=True)
-def _mark_slow_contacts(pos, vel, elastic) -> bool:
-    """Clear ``elastic`` (M, 4) for pucks in a contact approaching at <= 1 m/s; returns whether any pair touches."""
-    touching = False
-    contact = (2 * PUCK_RADIUS) ** 2
-    for m in range(pos.shape[0]):
-        for i in range(N_PUCKS):
-            for j in range(i + 1, N_PUCKS):
-                dx = pos[m, j, 0] - pos[m, i, 0]
-                dy = pos[m, j, 1] - pos[m, i, 1]
-                r2 = dx * dx + dy * dy
-                if r2 >= contact:
-                    continue
-                touching = True
-                approach = -((vel[m, j, 0] - vel[m, i, 0]) * dx + (vel[m, j, 1] - vel[m, i, 1]) * dy) / np.sqrt(r2)
-                if approach <= RESTITUTION_VELOCITY_THRESHOLD:
-                    elastic[m, i] = False
-                    elastic[m, j] = False
-    return touching
+_NOT_TOUCHING = -1
 
 
 class BatchedWorlds:
     """M independent pucks worlds stepped together.
 
     State lives in numpy arrays: ``pos``/``vel`` (M, 4, 2), ``spin`` (M, 4), ``cursor_pos``/
-    ``cursor_vel`` (M, 2), ``held`` (M,) puck index or ``NOTHING_HELD``. The pymunk Space
-    mirrors positions and velocities only for the contact solve.
+    ``cursor_vel`` (M, 2), ``held`` (M,) puck index or ``NOTHING_HELD``, ``damped`` (M, 4), and the contact
+    history Box2D warm-starts from (the impulses each contact ended the last step with).
 
     :meth:`step_frame` is one frame driven by actions: :meth:`physics_step`, the cursor's move, a click, the
     record, :meth:`drag_held_pucks`. A caller that drives the worlds from recorded frames instead (the oracle, the
@@ -149,67 +89,18 @@ class BatchedWorlds:
         self.masses = np.ones((n_worlds, N_PUCKS))
         self.strengths = np.zeros((n_worlds, N_PUCKS, N_PUCKS))
         self.setups: list[WorldSetup | None] = [None] * n_worlds
-        index = np.arange(n_worlds)
-        self._offset = np.empty((n_worlds, 1, 2))
-        self._offset[:, 0, 0] = PYMUNK_ORIGIN + WORLD_SPACING * (index % WORLDS_PER_ROW)
-        self._offset[:, 0, 1] = PYMUNK_ORIGIN + WORLD_SPACING * (index // WORLDS_PER_ROW)
-        self._elastic = np.ones((n_worlds, N_PUCKS), dtype=bool)
-        self._all_elastic = True
-        self._build_space()
-
-    # -- construction -------------------------------------------------------------------
-
-    def _build_space(self) -> None:
-        space = pymunk.Space()
-        space.damping = 1.0
-        space.collision_slop = LINEAR_SLOP
-        space.collision_bias = PUCK_OVERLAP_BIAS
-        space.iterations = VELOCITY_ITERATIONS
-        # The spatial hash finds a world's contacts in the same order whatever else is in the Space
-        # far more often than Chipmunk's default tree (see PYMUNK_ORIGIN for the exception).
-        space.use_spatial_hash(HASH_CELL, HASH_CELLS_PER_PUCK * N_PUCKS * self.n_worlds)
-        self.space = space
-        self._bodies: list[pymunk.Body] = [None] * (self.n_worlds * N_PUCKS)  # type: ignore[list-item]
-        self._shapes: list[pymunk.Circle] = [None] * (self.n_worlds * N_PUCKS)  # type: ignore[list-item]
-        for m in range(self.n_worlds):
-            self._add_pucks(m)
-        self._records = np.zeros((len(self._bodies), _RECORD_SIZE))
-        self._set_buffer = pymunk.batch.Buffer()
-        self._set_buffer.set_float_buf(self._records)
-        self._get_buffer = pymunk.batch.Buffer()
-        self._refresh_native_order()
-
-    def _add_pucks(self, m: int) -> None:
-        """Create world ``m``'s four bodies and add them to the Space."""
-        for k in range(N_PUCKS):
-            body = pymunk.Body(1.0, pymunk.moment_for_circle(1.0, 0, PUCK_RADIUS))
-            body.position = tuple(self._offset[m, 0] + (1.0 + k, 1.0))
-            shape = pymunk.Circle(body, PUCK_RADIUS)
-            shape.friction = _SHAPE_FRICTION
-            shape.elasticity = _SHAPE_ELASTICITY
-            self.space.add(body, shape)
-            self._bodies[m * N_PUCKS + k] = body
-            self._shapes[m * N_PUCKS + k] = shape
-
-    def _refresh_native_order(self) -> None:
-        """Map pymunk's body iteration order to flat puck indices."""
-        ids = pymunk.batch.Buffer()
-        pymunk.batch.get_space_bodies(self.space, pymunk.batch.BodyFields.BODY_ID, ids)
-        native_ids = np.frombuffer(ids.int_buf(), dtype=np.uintp)
-        index_of_id = {body.id: k for k, body in enumerate(self._bodies)}
-        #: _native_order[r] = flat puck index (world * 4 + puck) of the r-th record pymunk iterates.
-        self._native_order = np.array([index_of_id[int(i)] for i in native_ids])
-        #: _native_rank[flat puck index] = where that puck's record sits in pymunk's order.
-        self._native_rank = np.argsort(self._native_order)
-        #: Fresh Spaces iterate bodies in insertion order; then no reordering is needed.
-        self._native_is_identity = bool((self._native_order == np.arange(len(self._bodies))).all())
+        #: Per world and possible contact: the impulses (normal, tangent) it ended the last step with, and the step
+        #: at which it began touching (contacts.py).
+        self._impulses = np.zeros((n_worlds, N_CONTACTS, 2))
+        self._touch_since = np.full((n_worlds, N_CONTACTS), _NOT_TOUCHING, dtype=np.int64)
+        self._steps = 0
 
     # -- resetting ----------------------------------------------------------------------
 
     def reset_worlds(
         self, worlds: Sequence[int] | np.ndarray, setups: Sequence[WorldSetup], starts: Sequence[StartState]
     ) -> None:
-        """Give ``worlds`` new setups and start states; cursor at rest at its start, nothing held."""
+        """Give ``worlds`` new setups and start states; cursor at rest at its start, nothing held, no contacts."""
         worlds = np.asarray(worlds, dtype=int)
         if not (len(worlds) == len(setups) == len(starts)):
             raise ValueError("worlds, setups and starts must have the same length")
@@ -225,115 +116,43 @@ class BatchedWorlds:
         self.cursor_vel[worlds] = 0.0
         self.held[worlds] = NOTHING_HELD
         self.damped[worlds] = False
+        self._impulses[worlds] = 0.0
+        self._touch_since[worlds] = _NOT_TOUCHING
         for m, setup in zip(worlds, setups):
             self.setups[m] = setup
-            for k in range(N_PUCKS):
-                self._forget_history(
-                    self._bodies[m * N_PUCKS + k], self._shapes[m * N_PUCKS + k], float(self.masses[m, k])
-                )
-            self._elastic[m] = True
-        self._all_elastic = bool(self._elastic.all())
-
-    def _forget_history(self, body: pymunk.Body, shape: pymunk.Circle, mass: float) -> None:
-        """Clear the per-body state Chipmunk keeps between steps, so a new episode never depends on the last.
-
-        Chipmunk applies a body's overlap-correction bias velocity at the next step; a position
-        update of zero length applies (and zeroes) it. Bodies and shapes stay in the Space, so
-        the order Chipmunk finds contacts in, and with it exact agreement between a world in a
-        batch and the same world alone, is kept. (Chipmunk also warm-starts a contact from the
-        impulses of the same pair during the last 3 steps; that matters only if a reset world's
-        pucks were touching when it ended and touch again within 3 steps of the new start.)
-        """
-        pymunk.Body.update_position(body, 0.0)
-        body.mass = mass
-        body.moment = pymunk.moment_for_circle(mass, 0, PUCK_RADIUS)
-        shape.elasticity = _SHAPE_ELASTICITY
 
     def forget_contacts(self) -> None:
-        """Clear Chipmunk's contact history in every world at once, so that the next step is a fresh Space's.
+        """Clear every world's contact history (the impulses Box2D warm-starts a contact with), so that the next
+        step is a fresh simulator's.
 
-        Between steps Chipmunk keeps, per puck pair, the contact impulses of the last
-        ``collision_persistence`` (3) steps, with which it warm-starts the pair's next contact, and per
-        body the overlap-correction velocity of the last step; :meth:`reset_worlds` clears only the
-        latter. A caller that restarts every world from unrelated states (the oracles, one test window
-        per world) calls this after setting them. One Chipmunk step with every puck parked apart, at
-        rest, and the persistence lowered to 1 drops every cached contact (none was touched in that step)
-        and applies and zeroes the correction velocities; the Space then computes bit for bit what a new
-        one of the same width would (same shapes, same order). The bodies' Space state is overwritten by
-        the next :meth:`physics_step`; the numpy state arrays are not touched.
+        A caller that restarts every world from unrelated states (the oracles, one test window per world) calls
+        this after setting them; :meth:`reset_worlds` does it for the worlds it resets.
         """
-        records = self._records
-        records[:, _POS_COLS] = self._to_native((self._offset + _PARKED).reshape(-1, 2))
-        records[:, _VEL_COLS] = 0.0
-        records[:, _SPIN_COL] = 0.0
-        pymunk.batch.set_space_bodies(self.space, _STATE_FIELDS, self._set_buffer)
-        persistence = self.space.collision_persistence
-        self.space.collision_persistence = 1
-        self.space.step(DT)
-        self.space.collision_persistence = persistence
+        self._impulses[:] = 0.0
+        self._touch_since[:] = _NOT_TOUCHING
 
     # -- one frame ----------------------------------------------------------------------
 
-    def _update_elasticity(self, vel: np.ndarray) -> None:
-        """Box2D's restitution threshold for puck contacts, without a per-contact Python callback.
-
-        A pair in contact this step that approaches slower than 1 m/s must not bounce. Chipmunk
-        multiplies the shapes' elasticities, so both pucks of such a pair get elasticity 0 for
-        the step (a puck with a slow and a fast contact at once makes both inelastic: rare, and
-        only for that step). Only shapes whose state changes are touched.
-        """
-        elastic = np.ones((self.n_worlds, N_PUCKS), dtype=np.bool_)
-        if not _mark_slow_contacts(self.pos, vel, elastic) and self._all_elastic:
-            return
-        for m, k in zip(*np.nonzero(elastic != self._elastic)):
-            self._shapes[m * N_PUCKS + k].elasticity = _SHAPE_ELASTICITY if elastic[m, k] else 0.0
-        self._elastic = elastic
-        self._all_elastic = bool(elastic.all())
-
-    def _to_native(self, values: np.ndarray) -> np.ndarray:
-        """Rows (flat puck index order) rearranged into pymunk's body iteration order."""
-        return values if self._native_is_identity else values[self._native_order]
-
     def physics_step(self, contact_solve: bool = True) -> None:
-        """One Box2D-ordered physics step of all worlds from their current state; the cursor does not move.
+        """One Box2D step of all worlds from their current state; the cursor does not move.
 
-        From ``pos``, ``vel``, ``spin``, ``held`` and the setups: pair forces, damping (the held puck's stronger),
-        wall contacts and the restitution threshold, then Chipmunk's puck contact solve and the move with wall
-        impacts. Nothing is grabbed or dragged (:meth:`drag_held_pucks` is the drag). ``contact_solve=False``
-        moves the pucks by ``x += dt v`` instead of stepping Chipmunk: the same step to rounding (about 1e-15 m)
-        on a step where no two pucks touch and none touched in the last few steps (Chipmunk corrects overlaps on
-        the next step and keeps contact impulses for 3 steps), which the caller must know; Chipmunk's bodies are
-        not updated, and its next step places them afresh.
+        From ``pos``, ``vel``, ``spin``, ``held`` and the setups: pair forces, damping (the held puck's, and a once
+        held puck's, stronger), the contact solve with the walls and between pucks, the move and its position
+        correction, then the sweep for wall impacts. Nothing is grabbed or dragged (:meth:`drag_held_pucks` is
+        the drag). ``contact_solve=False`` leaves the contacts between pucks out: the same step bit for bit on a
+        step where no two pucks touch, which the caller must know.
         """
         vel = self.vel + DT * pair_accelerations(self.pos, self.strengths, self.masses)
         holding = np.nonzero(self.held != NOTHING_HELD)[0]
         self.damped[holding, self.held[holding]] = True
         vel *= np.where(self.damped, _HELD_DAMPING_FACTOR, _FREE_DAMPING_FACTOR)[..., None]
-        walls.resolve_discrete_contacts(self.pos, vel, self.spin)
-        self._update_elasticity(vel)
-        if not contact_solve:
-            self.vel = vel
-            self.pos = walls.advance_with_impacts(self.pos, self.vel, self.spin)
-            return
-        # Place bodies at x - dt*u so Chipmunk's position update lands them on x (module doc).
-        records = self._records
-        records[:, _POS_COLS] = self._to_native((self.pos + self._offset - DT * vel).reshape(-1, 2))
-        records[:, _VEL_COLS] = self._to_native(vel.reshape(-1, 2))
-        records[:, _SPIN_COL] = self._to_native(self.spin.reshape(-1))
-        pymunk.batch.set_space_bodies(self.space, _STATE_FIELDS, self._set_buffer)
-        self.space.step(DT)
-        self._get_buffer.clear()
-        pymunk.batch.get_space_bodies(self.space, _STATE_FIELDS, self._get_buffer)
-        solved = np.frombuffer(self._get_buffer.float_buf(), dtype=np.float64).reshape(-1, _RECORD_SIZE)
-        if not self._native_is_identity:
-            solved = solved[self._native_rank]
-        solved_pos = solved[:, _POS_COLS].reshape(self.n_worlds, N_PUCKS, 2) - self._offset
-        self.vel = np.ascontiguousarray(solved[:, _VEL_COLS]).reshape(self.n_worlds, N_PUCKS, 2)
-        self.spin = np.ascontiguousarray(solved[:, _SPIN_COL]).reshape(self.n_worlds, N_PUCKS)
-        # Box2D's order: move, correct the overlaps of this step's contacts, then sweep for wall impacts.
-        moved = solved_pos + DT * self.vel
-        correct_puck_overlaps(self.pos, moved)
-        self.pos = walls.advance_along(solved_pos, moved, self.vel, self.spin)
+        self.spin = np.ascontiguousarray(self.spin)
+        self._steps += 1
+        end = solve_contacts(
+            self.pos, vel, self.spin, 1.0 / self.masses, self._impulses, self._touch_since, self._steps, contact_solve
+        )
+        self.vel = vel
+        self.pos = walls.advance_along(self.pos, end, self.vel, self.spin)
 
     def _click(self, clicking: np.ndarray) -> None:
         """Worlds in ``clicking`` (bool, M) let go of their puck, or grab the nearest puck within reach."""

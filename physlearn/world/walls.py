@@ -1,14 +1,11 @@
-"""Puck-wall contacts, resolved as the reference Box2D simulator resolves them, over all worlds at once.
+"""Wall impacts within a step (Box2D's time of impact), over all worlds at once.
 
-Box2D treats the walls in two ways, and both are reproduced here:
-
-* **Discrete contact.** A polygon carries a skin of ``POLYGON_SKIN``; a puck whose centre is
-  within ``PUCK_RADIUS + POLYGON_SKIN`` of a wall face at the start of a step is in contact, and
-  the velocity solver removes its approach (restitution above the velocity threshold, friction
-  against spin) before it moves.
-* **Time of impact.** A puck that would cross a face during the step stops where it touches
-  (centre ``PUCK_RADIUS`` from the face), bounces there, and travels the rest of the step with its
-  new velocity, so it never penetrates.
+Box2D treats the walls in two ways. A puck within the walls' skin (``POLYGON_SKIN``) at the start of a step is
+in discrete contact, solved with the other contacts of its island before it moves
+(:mod:`physlearn.world.contacts`). Then Box2D sweeps every puck from where it started the step to where it ended
+it (after the position correction): a puck that would cross a face stops where it touches (centre
+``PUCK_RADIUS`` from the face), bounces there, and travels the rest of the step with its new velocity, so it never
+penetrates. This module is that sweep.
 
 The kernels are compiled with numba: a frame touches only a few pucks near the walls, and a
 loop over pucks does that in microseconds, where array expressions pay numpy's call overhead many
@@ -42,8 +39,8 @@ _SPIN_SIGN = np.array([-1.0, 1.0])
 #: Distance from a puck's centre to its wall contact point at an impact. Box2D puts the contact point halfway
 #: between the circle's surface and the polygon's skin (b2WorldManifold): ``(d + PUCK_RADIUS - POLYGON_SKIN) / 2``
 #: for a centre ``d`` from the face, a little inside the rim. At an impact the centre is ``PUCK_RADIUS`` from the
-#: face; a discrete contact in the skin is solved where the puck is (:func:`_contact_arm`). Checked against the
-#: reference's bounces: the tangential velocity a first bounce keeps gives the arm to 1e-5 m in both cases.
+#: face (a discrete contact in the skin is solved where the puck is: :mod:`physlearn.world.contacts`). Checked
+#: against the reference's bounces: the tangential velocity a first bounce keeps gives the arm to 1e-5 m.
 CONTACT_ARM = PUCK_RADIUS - POLYGON_SKIN / 2
 #: Moment of inertia of a solid disc per unit mass.
 _INERTIA_PER_MASS = PUCK_RADIUS**2 / 2
@@ -59,12 +56,6 @@ def rolling_spin(tangent_velocity: np.ndarray, axis: int, normal: float) -> np.n
     It is the spin that makes :func:`_bounce`'s slip zero, and where a sticking bounce leaves the spin.
     """
     return -tangent_velocity / (_SPIN_SIGN[axis] * normal * CONTACT_ARM)
-
-
-@njit(cache=True)
-def _contact_arm(gap):
-    """The contact arm of a puck whose centre is ``gap`` from a face (see CONTACT_ARM)."""
-    return 0.5 * (gap + PUCK_RADIUS - POLYGON_SKIN)
 
 
 @njit(cache=True)
@@ -90,16 +81,6 @@ def _bounce(vel, spin, k, axis, normal, arm):
     vel[k, axis] += normal_impulse * normal
     vel[k, tangent] += tangent_impulse
     spin[k] += _SPIN_SIGN[axis] * normal * tangent_impulse * (arm / _INERTIA_PER_MASS)
-
-
-@njit(cache=True)
-def _discrete(pos, vel, spin):
-    for k in range(pos.shape[0]):
-        for axis in range(2):
-            if pos[k, axis] < _CENTRE_LOW[axis] + POLYGON_SKIN:
-                _bounce(vel, spin, k, axis, 1.0, _contact_arm(pos[k, axis] - _CENTRE_LOW[axis] + PUCK_RADIUS))
-            elif pos[k, axis] > _CENTRE_HIGH[axis] - POLYGON_SKIN:
-                _bounce(vel, spin, k, axis, -1.0, _contact_arm(_CENTRE_HIGH[axis] - pos[k, axis] + PUCK_RADIUS))
 
 
 @njit(cache=True)
@@ -137,23 +118,6 @@ def _advance(start, displacement, vel, spin, end):
             dx, dy = vel[k, 0] * DT * remaining, vel[k, 1] * DT * remaining
         end[k, 0] = min(max(x + dx, _CENTRE_LOW[0]), _CENTRE_HIGH[0])
         end[k, 1] = min(max(y + dy, _CENTRE_LOW[1]), _CENTRE_HIGH[1])
-
-
-def resolve_discrete_contacts(pos: np.ndarray, vel: np.ndarray, spin: np.ndarray) -> None:
-    """Contacts at the start of a step: pucks within the walls' skin lose their approach.
-
-    ``vel`` (..., 2) and ``spin`` (...) must be contiguous; they are updated in place.
-    """
-    _discrete(pos.reshape(-1, 2), vel.reshape(-1, 2), spin.reshape(-1))
-
-
-def advance_with_impacts(start: np.ndarray, vel: np.ndarray, spin: np.ndarray) -> np.ndarray:
-    """Move pucks from ``start`` for one step at ``vel``, bouncing at the moment they touch a face.
-
-    ``vel`` and ``spin`` (contiguous) are updated in place for the pucks that hit; returns the end
-    positions. A puck that starts beyond a face (pushed there by a puck contact) is put back on it.
-    """
-    return advance_along(start, start + DT * vel, vel, spin)
 
 
 def advance_along(start: np.ndarray, end: np.ndarray, vel: np.ndarray, spin: np.ndarray) -> np.ndarray:
