@@ -1,9 +1,9 @@
-"""Windows whose last input frame has pucks 1 and 2 pressed together: each one leaves Chipmunk contact history.
+"""Windows whose last input frame has pucks 1 and 2 pressed together: each one leaves contact history.
 
 For the history tests (tests/evaluation/test_oracle.py, tests/training/test_world_measures.py,
-tests/world/test_batching.py): a slot that simulated one of these windows has a cached contact impulse and an overlap
-correction for that pair, which the next window in the slot, also a contact of that pair, would warm-start from if
-the oracle did not clear them.
+tests/world/test_batching.py): a slot that simulated one of these windows has cached contact impulses for that pair,
+which the next window in the slot, also a contact of that pair, would warm-start from if the oracle did not clear
+them.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """``physlearn bench sim``: the batched simulator against a plain one-world-per-Space loop.
 
 Both run the same job on one core: 64 worlds of random setups driven by random actions. The
-batched side is :class:`~physlearn.world.simulator.BatchedWorlds`; the plain side is what one
+batched side is :class:`~physlearn.world.simulator.BatchedWorlds` (numpy and numba, Box2D's contact solve ported);
+the plain side is what one
 writes first with pymunk: a Space per world with static walls, forces summed in a Python loop,
 one ``space.step`` per world per frame. Variants alternate in rounds and each reports its
 median, so a neighbour's load hits both alike.
@@ -124,7 +125,7 @@ def run(args) -> int:
         ["simulator", "env frames per CPU-second (median)", "rounds"],
         [
             [
-                "batched: 64 worlds, one Space, pymunk.batch + numpy",
+                "batched: 64 worlds, numpy + numba (Box2D contact solve)",
                 batched_fps,
                 ", ".join(f"{v:,.0f}" for v in batched_runs),
             ],

@@ -105,9 +105,9 @@ class PuckWorldEnv(gym.Env[np.ndarray, np.int64]):
         setup = as_setup(options["setup"], "options.setup") if "setup" in options else None
         start = as_start(options["start"], "options.start") if "start" in options else None
         self._setup, start = self._chooser.choose(self.np_random, setup, start)
-        # A fresh simulator per episode: Chipmunk keeps per-body state (the position-correction
-        # velocity of the last contact) that reset_worlds cannot clear, and a seeded reset must
-        # not depend on the previous episode. Building one world costs well under a millisecond.
+        # A fresh simulator per episode, so that a seeded reset cannot depend on the previous episode
+        # (reset_worlds clears all a world keeps, but a new one makes that obvious). Building one world
+        # costs well under a millisecond.
         self._episodes = EpisodeBatch(1, self._end_on_catch, self._max_actions)
         self._obs = self._episodes.begin([self._setup], [start])[0].astype(OBS_DTYPE)
         return self._obs.copy(), self._info(caught=False, extrinsic=0.0)

@@ -3,7 +3,7 @@
 It shows how far a predictor is from the physics. For each window the batched simulator is given
 the trial's setup (pair strengths, heavy puck) and the last input frame's state: puck positions and
 velocities, cursor, held puck. What a frame does not record is unknown to it too: the pucks' spin
-(set to zero) and Chipmunk's contact history (none: it is cleared before every batch, so a window's
+(set to zero) and the contact history Box2D warm-starts from (none: it is cleared before every batch, so a window's
 answer does not depend on the windows simulated before it in its slot, nor on the batch width). The
 simulator applies the drag impulse of a held puck right after recording a frame, so it is applied
 once before the first step. Each later frame's cursor and held puck are taken from the data, as the
@@ -28,8 +28,8 @@ from physlearn.world.start_states import sample_starts
 #: :func:`oracle_rollouts` and :class:`physlearn.training.world_measures.SimulatorOracle`. Building the space costs
 #: CPU per world, which a one-step window repays only once, so width beyond 1024 is waste: 1024 measured 2 to 4 times
 #: cheaper in CPU than 4096 on both oracles' one-step workloads (10,000 and 8,192 windows). It is only a speed
-#: setting: each batch starts with Chipmunk's contact history cleared (:meth:`BatchedWorlds.forget_contacts`), so
-#: the width does not move the answers (beyond the last bits where three pucks touch at once: see PYMUNK_ORIGIN).
+#: setting: each batch starts with the contact history cleared (:meth:`BatchedWorlds.forget_contacts`) and every
+#: world is solved on its own, so the width does not move the answers.
 ORACLE_WORLDS = 1024
 
 

@@ -12,17 +12,16 @@ world per hypothesis (setup) and two extra moves:
   not its velocity, and the grab rule would pick a puck from the simulated positions; the observed held
   flag is what happened).
 
-One physics step is the simulator's own (forces, damping, walls, the Chipmunk contact solve), so under
-the true setup a replay from an observed frame gives the world's own next frames. Chipmunk's step costs
-most of a frame and does nothing but ``x += dt v`` while no two pucks touch, so on frames where no pair
-of pucks in any world can touch (:func:`_contact_possible`, with a margin of two steps' closing speed),
-and for a few frames after (Chipmunk applies an overlap correction on the next step and keeps contact
-impulses for 3 steps), the replay steps without it (``physics_step(contact_solve=False)``): the same
-forces, damping and walls, and positions that differ from Chipmunk's ``(x - dt u) + dt u`` only by rounding
-(about 1e-15 m). Spin is not in the frames, and it matters: wall friction (0.98) turns spin into a large
-tangential kick at the next bounce. Each world keeps the spin its own replay gave it, so under the true setup it
-stays the world's own; only the first frame needs a guess (:func:`initial_spin`). The per-frame order is the
-simulator's: physics step, cursor, held, record, drag.
+One physics step is the simulator's own (forces, damping, walls, the contact solve), so under the true setup a
+replay from an observed frame gives the world's own next frames. On frames where no pair of pucks in any world
+can touch (:func:`_contact_possible`, with a margin of two steps' closing speed), and for a few frames after, the
+replay steps without the puck-pair contacts (``physics_step(contact_solve=False)``): bit for bit the same step
+when no pair touches (a pair's warm-start impulses only carry over between steps in which it touches), and a
+little cheaper. (With Chipmunk, until wave 7, the pair solve was most of a frame's cost, and the aftermath covered
+its overlap correction and cached impulses.) Spin is not in the frames, and it matters: wall friction (0.98) turns
+spin into a large tangential kick at the next bounce. Each world keeps the spin its own replay gave it, so under
+the true setup it stays the world's own; only the first frame needs a guess (:func:`initial_spin`). The per-frame
+order is the simulator's: physics step, cursor, held, record, drag.
 """
 
 from __future__ import annotations
@@ -49,8 +48,8 @@ from physlearn.world.layout import CURSOR, HELD, POS, VEL, puck_view
 from physlearn.world.simulator import NOTHING_HELD, BatchedWorlds
 from physlearn.world.start_states import StartState
 
-#: Frames Chipmunk keeps being stepped after the last frame a contact was possible: its overlap
-#: correction acts on the next step and it keeps a pair's contact impulses for 3 steps.
+#: Frames the pair contacts keep being solved after the last frame a contact was possible (a margin: the solve
+#: keeps nothing from a step in which a pair does not touch).
 CONTACT_AFTERMATH = 4
 #: Margin, in steps of the pair's closing speed, within which a contact counts as possible.
 CONTACT_MARGIN_STEPS = 2.0
@@ -104,9 +103,9 @@ class HypothesisWorlds(BatchedWorlds):
 
     def __init__(self, space: HypothesisSpace, skip_free_contact_solve: bool = True):
         super().__init__(len(space))
-        #: Move pucks without Chipmunk on frames where no contact is possible (module doc); False: always Chipmunk.
+        #: Leave the pair contacts out on frames where no contact is possible (module doc); False: always solve them.
         self.skip_free_contact_solve = skip_free_contact_solve
-        self._chipmunk_frames_left = 0
+        self._pair_frames_left = 0
         # Any valid state will do until the first restart: the simulator's parked pucks, at rest.
         parked = StartState(self.pos[0].copy(), np.zeros_like(self.pos[0]))
         self.reset_worlds(np.arange(len(space)), list(space.setups), [parked] * len(space))
@@ -128,12 +127,12 @@ class HypothesisWorlds(BatchedWorlds):
         self.drag_held_pucks()
 
     def _replay_step(self) -> None:
-        """The simulator's physics step, without Chipmunk's contact solve where no contact is possible."""
+        """The simulator's physics step, without the pair contacts where no contact is possible."""
         if _contact_possible(self.pos, self.vel) or not self.skip_free_contact_solve:
-            self._chipmunk_frames_left = CONTACT_AFTERMATH
-        contact_solve = self._chipmunk_frames_left > 0
+            self._pair_frames_left = CONTACT_AFTERMATH
+        contact_solve = self._pair_frames_left > 0
         if contact_solve:
-            self._chipmunk_frames_left -= 1
+            self._pair_frames_left -= 1
         self.physics_step(contact_solve=contact_solve)
 
     def follow(self, frame: np.ndarray) -> np.ndarray:

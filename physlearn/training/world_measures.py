@@ -71,9 +71,9 @@ class SimulatorOracle:
     """Our simulator with a world's true setup as a one-step predictor: inputs (B, 5, 22) -> pucks (B, 16).
 
     Each window's last input frame sets the state (:meth:`BatchedWorlds.next_from_frames`); it is the best a
-    predictor of this simulator's frames can do, short of the spin that frames do not record. Chipmunk's contact
-    history is cleared before every batch (:meth:`BatchedWorlds.forget_contacts`), so a window's answer does not
-    depend on the windows simulated before it in its slot, nor on the batch width.
+    predictor of this simulator's frames can do, short of the spin that frames do not record. The contact
+    history (warm-start impulses) is cleared before every batch (:meth:`BatchedWorlds.forget_contacts`), so a
+    window's answer does not depend on the windows simulated before it in its slot, nor on the batch width.
     """
 
     def __init__(self, setup: list[Any], n_worlds: int = ORACLE_WORLDS):

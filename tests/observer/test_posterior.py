@@ -17,6 +17,7 @@ from physlearn.world.layout import FRAME_SIZE, pack_frames
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import StartState
 from physlearn.world.trials import TrialSpec, replay
+from physlearn.world.walls import CONTACT_ARM
 
 
 @pytest.fixture(scope="module")
@@ -48,8 +49,8 @@ def test_true_setup_replay_is_the_simulator_itself():
             posterior = Posterior(ObserverConfig(segment_frames=segment, perception_noise=False), _space_around(setup))
             posterior.worlds.skip_free_contact_solve = skip
             posterior.observe(frames)
-            # Chipmunk on every frame: bit for bit; the free-flight shortcut: rounding only.
-            assert posterior.sq_error[0] == 0.0 if not skip else posterior.sq_error[0] < 1e-12
+            # The contact solve on every frame, or the free-flight shortcut: bit for bit either way.
+            assert posterior.sq_error[0] == 0.0
             assert (posterior.sq_error[1:] > 1e-4).all()
 
 
@@ -81,7 +82,11 @@ def test_posterior_concentrates_on_the_truth_as_frames_accumulate(interactive):
         assert entropy[-1] < entropy[1] < entropy[0]
         print(p_true, entropy)
         assert p_true[-1] > 0.2 and p_true[-1] > p_true[1] > p_true[0]
-        assert judgement.map_setup == setup and judgement.force_correct.all() and judgement.mass_correct
+        # The truth ends first or second of the 3,645 setups (second in both trials: a puck once held keeps the
+        # held damping, as in the reference, and moves too little afterwards to show all its pair forces).
+        log_p = posterior.log_probabilities()
+        assert (log_p > log_p[space.index(setup)]).sum() <= 1
+        assert judgement.mass_correct and judgement.force_correct.sum() >= 5
 
 
 def test_any_chunking_gives_the_same_evidence(interactive):
@@ -130,8 +135,8 @@ def test_first_frame_spin_guess():
     assert spin[1:].tolist() == [0.0, 0.0, 0.0]
     assert spin[0] != 0.0
     # contact point velocity along the wall: v_y + omega x r, r = (-arm, 0)  ->  v_y - omega * arm = 0
-    assert vel[0, 1] - spin[0] * 0.2474 == pytest.approx(0.0, abs=1e-12)
-    assert PUCK_RADIUS > 0.2474
+    assert vel[0, 1] - spin[0] * CONTACT_ARM == pytest.approx(0.0, abs=1e-12)
+    assert PUCK_RADIUS > CONTACT_ARM
 
 
 def test_bad_frames_are_input_errors():
@@ -147,8 +152,9 @@ def test_force_names_follow_strength_order():
     assert FORCE_NAMES == ("repel", "none", "attract")
 
 
-def test_moving_pucks_without_chipmunk_where_no_contact_is_possible_changes_only_rounding(interactive):
-    """The free-flight shortcut against Chipmunk on every frame, over trials with collisions and drags."""
+def test_moving_pucks_without_the_pair_solve_where_no_contact_is_possible_changes_nothing(interactive):
+    """The free-flight shortcut against the full contact solve on every frame, over trials with collisions and
+    drags: bit for bit the same evidence."""
     frames, setups = interactive
     for trial, setup in zip(frames, setups):
         space = _space_around(setup, n_others=30)
@@ -158,4 +164,4 @@ def test_moving_pucks_without_chipmunk_where_no_contact_is_possible_changes_only
             posterior.worlds.skip_free_contact_solve = skip
             posterior.observe(trial)
             errors.append(posterior.sq_error)
-        np.testing.assert_allclose(errors[0], errors[1], rtol=1e-5, atol=1e-9)
+        np.testing.assert_array_equal(errors[0], errors[1])

@@ -34,10 +34,8 @@ def test_free_flight_matches_damped_closed_form():
     puck0 = puck_view(frames)[:, 0]
     np.testing.assert_allclose(puck0[:, VEL], expected_v, rtol=0, atol=1e-12)
     np.testing.assert_allclose(puck0[:, POS], expected_x, rtol=0, atol=1e-12)
-    # The other pucks never move (beyond the 2e-13 m grid of pymunk's coordinates).
-    np.testing.assert_allclose(
-        puck_view(frames)[:, 1:, POS], np.broadcast_to(PARKED[1:], (60, 3, 2)), rtol=0, atol=1e-12
-    )
+    # The other pucks never move.
+    np.testing.assert_array_equal(puck_view(frames)[:, 1:, POS], np.broadcast_to(PARKED[1:], (60, 3, 2)))
 
 
 @pytest.mark.parametrize("strength", [3.0, -3.0])

@@ -45,15 +45,15 @@ def test_driving_from_recorded_frames_gives_the_worlds_own_frames_bit_for_bit():
         gaps = np.linalg.norm(pos[:, :, None] - pos[:, None, :], axis=-1) + np.eye(4) * 1e9
         closest = min(closest, gaps.min())
     assert held_frames > 100, "the play holds pucks, so the drag is exercised"
-    assert closest < 2 * PUCK_RADIUS + 0.01, "pucks touch, so Chipmunk's contact solve is exercised"
+    assert closest < 2 * PUCK_RADIUS + 0.01, "pucks touch, so the contact solve is exercised"
 
 
-def test_a_step_without_the_contact_solve_is_the_same_step_to_rounding_in_free_flight():
+def test_a_step_without_the_pair_contact_solve_is_the_same_step_in_free_flight():
     vel = np.array([[1.0, 0.5], [-0.5, 1.0], [0.3, -0.7], [-1.0, -0.2]])
     solved, free = world(PARKED, vel), world(PARKED, vel)
     for _ in range(50):
         solved.physics_step()
         free.physics_step(contact_solve=False)
-    np.testing.assert_allclose(free.pos, solved.pos, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(free.pos, solved.pos)
     np.testing.assert_array_equal(free.vel, solved.vel)
     assert np.abs(free.pos - PARKED).max() > 0.5, "the pucks moved"
