@@ -97,7 +97,13 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
 def test_wheel_carries_reference_data_configs_and_type_marker(installed):
     _, _, wheel = installed
     names = set(zipfile.ZipFile(wheel).namelist())
-    for name in ("box2d_trajectories.json", "world_setups.json", "starting_states.json", "bramley_strategies.json"):
+    for name in (
+        "box2d_trajectories.json",
+        "box2d_dev_trials.json.xz",
+        "world_setups.json",
+        "starting_states.json",
+        "bramley_strategies.json",
+    ):
         assert f"physlearn/reference/{name}" in names
     shipped = {n for n in names if n.startswith("physlearn/configs/") and n.endswith(".yaml")}
     configs = CHECKOUT / "configs"
@@ -129,7 +135,9 @@ def test_fidelity_and_simulate_run_from_an_empty_directory(installed, tmp_path):
     physlearn = str(bin_dir / "physlearn")
     fidelity = _run([physlearn, "fidelity"], tmp_path, env)
     summary = json.loads(fidelity.stdout.strip().splitlines()[-1])
-    assert summary["median_horizon"] >= 40 and len(summary["horizons"]) == 15
+    # By default the 15 public cases and the 60 development cases with the reference's own limit.
+    assert summary["all"]["median_horizon"] >= 150 and len(summary["horizons"]) == 75
+    assert summary["all"]["cases_with_limit"] == 60
 
     (tmp_path / "spec.json").write_text(json.dumps(SPEC))
     _run([physlearn, "simulate", "spec.json", "--out", "frames.npy"], tmp_path, env)

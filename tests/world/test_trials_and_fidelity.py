@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import statistics
 
 import numpy as np
 import pytest
 
 from physlearn.errors import InputError
-from physlearn.paths import BOX2D_TRAJECTORIES
-from physlearn.world.fidelity import agreement_horizon, compare_cases, load_reference_cases
+from physlearn.paths import BOX2D_DEV_TRIALS, BOX2D_TRAJECTORIES
+from physlearn.world.fidelity import agreement_horizon, compare_cases, load_reference_cases, summarize
 from physlearn.world.trials import TrialSpec, parse_specs, replay
 
 SPEC = {
@@ -18,8 +19,13 @@ SPEC = {
     "actions": [1, 1, 3, 5, 0],
 }
 
-#: The port's median agreement with the reference is 52 frames; the issue asks for at least 40.
-MEDIAN_HORIZON_FLOOR = 40
+#: The port's median agreement with the 15 public cases is 221 frames (52 with Chipmunk's contact solve).
+MEDIAN_HORIZON_FLOOR = 150
+#: On the 60 development cases (first 300 frames) the port agrees for a median of 237 frames overall and 146 on
+#: passive cases, where the reference agrees with itself (1e-4 m perturbation) for 116; issue 24 asked for 70 and
+#: 60, and the port with Chipmunk's contact solve gave 49 and 44. The floors leave room for platform rounding.
+DEV_MEDIAN_FLOOR = 150
+DEV_PASSIVE_FLOOR = 100
 
 
 def test_replay_length_and_batched_specs_match_single_replays():
@@ -52,3 +58,45 @@ def test_port_agrees_with_box2d_reference():
     for r in results:
         if r.reference_first_grab_frame is not None and r.reference_first_grab_frame < r.horizon:
             assert r.first_grab_frame == r.reference_first_grab_frame
+
+
+def test_port_agrees_with_box2d_for_longer_than_box2d_with_itself_on_the_development_cases():
+    results = compare_cases(load_reference_cases(BOX2D_DEV_TRIALS))
+    summary = summarize(results)
+    assert summary["all"]["cases"] == 60 and summary["all"]["cases_with_limit"] == 60
+    assert summary["all"]["median_horizon"] >= DEV_MEDIAN_FLOOR
+    assert summary["passive"]["median_horizon"] >= DEV_PASSIVE_FLOOR
+    assert summary["all"]["ratio"] > 1.0  # beyond the reference's own chaos limit
+    assert summary["same_holds"] == len(results)
+    # Every grab the reference makes within the horizon is ours too, on the same frame.
+    assert summary["grabs_within_horizon"] >= 15
+    assert summary["grabs_within_horizon_same"] == summary["grabs_within_horizon"]
+
+
+def test_the_limit_is_the_reference_against_its_perturbed_twin(tmp_path):
+    case = {**SPEC, "kind": "passive"}
+    frames = replay([TrialSpec.parse(case)])[0]
+    twin = frames.copy()
+    twin[12:, 6] += 0.06  # the twin's puck 1 is 6 cm off from frame 12
+    cases = [
+        {**case, "frames": frames.tolist(), "perturbed_frames": twin.tolist()},
+        {**case, "frames": frames.tolist()},
+    ]
+    results = compare_cases(cases)
+    assert [r.limit for r in results] == [12, None]
+    assert [r.horizon for r in results] == [len(frames)] * 2
+    summary = summarize(results)
+    assert summary["all"]["median_limit"] == 12 and summary["all"]["cases_with_limit"] == 1
+    assert summary["all"]["ratio"] == round(len(frames) / 12, 3)
+    assert summary["random"]["cases"] == 0 and summary["random"]["median_horizon"] is None
+
+
+def test_a_twin_of_another_length_and_a_damaged_xz_file_are_input_errors(tmp_path):
+    bad = tmp_path / "cases.json"
+    bad.write_text(json.dumps([{**SPEC, "frames": [[0.0] * 22] * 3, "perturbed_frames": [[0.0] * 22] * 2}]))
+    with pytest.raises(InputError, match=r"case\[0\]\.perturbed_frames"):
+        load_reference_cases(bad)
+    damaged = tmp_path / "cases.json.xz"
+    damaged.write_bytes(b"not xz at all")
+    with pytest.raises(InputError, match="not xz-compressed"):
+        load_reference_cases(damaged)
