@@ -25,7 +25,7 @@ from physlearn.observer.hypotheses import HypothesisSpace, full_space
 from physlearn.observer.posterior import Evidence, Posterior, judge, log_posterior_from
 from physlearn.observer.strategies import CODES, people, tally
 from physlearn.observer.trials import make_trials
-from physlearn.paths import BOX2D_TRAJECTORIES
+from physlearn.paths import BOX2D_DEV_TRIALS, BOX2D_TRAJECTORIES
 from physlearn.world.fidelity import load_reference_cases
 from physlearn.world.setups import WorldSetup
 from physlearn.world.trials import TrialSpec, replay
@@ -69,13 +69,14 @@ def score_trial(
     space: HypothesisSpace,
     seed: int,
     segment_frames: int = DEFAULT_SEGMENT_FRAMES,
+    kind: str = "",
 ) -> None:
     """Score one trial's ``frames`` over every setup of ``space`` and write the evidence to ``path`` (``.npz``).
 
     The sufficient statistics (squared error, noise dot product) are kept after each frame count in
     ``checkpoints``, with the true setup's index in ``space`` and the frames; the file is written whole to a
     temporary name and then renamed, so a file on disk is a finished trial and an interrupted run resumes.
-    ``seed`` draws the perception noise.
+    ``seed`` draws the perception noise; ``kind`` (a reference case's: passive, random, grab) is kept with it.
     """
     posterior = Posterior(ObserverConfig(segment_frames=segment_frames, seed=seed), space)
     sq, dot, done = [], [], 0
@@ -92,6 +93,7 @@ def score_trial(
         checkpoints=np.array(checkpoints),
         truth=space.index(truth),
         frames=frames,
+        kind=np.array(kind),
     )
     tmp.replace(path)
 
@@ -160,14 +162,32 @@ def reliability(results: list[dict], sigma: float, edges=(0.4, 0.5, 0.7, 0.9, 0.
     return rows
 
 
+#: The reference sets --reference scores, each beside this simulator's replay of the same specs ("NAME_replay").
+REFERENCE_SETS = {"box2d": BOX2D_TRAJECTORIES, "box2d_dev": BOX2D_DEV_TRIALS}
+#: The sigmas of the per-kind mismatch table: nearly noiseless, and the calibrated default.
+MISMATCH_SIGMAS = (0.05, DEFAULT_SIGMA)
+
+
+def _by_kind(results: list[dict]) -> dict:
+    """Accuracy per reference kind (passive, random, grab) at MISMATCH_SIGMAS."""
+    kinds = sorted({str(r.get("kind", "")) for r in results} - {""})
+    return {
+        kind: {str(s): accuracy([r for r in results if str(r.get("kind", "")) == kind], s) for s in MISMATCH_SIGMAS}
+        for kind in kinds
+    }
+
+
 def report(out: Path, sigma: float) -> dict:
     """Print the README's tables from the trials on disk; returns them as one dict."""
-    tables: dict = {"sigma": sigma, "accuracy_vs_sigma": {}, "by_frames": {}}
-    for name in (*SETS, "box2d", "box2d_replay"):
+    tables: dict = {"sigma": sigma, "accuracy_vs_sigma": {}, "by_frames": {}, "by_kind": {}}
+    references = [n for name in REFERENCE_SETS for n in (name, f"{name}_replay")]
+    for name in (*SETS, *references):
         results = load_set(out, name)
         if not results:
             continue
         tables["accuracy_vs_sigma"][name] = {str(s): accuracy(results, s) for s in SIGMAS}
+        if name in references:
+            tables["by_kind"][name] = _by_kind(results)
         tables["by_frames"][name] = {
             int(c): accuracy(results, sigma, k) for k, c in enumerate(results[0]["checkpoints"])
         }
@@ -184,27 +204,29 @@ def report(out: Path, sigma: float) -> dict:
     return tables
 
 
-def run_reference(out: Path, segment_frames: int = DEFAULT_SEGMENT_FRAMES) -> None:
-    """Score the reference Box2D trials, and this simulator's replay of the same specs, like a set.
+def run_reference(out: Path, segment_frames: int = DEFAULT_SEGMENT_FRAMES, name: str = "box2d") -> None:
+    """Score the reference Box2D trials of ``REFERENCE_SETS[name]``, and this simulator's replay of the same specs.
 
     The Box2D frames are the world as another engine computes it: the gap between the two sets'
-    accuracies is the price of the observer's model mismatch. Files ``box2d_{k}.npz`` and
-    ``box2d_replay_{k}.npz``; the whole trial (605 frames) is one checkpoint, plus 300 frames.
+    accuracies is the price of the observer's model mismatch. Files ``{name}_{k}.npz`` and
+    ``{name}_replay_{k}.npz``, each with its case's kind; checkpoints at 300 frames and the whole trial.
     """
 
-    cases = load_reference_cases(BOX2D_TRAJECTORIES)
+    cases = load_reference_cases(REFERENCE_SETS[name])
     specs = [TrialSpec.parse(case, f"case[{k}]") for k, case in enumerate(cases)]
     space = full_space()
     out.mkdir(parents=True, exist_ok=True)
-    sources = {"box2d": [np.asarray(c["frames"], dtype=float) for c in cases], "box2d_replay": replay(specs)}
+    sources = {name: [np.asarray(c["frames"], dtype=float) for c in cases], f"{name}_replay": replay(specs)}
     for k, spec in enumerate(specs):
-        for name, trials in sources.items():
-            path = out / f"{name}_{k:04d}.npz"
+        for source, trials in sources.items():
+            path = out / f"{source}_{k:04d}.npz"
             if path.exists():
                 continue
             frames = trials[k]
-            score_trial(path, frames, (300, len(frames)), spec.setup, space, k, segment_frames)
-            print(f"{name} {k + 1}/{len(specs)}", flush=True)
+            checkpoints = sorted({min(300, len(frames)), len(frames)})
+            kind = str(cases[k].get("kind", ""))
+            score_trial(path, frames, checkpoints, spec.setup, space, k, segment_frames, kind)
+            print(f"{source} {k + 1}/{len(specs)}", flush=True)
 
 
 def strategy_table(trials: int = 100, seed: int = 30) -> dict:
@@ -242,7 +264,12 @@ def main(argv: list[str] | None = None) -> int:
         "--sigma", type=float, default=DEFAULT_SIGMA, help="sigma for the per-frame and reliability tables"
     )
     parser.add_argument(
-        "--reference", action="store_true", help="score the reference Box2D trials (and their replay here)"
+        "--reference",
+        nargs="?",
+        const="box2d",
+        choices=list(REFERENCE_SETS),
+        help="score a reference Box2D set (and its replay here): box2d, the 15 public cases (the default), or "
+        "box2d_dev, the 60 development cases",
     )
     parser.add_argument("--strategies", action="store_true", help="print the random interactor's strategy table")
     args = parser.parse_args(argv)
@@ -250,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
         strategy_table()
         return 0
     if args.reference:
-        run_reference(args.out)
+        run_reference(args.out, name=args.reference)
         return 0
     if args.report:
         report(args.out, args.sigma)

@@ -18,9 +18,13 @@ The reference steps ``b2World.Step(1/60, 3, 3)``. For the pucks that is, per ste
    linear slop (Baumgarte 0.2 of the excess, at most 0.2 m, split as if every body had unit mass), stopping
    after a pass that found nothing deeper than 1.5 slops.
 
-Box2D then sweeps each puck from its start to that end for wall impacts (time of impact), which
-:func:`physlearn.world.walls.advance_along` does. Everything is compiled with numba and each world is solved on
-its own, so a world's result never depends on its batch.
+6. **Wall impacts** (b2World.SolveTOI): each puck is swept from its start to that end; the earliest impact with a
+   wall moves the puck back to that moment (its centre then ``PUCK_RADIUS`` from the face, found by Box2D's
+   root finder) with the pucks touching it, the island's contacts are solved again there, and the island's pucks
+   travel the rest of the step with their new velocities; then the next impact.
+
+Everything is compiled with numba and each world is solved on its own, so a world's result never depends on its
+batch.
 
 Arrays: ``pos``/``vel`` (M, 4, 2), ``spin`` (M, 4), ``inv_mass`` (M, 4); per world ``N_CONTACTS`` possible
 contacts (the 6 puck pairs, then puck k with wall w at ``N_PAIRS + N_WALLS * k + w``) with their warm-start
@@ -60,6 +64,12 @@ BAUMGARTE = 0.2
 MAX_LINEAR_CORRECTION = 0.2
 #: b2_maxTranslation: the most a body travels in one step.
 MAX_TRANSLATION = 2.0
+#: Box2D's TOI solve corrects positions harder (k_toiBaumgarte), and its root finder's limits.
+_TOI_BAUMGARTE = 0.75
+_TOI_MAX_ITERATIONS = 1000
+_TOI_ROOT_ITERATIONS = 50
+#: Impacts solved per world and step at most (Box2D loops until none is left; a corner takes two).
+_MAX_IMPACTS_PER_STEP = 16
 #: A position pass that finds no contact deeper than this ends the correction.
 _DONE_SEPARATION = -1.5 * LINEAR_SLOP
 
@@ -231,80 +241,252 @@ def _solve(pos, vel, spin, inv_mass, impulses, touch_since, step_index, with_pai
                 impulses[m, c, 0] = 0.0
                 impulses[m, c, 1] = 0.0
         n, n_islands = _island_order(touching, touch_since, m, order, island_end)
-        # 3. Velocity constraints: geometry, effective masses, restitution bias, warm start.
-        for s in range(n):
-            c = order[s]
-            a, b = _contact_bodies(c)
-            nx, ny, rax, ray, rbx, rby, _ = _geometry(pos, m, c)
-            geo[s, 0], geo[s, 1], geo[s, 2], geo[s, 3], geo[s, 4], geo[s, 5] = nx, ny, rax, ray, rbx, rby
-            tx, ty = ny, -nx
-            k_normal = inv_mass[m, b] * (1.0 + _cross(rbx, rby, nx, ny) ** 2 / _INERTIA_PER_MASS)
-            k_tangent = inv_mass[m, b] * (1.0 + _cross(rbx, rby, tx, ty) ** 2 / _INERTIA_PER_MASS)
-            if a >= 0:
-                k_normal += inv_mass[m, a] * (1.0 + _cross(rax, ray, nx, ny) ** 2 / _INERTIA_PER_MASS)
-                k_tangent += inv_mass[m, a] * (1.0 + _cross(rax, ray, tx, ty) ** 2 / _INERTIA_PER_MASS)
-            masses[s, 0], masses[s, 1] = 1.0 / k_normal, 1.0 / k_tangent
-            dvx, dvy = _relative_velocity(vel, spin, m, a, b, rax, ray, rbx, rby)
-            approach = dvx * nx + dvy * ny
-            restitution = PUCK_PUCK_RESTITUTION if a >= 0 else PUCK_WALL_RESTITUTION
-            bias[s] = -restitution * approach if approach < -RESTITUTION_VELOCITY_THRESHOLD else 0.0
-            acc[s, 0], acc[s, 1] = impulses[m, c, 0], impulses[m, c, 1]
+        # 3. Velocity constraints: geometry, effective masses, restitution bias, warm start, iterations.
+        _init_constraints(pos, vel, spin, inv_mass, impulses, m, order, n, geo, masses, bias, acc)
         for s in range(n):
             a, b = _contact_bodies(order[s])
             nx, ny = geo[s, 0], geo[s, 1]
             px = acc[s, 0] * nx + acc[s, 1] * ny
             py = acc[s, 0] * ny - acc[s, 1] * nx
             _apply(vel, spin, inv_mass, m, a, b, geo[s, 2], geo[s, 3], geo[s, 4], geo[s, 5], px, py)
-        for _ in range(VELOCITY_ITERATIONS):
-            for s in range(n):
-                a, b = _contact_bodies(order[s])
-                nx, ny, rax, ray, rbx, rby = geo[s, 0], geo[s, 1], geo[s, 2], geo[s, 3], geo[s, 4], geo[s, 5]
-                tx, ty = ny, -nx
-                friction = PUCK_PUCK_FRICTION if a >= 0 else PUCK_WALL_FRICTION
-                dvx, dvy = _relative_velocity(vel, spin, m, a, b, rax, ray, rbx, rby)
-                limit = friction * acc[s, 0]
-                new = min(max(acc[s, 1] - masses[s, 1] * (dvx * tx + dvy * ty), -limit), limit)
-                step = new - acc[s, 1]
-                acc[s, 1] = new
-                _apply(vel, spin, inv_mass, m, a, b, rax, ray, rbx, rby, step * tx, step * ty)
-                dvx, dvy = _relative_velocity(vel, spin, m, a, b, rax, ray, rbx, rby)
-                new = max(acc[s, 0] - masses[s, 0] * (dvx * nx + dvy * ny - bias[s]), 0.0)
-                step = new - acc[s, 0]
-                acc[s, 0] = new
-                _apply(vel, spin, inv_mass, m, a, b, rax, ray, rbx, rby, step * nx, step * ny)
+        _solve_velocities(vel, spin, inv_mass, m, order, n, geo, masses, bias, acc)
         for s in range(n):
             impulses[m, order[s], 0], impulses[m, order[s], 1] = acc[s, 0], acc[s, 1]
         # 4. Move.
         for k in range(N_PUCKS):
-            tx, ty = DT * vel[m, k, 0], DT * vel[m, k, 1]
-            travel = math.sqrt(tx * tx + ty * ty)
-            if travel > MAX_TRANSLATION:
-                vel[m, k, 0] *= MAX_TRANSLATION / travel
-                vel[m, k, 1] *= MAX_TRANSLATION / travel
-            end[m, k, 0] = pos[m, k, 0] + DT * vel[m, k, 0]
-            end[m, k, 1] = pos[m, k, 1] + DT * vel[m, k, 1]
+            _integrate(pos, vel, m, k, DT, end)
         # 5. Positions, island by island.
         first = 0
         for isl in range(n_islands):
-            last = island_end[isl]
-            for _ in range(POSITION_ITERATIONS):
-                deepest = 0.0
-                for s in range(first, last):
-                    c = order[s]
+            _solve_positions(end, m, order, first, island_end[isl], BAUMGARTE)
+            first = island_end[isl]
+        # 6. Wall impacts.
+        _solve_impacts(pos, end, vel, spin, inv_mass, impulses, touching, touch_since, m, order, geo, masses, bias, acc)
+
+
+@njit(cache=True)
+def _init_constraints(pos, vel, spin, inv_mass, impulses, m, order, n, geo, masses, bias, acc):
+    """b2ContactSolver.Initialize: each constraint's geometry at ``pos``, masses, restitution bias and the
+    impulses it starts from (the contact's stored ones)."""
+    for s in range(n):
+        c = order[s]
+        a, b = _contact_bodies(c)
+        nx, ny, rax, ray, rbx, rby, _ = _geometry(pos, m, c)
+        geo[s, 0], geo[s, 1], geo[s, 2], geo[s, 3], geo[s, 4], geo[s, 5] = nx, ny, rax, ray, rbx, rby
+        tx, ty = ny, -nx
+        k_normal = inv_mass[m, b] * (1.0 + _cross(rbx, rby, nx, ny) ** 2 / _INERTIA_PER_MASS)
+        k_tangent = inv_mass[m, b] * (1.0 + _cross(rbx, rby, tx, ty) ** 2 / _INERTIA_PER_MASS)
+        if a >= 0:
+            k_normal += inv_mass[m, a] * (1.0 + _cross(rax, ray, nx, ny) ** 2 / _INERTIA_PER_MASS)
+            k_tangent += inv_mass[m, a] * (1.0 + _cross(rax, ray, tx, ty) ** 2 / _INERTIA_PER_MASS)
+        masses[s, 0], masses[s, 1] = 1.0 / k_normal, 1.0 / k_tangent
+        dvx, dvy = _relative_velocity(vel, spin, m, a, b, rax, ray, rbx, rby)
+        approach = dvx * nx + dvy * ny
+        restitution = PUCK_PUCK_RESTITUTION if a >= 0 else PUCK_WALL_RESTITUTION
+        bias[s] = -restitution * approach if approach < -RESTITUTION_VELOCITY_THRESHOLD else 0.0
+        acc[s, 0], acc[s, 1] = impulses[m, c, 0], impulses[m, c, 1]
+
+
+@njit(cache=True)
+def _solve_velocities(vel, spin, inv_mass, m, order, n, geo, masses, bias, acc):
+    """b2ContactSolver.SolveVelocityConstraints, VELOCITY_ITERATIONS times: friction, then the normal impulse."""
+    for _ in range(VELOCITY_ITERATIONS):
+        for s in range(n):
+            a, b = _contact_bodies(order[s])
+            nx, ny, rax, ray, rbx, rby = geo[s, 0], geo[s, 1], geo[s, 2], geo[s, 3], geo[s, 4], geo[s, 5]
+            tx, ty = ny, -nx
+            friction = PUCK_PUCK_FRICTION if a >= 0 else PUCK_WALL_FRICTION
+            dvx, dvy = _relative_velocity(vel, spin, m, a, b, rax, ray, rbx, rby)
+            limit = friction * acc[s, 0]
+            new = min(max(acc[s, 1] - masses[s, 1] * (dvx * tx + dvy * ty), -limit), limit)
+            step = new - acc[s, 1]
+            acc[s, 1] = new
+            _apply(vel, spin, inv_mass, m, a, b, rax, ray, rbx, rby, step * tx, step * ty)
+            dvx, dvy = _relative_velocity(vel, spin, m, a, b, rax, ray, rbx, rby)
+            new = max(acc[s, 0] - masses[s, 0] * (dvx * nx + dvy * ny - bias[s]), 0.0)
+            step = new - acc[s, 0]
+            acc[s, 0] = new
+            _apply(vel, spin, inv_mass, m, a, b, rax, ray, rbx, rby, step * nx, step * ny)
+
+
+@njit(cache=True)
+def _integrate(start, vel, m, k, dt, end):
+    """``end = start + dt v`` for puck ``k``, the velocity capped so that the step travels at most MAX_TRANSLATION."""
+    tx, ty = dt * vel[m, k, 0], dt * vel[m, k, 1]
+    if tx * tx + ty * ty > MAX_TRANSLATION * MAX_TRANSLATION:
+        speed = math.sqrt(vel[m, k, 0] ** 2 + vel[m, k, 1] ** 2)
+        vel[m, k, 0] *= MAX_TRANSLATION / dt / speed
+        vel[m, k, 1] *= MAX_TRANSLATION / dt / speed
+    end[m, k, 0] = start[m, k, 0] + dt * vel[m, k, 0]
+    end[m, k, 1] = start[m, k, 1] + dt * vel[m, k, 1]
+
+
+@njit(cache=True)
+def _solve_positions(pos, m, order, first, last, baumgarte):
+    """b2ContactSolver.SolvePositionConstraints over constraints ``order[first:last]`` (one island)."""
+    for _ in range(POSITION_ITERATIONS):
+        deepest = 0.0
+        for s in range(first, last):
+            c = order[s]
+            a, b = _contact_bodies(c)
+            nx, ny, _, _, _, _, separation = _geometry(pos, m, c)
+            deepest = min(deepest, separation)
+            correction = min(max(baumgarte * (separation + LINEAR_SLOP), -MAX_LINEAR_CORRECTION), 0.0)
+            # Unit masses: a pair splits the push evenly, a puck against a wall takes all of it.
+            push = -correction * (0.5 if a >= 0 else 1.0)
+            if a >= 0:
+                pos[m, a, 0] -= push * nx
+                pos[m, a, 1] -= push * ny
+            pos[m, b, 0] += push * nx
+            pos[m, b, 1] += push * ny
+        if deepest > _DONE_SEPARATION:
+            break
+
+
+@njit(cache=True)
+def _wall_gap(x, y, w):
+    """Distance from a centre (x, y) to wall ``w``'s face (the core shapes' distance in b2Distance)."""
+    return ((x if WALL_AXIS[w] == 0 else y) - WALL_FACE[w]) * WALL_NORMAL[w]
+
+
+@njit(cache=True)
+def _time_of_impact(x0, y0, x1, y1, w):
+    """b2TimeOfImpact of a puck swept from (x0, y0) to (x1, y1) against wall ``w``: the fraction of the sweep.
+
+    Conservative advancement with Box2D's root finder (bisection and secant steps in turn, to 1/40 of the
+    tolerance): the target distance is the puck's radius (the skin less the tolerance), or, for a puck already
+    within the skin, where it is less the tolerance; 1.0 means no impact.
+    """
+    radius = PUCK_RADIUS + POLYGON_SKIN
+    tolerance = LINEAR_SLOP
+    alpha = 0.0
+    target = 0.0
+    for iteration in range(_TOI_MAX_ITERATIONS):
+        separation = _wall_gap(x0 + alpha * (x1 - x0), y0 + alpha * (y1 - y0), w)
+        if separation <= 0.0:
+            return 1.0
+        if iteration == 0:
+            if separation > radius:
+                target = max(radius - tolerance, 0.75 * radius)
+            else:
+                target = max(separation - tolerance, 0.02 * radius)
+        if separation - target < 0.5 * tolerance:
+            return 1.0 if iteration == 0 else alpha
+        low, high = alpha, 1.0
+        f_low = separation
+        f_high = _wall_gap(x1, y1, w)
+        if f_high >= target:
+            return 1.0
+        new_alpha = alpha
+        for root in range(_TOI_ROOT_ITERATIONS):
+            if root & 1:
+                x = low + (target - f_low) * (high - low) / (f_high - f_low)
+            else:
+                x = 0.5 * (low + high)
+            f = _wall_gap(x0 + x * (x1 - x0), y0 + x * (y1 - y0), w)
+            if abs(f - target) < 0.025 * tolerance:
+                new_alpha = x
+                break
+            if f > target:
+                low, f_low = x, f
+            else:
+                high, f_high = x, f
+        if new_alpha < alpha:
+            break
+        alpha = new_alpha
+    return alpha
+
+
+@njit(cache=True)
+def _advance(start, end, t0, m, k, t):
+    """b2Body.Advance: move puck ``k``'s sweep start to time ``t`` of the step and put the puck there."""
+    if t0[k] < t and 1.0 - t0[k] > 0.0:
+        alpha = (t - t0[k]) / (1.0 - t0[k])
+        start[m, k, 0] = (1.0 - alpha) * start[m, k, 0] + alpha * end[m, k, 0]
+        start[m, k, 1] = (1.0 - alpha) * start[m, k, 1] + alpha * end[m, k, 1]
+        t0[k] = t
+    end[m, k, 0] = start[m, k, 0]
+    end[m, k, 1] = start[m, k, 1]
+
+
+@njit(cache=True)
+def _solve_impacts(pos, end, vel, spin, inv_mass, impulses, touching, touch_since, m, order, geo, masses, bias, acc):
+    """b2World.SolveTOI for world ``m``: wall impacts in time order, each solved with its puck's island.
+
+    Each puck is swept from ``pos`` (its start) to ``end``; the earliest impact of any puck with any wall moves
+    that puck back to the moment of impact, and the pucks touching it (and those touching them) back along
+    their own sweeps to the same moment; that island's contacts are solved again there (velocities from the
+    impulses the contacts ended the step's solve with, without applying them again; Box2D's TOI solve), the
+    island's pucks travel the rest of the step with their new velocities, and their positions are corrected
+    (Baumgarte 0.75). Then the next impact, until none is left. ``end`` holds the final positions.
+    """
+    start, ends = pos, end  # the sweeps' starts (advanced in time as impacts are solved) and ends
+    t0 = np.zeros(N_PUCKS)
+    toi = np.full(N_CONTACTS, -1.0)  # cached impact time per wall contact (-1: to compute)
+    in_island = np.zeros(N_PUCKS, dtype=np.bool_)
+    contact_seen = np.zeros(N_CONTACTS, dtype=np.bool_)
+    queue = np.empty(N_PUCKS, dtype=np.int64)
+    for _ in range(_MAX_IMPACTS_PER_STEP):
+        best, best_time = -1, 1.0
+        for c in range(N_CONTACTS - 1, N_PAIRS - 1, -1):
+            k, w = (c - N_PAIRS) // N_WALLS, (c - N_PAIRS) % N_WALLS
+            if toi[c] < 0.0:
+                alpha = _time_of_impact(start[m, k, 0], start[m, k, 1], ends[m, k, 0], ends[m, k, 1], w)
+                if 0.0 < alpha < 1.0:
+                    alpha = min((1.0 - alpha) * t0[k] + alpha, 1.0)
+                toi[c] = alpha
+            if 0.0 < toi[c] < best_time:
+                best, best_time = c, toi[c]
+        if best < 0:
+            break
+        k = (best - N_PAIRS) // N_WALLS
+        _advance(start, ends, t0, m, k, best_time)
+        toi[best] = -1.0
+        touching[best] = _touching(ends, m, best)
+        if not touching[best]:
+            continue  # as Box2D: the puck waits at the moment of impact
+        if touch_since[m, best] < 0:
+            touch_since[m, best] = touch_since[m].max() + 1
+        # The island, breadth first from the puck; its contacts newest first.
+        in_island[:] = False
+        contact_seen[:] = False
+        in_island[k] = True
+        queue[0] = k
+        head, tail, n = 0, 1, 0
+        while head < tail:
+            body = queue[head]
+            head += 1
+            while True:
+                pick, pick_since = -1, -1
+                for c in range(N_CONTACTS):
+                    if not touching[c] or contact_seen[c]:
+                        continue
                     a, b = _contact_bodies(c)
-                    nx, ny, _, _, _, _, separation = _geometry(end, m, c)
-                    deepest = min(deepest, separation)
-                    correction = min(max(BAUMGARTE * (separation + LINEAR_SLOP), -MAX_LINEAR_CORRECTION), 0.0)
-                    # Unit masses: a pair splits the push evenly, a puck against a wall takes all of it.
-                    push = -correction * (0.5 if a >= 0 else 1.0)
-                    if a >= 0:
-                        end[m, a, 0] -= push * nx
-                        end[m, a, 1] -= push * ny
-                    end[m, b, 0] += push * nx
-                    end[m, b, 1] += push * ny
-                if deepest > _DONE_SEPARATION:
+                    if (a == body or b == body) and touch_since[m, c] >= pick_since:
+                        pick, pick_since = c, touch_since[m, c]
+                if pick < 0:
                     break
-            first = last
+                contact_seen[pick] = True
+                order[n] = pick
+                n += 1
+                a, b = _contact_bodies(pick)
+                other = a if b == body else b
+                if other >= 0 and not in_island[other]:
+                    _advance(start, ends, t0, m, other, best_time)
+                    in_island[other] = True
+                    queue[tail] = other
+                    tail += 1
+        _init_constraints(ends, vel, spin, inv_mass, impulses, m, order, n, geo, masses, bias, acc)
+        _solve_velocities(vel, spin, inv_mass, m, order, n, geo, masses, bias, acc)
+        for s in range(tail):  # the rest of the step from the moment of impact
+            body = queue[s]
+            _integrate(start, vel, m, body, (1.0 - best_time) * DT, ends)
+        _solve_positions(ends, m, order, 0, n, _TOI_BAUMGARTE)
+        for s in range(tail):
+            body = queue[s]
+            for c in range(N_PAIRS, N_CONTACTS):
+                if (c - N_PAIRS) // N_WALLS == body:
+                    toi[c] = -1.0
 
 
 def solve_contacts(
@@ -317,11 +499,12 @@ def solve_contacts(
     step_index: int,
     with_pairs: bool = True,
 ) -> np.ndarray:
-    """One step's contact solve and move from ``pos``; returns where the pucks end before the wall sweep.
+    """One step's contact solve, move and wall impacts from ``pos``; returns where the pucks end the step.
 
     ``vel`` and ``spin`` (contiguous) are solved in place, ``impulses`` and ``touch_since`` updated for the next
     step. ``with_pairs=False`` leaves the puck pairs out (a caller that knows no two pucks touch).
     """
     end = np.empty_like(pos)
-    _solve(np.ascontiguousarray(pos), vel, spin, inv_mass, impulses, touch_since, np.int64(step_index), with_pairs, end)
+    start = np.array(pos, dtype=np.float64)  # a copy: the impact sweep advances it
+    _solve(start, vel, spin, inv_mass, impulses, touch_since, np.int64(step_index), with_pairs, end)
     return end

@@ -29,7 +29,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from physlearn.world import walls
 from physlearn.world.constants import (
     CURSOR_START,
     DRAG_IMPULSE_GAIN,
@@ -152,7 +151,7 @@ class BatchedWorlds:
             self.pos, vel, self.spin, 1.0 / self.masses, self._impulses, self._touch_since, self._steps, contact_solve
         )
         self.vel = vel
-        self.pos = walls.advance_along(self.pos, end, self.vel, self.spin)
+        self.pos = end
 
     def _click(self, clicking: np.ndarray) -> None:
         """Worlds in ``clicking`` (bool, M) let go of their puck, or grab the nearest puck within reach."""

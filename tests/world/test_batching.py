@@ -50,12 +50,16 @@ def test_pucks_stay_in_the_free_interior_over_long_random_play():
     worlds = BatchedWorlds(32)
     worlds.reset_worlds(np.arange(32), [random_setup(rng) for _ in range(32)], sample_starts(rng, 32))
     frames = _run(worlds, rng.integers(0, 6, size=(360, 32)))
-    from physlearn.world.constants import CENTRE_X_MAX, CENTRE_X_MIN, CENTRE_Y_MAX, CENTRE_Y_MIN
+    from physlearn.world.constants import CENTRE_X_MAX, CENTRE_X_MIN, CENTRE_Y_MAX, CENTRE_Y_MIN, LINEAR_SLOP
     from physlearn.world.layout import POS, puck_view
 
     pos = puck_view(frames)[..., POS]
-    assert pos[..., 0].min() >= CENTRE_X_MIN - 1e-9 and pos[..., 0].max() <= CENTRE_X_MAX + 1e-9
-    assert pos[..., 1].min() >= CENTRE_Y_MIN - 1e-9 and pos[..., 1].max() <= CENTRE_Y_MAX + 1e-9
+    # Box2D stops an impact at the face to within its root finder's tolerance, and a puck already in the walls'
+    # skin that another pushes may come up to a linear slop closer (b2TimeOfImpact's target) before the wall's
+    # position correction pushes it back.
+    margin = LINEAR_SLOP
+    assert pos[..., 0].min() >= CENTRE_X_MIN - margin and pos[..., 0].max() <= CENTRE_X_MAX + margin
+    assert pos[..., 1].min() >= CENTRE_Y_MIN - margin and pos[..., 1].max() <= CENTRE_Y_MAX + margin
     assert np.isfinite(frames).all()
 
 
