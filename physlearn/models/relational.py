@@ -48,6 +48,16 @@ With ``predict`` the network trains as it would without the rule (on every windo
 the rule takes the free pucks when the model predicts (eval mode: evaluation, rollouts, test losses); with
 ``always`` the rule is in place in training too, so the network learns only near contacts, which it then
 does worse (README, "The free-motion rule").
+
+The setup-conditioned form (``RelationalConfig.conditioned``, off by default; docs/conditioned.md). The model reads a
+world latent z (:mod:`physlearn.models.world_latent`: a force coefficient per pair and a log2-mass per puck) in three
+places: the inverse-square term's coefficient of each ordered pair is the world's own ``dt 3 s_ij M_j`` from z (plus
+the learned ``pair_force``); each edge's input carries the pair's ``s`` and the receiver's and sender's log2-mass
+(collisions depend on the mass ratio); each node's input carries its own log2-mass (the drag of a held puck divides
+by it). z is passed to :meth:`RelationalPredictor.forward`, or else taken from the model's current world
+(:meth:`RelationalPredictor.set_world`, the prior mean until set), so every caller that knows nothing of z predicts
+as for an unknown world. z enters unnormalised: its entries are already of order one. An unconditioned model (every
+checkpoint from before) has none of this and ignores z.
 """
 
 from __future__ import annotations
@@ -60,6 +70,7 @@ import torch
 from torch import nn
 
 from physlearn.config import option
+from physlearn.models.world_latent import FORCES, LATENT_SIZE, MASSES, pair_coefficients, prior_mean
 from physlearn.world.constants import (
     CENTRE_X_MAX,
     CENTRE_X_MIN,
@@ -110,6 +121,10 @@ NODE_FEATURES = 2 + 2 * N_HISTORY + 2 * N_HISTORY + 4 + 4 + (N_HISTORY + 1) + 2 
 EDGE_FEATURES = 2 + 1 + 2 + 1 + 2 + 2 + 1 + 1 + 1 + len(PAIRS)
 #: The decoded change per puck: position beyond ``dt v'`` (2), velocity change (2).
 CHANGE_SIZE = len(PUCK_FIELDS)
+#: What a conditioned model adds from z: per node its log2-mass; per edge the pair's force coefficient and the
+#: receiver's and sender's log2-masses.
+NODE_LATENT_FEATURES = 1
+EDGE_LATENT_FEATURES = 3
 assert len(EDGES) == len(list(itertools.permutations(range(N_PUCKS), 2)))
 
 
@@ -127,6 +142,11 @@ class RelationalConfig:
         "none; predict (only when predicting, model.eval(): the network trains alone on every window); always "
         "(in training too: the network then learns only near contacts). README 'The free-motion rule'",
         choices=FREE_MOTION,
+    )
+    conditioned: bool = option(
+        False,
+        "read a world latent z (a force coefficient per pair, a log2-mass per puck; docs/conditioned.md): its "
+        "pair forces become the inverse-square term and it is an input of every node and edge",
     )
 
 
@@ -267,12 +287,15 @@ class RelationalPredictor(nn.Module):
         super().__init__()
         self.config = config
         width = config.relational.width
-        self.node_encoder = _mlp(NODE_FEATURES, width, width)
+        self.conditioned = config.relational.conditioned
+        node_in = NODE_FEATURES + (NODE_LATENT_FEATURES if self.conditioned else 0)
+        edge_in = EDGE_FEATURES + (EDGE_LATENT_FEATURES if self.conditioned else 0)
+        self.node_encoder = _mlp(node_in, width, width)
         # The edge function's first layer acts on [receiver latent, sender latent, edge features];
         # it is split so the latent parts are computed once per puck rather than once per pair.
         self.edge_receiver = nn.Linear(width, width, bias=False)
         self.edge_sender = nn.Linear(width, width, bias=False)
-        self.edge_input = nn.Linear(EDGE_FEATURES, width)
+        self.edge_input = nn.Linear(edge_in, width)
         self.edge_function = nn.Sequential(nn.ReLU(), nn.Linear(width, width), nn.ReLU(), nn.Linear(width, width))
         self.node_function = _mlp(2 * width, width, CHANGE_SIZE)
         #: Per ordered pair: the coefficient of the inverse-square term ``d/r^3`` in the velocity change.
@@ -285,16 +308,52 @@ class RelationalPredictor(nn.Module):
         self.register_buffer("edge_std", torch.ones(EDGE_FEATURES))
         self.register_buffer("change_mean", torch.zeros(CHANGE_SIZE))
         self.register_buffer("change_std", torch.ones(CHANGE_SIZE))
+        #: The world z used where forward() is given none (conditioned models): not saved with the weights.
+        self.register_buffer("world", torch.from_numpy(prior_mean()), persistent=False)
         if config.zero_init_output:
             nn.init.zeros_(self.node_function[-1].weight)
             nn.init.zeros_(self.node_function[-1].bias)
 
-    def _inverse_square(self, rel: torch.Tensor, dist: torch.Tensor) -> torch.Tensor:
-        """The learned pair forces' velocity change (B, 4, 2): sum over senders of ``k_ij d/r^3``."""
-        per_edge = self.pair_force[:, None] * rel * dist.pow(-3)
+    def set_world(self, z: torch.Tensor | None) -> None:
+        """Make ``z`` (10,) the world forward() uses when given none; None: back to the prior mean."""
+        value = torch.from_numpy(prior_mean()) if z is None else torch.as_tensor(z, dtype=torch.float32).detach()
+        if value.shape != (LATENT_SIZE,):
+            raise ValueError(f"a world latent has {LATENT_SIZE} numbers, got shape {tuple(value.shape)}")
+        self.world.copy_(value)
+
+    def _latent(self, z: torch.Tensor | None, batch: int) -> torch.Tensor | None:
+        """z as (B, 10) for a conditioned model (the model's world where None), None for an unconditioned one."""
+        if not self.conditioned:
+            return None
+        z = self.world if z is None else z.to(self.world.dtype)
+        if z.shape[-1] != LATENT_SIZE or z.dim() not in (1, 2):
+            raise ValueError(f"z must be ({LATENT_SIZE},) or (B, {LATENT_SIZE}), got shape {tuple(z.shape)}")
+        return z.expand(batch, -1) if z.dim() == 1 else z
+
+    def _coefficients(self, z: torch.Tensor | None) -> torch.Tensor:
+        """Each ordered pair's inverse-square coefficient, (12,) or (B, 12): learned, plus z's pair forces."""
+        if z is None:
+            return self.pair_force
+        return self.pair_force + pair_coefficients(z, EDGES, PAIR_OF_EDGE)
+
+    def _inverse_square(self, rel: torch.Tensor, dist: torch.Tensor, coefficients: torch.Tensor) -> torch.Tensor:
+        """The pair forces' velocity change (B, 4, 2): sum over senders of ``k_ij d/r^3``."""
+        per_edge = coefficients[..., None] * rel * dist.pow(-3)
         return per_edge.reshape(len(rel), N_PUCKS, SENDERS_PER_PUCK, 2).sum(dim=2)
 
-    def _decoded_change(self, frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
+    @staticmethod
+    def _latent_features(z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """z's node inputs (B, 4, 1), each puck's log2-mass, and edge inputs (B, 12, 3): s_ij, m_i, m_j."""
+        masses = z[:, MASSES]
+        receivers = torch.tensor([i for i, _ in EDGES], device=z.device)
+        senders = torch.tensor([j for _, j in EDGES], device=z.device)
+        strengths = z[:, FORCES][:, PAIR_OF_EDGE.to(z.device)]
+        edges = torch.stack([strengths, masses[:, receivers], masses[:, senders]], dim=-1)
+        return masses[..., None], edges
+
+    def _decoded_change(
+        self, frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor], z: torch.Tensor | None = None
+    ) -> torch.Tensor:
         """The node function's change per puck (B, 4, 4) in normalised units.
 
         The edge function is ``phi(e_ij) = L3(relu(L2(relu(L1([n_i, n_j, f_ij])))))`` on every ordered pair, its
@@ -306,8 +365,13 @@ class RelationalPredictor(nn.Module):
         gain-weighted sum is one matmul by a (4, 12) matrix.
         """
         batch, width = len(frames), self.config.relational.width
-        nodes = self.node_encoder((node_features(frames) - self.node_mean) / self.node_std)
+        nodes = (node_features(frames) - self.node_mean) / self.node_std
         edges = (edge_features(frames, geometry) - self.edge_mean) / self.edge_std
+        if z is not None:
+            node_latent, edge_latent = self._latent_features(z)
+            nodes = torch.cat([nodes, node_latent.to(nodes.dtype)], dim=-1)
+            edges = torch.cat([edges, edge_latent.to(edges.dtype)], dim=-1)
+        nodes = self.node_encoder(nodes)
         # Per puck its receiver and sender parts, as rows 2p and 2p + 1 of (B, 8, width).
         latents = torch.cat([self.edge_receiver.weight, self.edge_sender.weight])
         endpoints = nn.functional.linear(nodes, latents).view(batch, 2 * N_PUCKS, width)
@@ -328,7 +392,9 @@ class RelationalPredictor(nn.Module):
         mode = self.config.relational.free_motion
         return mode == "always" or (mode == "predict" and not self.training)
 
-    def _free_motion(self, frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
+    def _free_motion(
+        self, frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor], coefficients: torch.Tensor
+    ) -> torch.Tensor:
         """Each puck's next velocity (B, 4, 2) if it moves freely: the world's step ``v' = (v + a) (1 - dt c)``.
 
         ``a``, the force's velocity change, is the last step's (read back from it) carried on by the learned
@@ -337,18 +403,32 @@ class RelationalPredictor(nn.Module):
         follows the force as the distances change.
         """
         previous_pos = puck_view(frames[:, -2])[..., POS]
-        before = self._inverse_square(*pair_geometry(previous_pos))
-        return free_step_velocity(frames, self._inverse_square(*geometry), before)
+        before = self._inverse_square(*pair_geometry(previous_pos), coefficients)
+        return free_step_velocity(frames, self._inverse_square(*geometry, coefficients), before)
 
-    def forward(self, frames: torch.Tensor) -> torch.Tensor:
+    def free_step(self, frames: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """Next pucks (B, 16) by the world's free step with z's pair forces, ``v' = (v + K_z(x))(1 - dt c)``,
+        ``x' = x + dt v'``: exact for pucks in free motion under the true z (no network). World inference scores
+        z on free-motion windows with it (:mod:`physlearn.inference.gradient`)."""
         last = puck_view(frames[:, -1])
         geometry = pair_geometry(last[..., POS])
-        change = self._decoded_change(frames, geometry) * self.change_std + self.change_mean
-        vel = last[..., VEL] + change[..., VEL] + self._inverse_square(*geometry)
+        force = self._inverse_square(*geometry, pair_coefficients(self._latent(z, len(frames)), EDGES, PAIR_OF_EDGE))
+        vel = (last[..., VEL] + force) * FREE_DAMPING_FACTOR
+        pos = last[..., POS] + DT * vel
+        return torch.cat([pos, vel], dim=-1).reshape(len(frames), -1)
+
+    def forward(self, frames: torch.Tensor, z: torch.Tensor | None = None) -> torch.Tensor:
+        """Next pucks (B, 16) from frames (B, 5, 22); ``z`` (10,) or (B, 10) the world (conditioned models only)."""
+        last = puck_view(frames[:, -1])
+        geometry = pair_geometry(last[..., POS])
+        z = self._latent(z, len(frames))
+        coefficients = self._coefficients(z)
+        change = self._decoded_change(frames, geometry, z) * self.change_std + self.change_mean
+        vel = last[..., VEL] + change[..., VEL] + self._inverse_square(*geometry, coefficients)
         dpos = change[..., POS]
         if self.uses_free_motion:
             gate = contact_gate(frames)
-            vel = self._free_motion(frames, geometry).lerp(vel, gate)
+            vel = self._free_motion(frames, geometry, coefficients).lerp(vel, gate)
             dpos = gate * dpos  # a free step moves by dt v' exactly
         pos = last[..., POS] + DT * vel + dpos
         return torch.cat([pos, vel], dim=-1).reshape(len(frames), -1)

@@ -10,6 +10,10 @@ cut short (the first epoch of the full protocol is ~86k steps) is not lost. ``re
 the run's latest checkpoint: model, optimizer, epoch, the step within the epoch and the epoch's
 running loss. The epoch's order is drawn from ``(seed, epoch)``, so a resumed run visits the same
 samples in the same order as a run without the break, and ends with the same weights bit for bit.
+
+A setup-conditioned model (``model.relational.conditioned``, docs/conditioned.md) trains with each window's z set
+from its trial's true setup (the manifest lists them), except on a ``prior_share`` of the trials, drawn once from
+the seed, whose z is the prior mean: there it learns to predict an unknown world. Its test loss is with z true.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples, loss_weights
 from physlearn.devices import DEVICES, resolve_device, set_learner_threads
 from physlearn.errors import InputError
+from physlearn.evaluation.oracle import trial_setups
 from physlearn.models.predictor import (
     CHECKPOINT_FORMAT,
     ModelConfig,
@@ -38,6 +43,7 @@ from physlearn.models.predictor import (
     model_from_checkpoint,
     weighted_loss,
 )
+from physlearn.models.world_latent import prior_mean, setup_latents
 from physlearn.progress import ProgressBar
 from physlearn.runs import graceful_stop, load_checkpoint, prepare_run
 
@@ -64,6 +70,13 @@ class PretrainConfig:
     checkpoint_steps: int = option(
         5000, "also write `latest` every this many steps within an epoch; 0: only at epoch ends", min=0
     )
+    prior_share: float = option(
+        0.2,
+        "conditioned models (model.relational.conditioned): share of training trials whose z is the prior mean "
+        "instead of the trial's true setup, so the model also predicts when the world is unknown",
+        min=0.0,
+        max=1.0,
+    )
     seed: int = option(0, "seed of initialisation and sample order", min=0, max=2**32 - 1)
     threads: int = option(1, "torch threads (at most physlearn.config.MAX_THREADS, like every threads key)", min=1)
     device: str = option("auto", "where it trains: auto (the GPU if torch sees one), cpu or cuda", choices=DEVICES)
@@ -71,6 +84,8 @@ class PretrainConfig:
 
 #: The newest checkpoint is also written under this name (``checkpoints/latest.pt``).
 LATEST = "latest"
+#: The random stream (beside the seed) that draws which training trials get the prior-mean z.
+PRIOR_SHARE_STREAM = 19
 #: Training windows the model's input/output normalisers are fitted on (relational kind).
 NORMALISATION_SAMPLES = 50_000
 
@@ -79,19 +94,44 @@ def _epoch_rng(seed: int, epoch: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, epoch]))
 
 
+def conditioned(model: Predictor) -> bool:
+    """Whether ``model`` reads a world latent z (a setup-conditioned relational model)."""
+    return bool(getattr(model, "conditioned", False))
+
+
+def predict_batch(
+    model: Predictor, samples: WindowedSamples, index: np.ndarray, latents: np.ndarray | None, device: torch.device
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The model's predictions and the targets (B, 16) of the samples ``index``, each window given its trial's z
+    from ``latents`` (trials, 10) where the model is conditioned and ``latents`` given (else the model's world)."""
+    x, y = samples.batch(index)
+    inputs = torch.from_numpy(x).to(device)
+    if latents is not None and conditioned(model):
+        trial, _ = samples.locate(index)
+        pred = model(inputs, torch.from_numpy(latents[trial]).to(device))
+    else:
+        pred = model(inputs)
+    return pred, torch.from_numpy(y).to(device)
+
+
 def evaluate_loss(
-    model: Predictor, samples: WindowedSamples, index: np.ndarray, weights: torch.Tensor, batch: int = 4096
+    model: Predictor,
+    samples: WindowedSamples,
+    index: np.ndarray,
+    weights: torch.Tensor,
+    batch: int = 4096,
+    latents: np.ndarray | None = None,
 ) -> float:
-    """Mean weighted loss of ``model`` over the samples ``index`` (on the device ``model`` is on)."""
+    """Mean weighted loss of ``model`` over the samples ``index`` (on the device ``model`` is on); ``latents``
+    (trials, 10): each trial's z for a conditioned model."""
     device = next(model.parameters()).device
     weights = weights.to(device)
     total = 0.0
     model.eval()
     with torch.no_grad():
         for k in range(0, len(index), batch):
-            x, y = samples.batch(index[k : k + batch])
-            pred = model(torch.from_numpy(x).to(device))
-            total += float(weighted_loss(pred, torch.from_numpy(y).to(device), weights, reduce=False).sum())
+            pred, y = predict_batch(model, samples, index[k : k + batch], latents, device)
+            total += float(weighted_loss(pred, y, weights, reduce=False).sum())
     model.train()
     return total / max(1, len(index))
 
@@ -107,6 +147,7 @@ def train_epoch(
     on_step: Callable[[int, float, int], None] | None = None,
     first_step: int = 0,
     lr_at: Callable[[int], float] | None = None,
+    latents: np.ndarray | None = None,
 ) -> tuple[float, int, int]:
     """One pass over ``samples`` in the given ``order``, in minibatches; returns (summed loss, samples, steps).
 
@@ -114,7 +155,7 @@ def train_epoch(
     starts at minibatch ``first_step`` (a resumed epoch); ``lr_at(n)``, if given, sets the learning rate before the
     pass's n-th update (a schedule); ``on_step(steps, loss_sum, samples)`` is called after every update with the
     pass's totals so far (a progress bar, a checkpoint within the epoch); ``stop`` (a flag) ends the pass early.
-    Batches go to the device the model is on.
+    Batches go to the device the model is on. ``latents`` (trials, 10): each trial's z for a conditioned model.
     """
     device = next(model.parameters()).device
     running, seen, steps = 0.0, 0, 0
@@ -122,14 +163,14 @@ def train_epoch(
         if lr_at is not None:
             for group in optimizer.param_groups:
                 group["lr"] = lr_at(steps)
-        x, y = samples.batch(order[k : k + batch_size])
-        loss = weighted_loss(model(torch.from_numpy(x).to(device)), torch.from_numpy(y).to(device), weights)
+        index = order[k : k + batch_size]
+        loss = weighted_loss(*predict_batch(model, samples, index, latents, device), weights)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
         steps += 1
-        running += float(loss.detach()) * len(x)
-        seen += len(x)
+        running += float(loss.detach()) * len(index)
+        seen += len(index)
         if on_step is not None:
             on_step(steps, running, seen)
         if stop:
@@ -159,6 +200,7 @@ def _pretrain(config: PretrainConfig, run, latest, train, test, progress: bool, 
     test_samples = WindowedSamples(test.frames)
     test_index = np.sort(test_samples.epoch_order(np.random.default_rng(config.seed), config.test_samples))
 
+    train_latents, test_latents = training_latents(config, train, test)
     torch.manual_seed(config.seed)
     model = build_predictor(config.model)
     weights = torch.tensor(loss_weights(train.frames), dtype=torch.float32)
@@ -272,7 +314,17 @@ def _pretrain(config: PretrainConfig, run, latest, train, test, progress: bool, 
 
             lr_at = cosine if config.lr_schedule == "cosine" else None
             train_epoch(
-                model, optimizer, train_samples, order, config.batch_size, weights, stop, on_step, first_step, lr_at
+                model,
+                optimizer,
+                train_samples,
+                order,
+                config.batch_size,
+                weights,
+                stop,
+                on_step,
+                first_step,
+                lr_at,
+                train_latents,
             )
             if stop:
                 # The epoch is incomplete: save where it stands, so a resume finishes it exactly.
@@ -280,7 +332,7 @@ def _pretrain(config: PretrainConfig, run, latest, train, test, progress: bool, 
                 break
             elapsed = time.perf_counter() - t0
             epoch += 1
-            test_loss = evaluate_loss(model, test_samples, test_index, weights)
+            test_loss = evaluate_loss(model, test_samples, test_index, weights, latents=test_latents)
             run.log(
                 step,
                 {
@@ -307,6 +359,31 @@ def _pretrain(config: PretrainConfig, run, latest, train, test, progress: bool, 
         "checkpoint": str(last_path) if last_path else None,
         "stopped": bool(stop),
     }
+
+
+def training_latents(config: PretrainConfig, train, test) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Each training trial's z (its true setup's, or the prior mean for a ``prior_share`` of the trials drawn from
+    the seed) and each test trial's true z; both None for a model that is not conditioned.
+
+    A conditioned model needs every trial's setup, which the sets' manifests list (``data generate`` writes them).
+    """
+    if not (config.model.kind == "relational" and config.model.relational.conditioned):
+        return None, None
+    latents = []
+    for trials in (train, test):
+        setups = trial_setups(trials)
+        if setups is None:
+            raise InputError(
+                str(trials.directory),
+                "the manifest lists no per-trial setups, which a conditioned model trains on (regenerate the set "
+                "with `physlearn data generate`)",
+            )
+        latents.append(setup_latents(setups))
+    train_latents, test_latents = latents
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, PRIOR_SHARE_STREAM]))
+    unknown = rng.random(len(train_latents))
+    train_latents[unknown < config.prior_share] = prior_mean()
+    return train_latents, test_latents
 
 
 def _counter(meta: dict, key: str, path: Path) -> int:

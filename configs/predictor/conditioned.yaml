@@ -1,0 +1,23 @@
+# The setup-conditioned relational predictor (docs/conditioned.md): the relational model reads a world latent z
+# (a force coefficient per pair, a log2-mass per puck), set from each training trial's true setup except on
+# prior_share of the trials (z at the prior mean: the world unknown). The free-motion rule takes the free pucks
+# when predicting (predict), with the pair forces z gives. Budget: see docs/conditioned.md, "Scaling".
+run_dir: runs/conditioned
+train_data: data/train
+test_data: data/test
+model:
+  kind: relational
+  relational:
+    width: 64
+    free_motion: predict
+    conditioned: true
+lr: 1.0e-3
+lr_schedule: cosine
+epochs: 5
+batch_size: 64
+epoch_samples: 200000
+test_samples: 20000
+checkpoint_every: 1
+prior_share: 0.2
+seed: 0
+threads: 1

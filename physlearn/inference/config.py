@@ -1,0 +1,95 @@
+"""How a world is inferred online: the method, and each method's settings (docs/conditioned.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from physlearn.config import option
+from physlearn.errors import InputError
+from physlearn.models.predictor import Predictor
+from physlearn.observer.config import ObserverConfig
+
+METHODS = ("gradient", "observer", "ideal")
+ADAPT = ("world", "world+network")
+WINDOWS = ("network", "free", "both")
+
+
+@dataclass
+class GradientConfig:
+    """Gradient steps on z against the recent frames' loss (:class:`~physlearn.inference.gradient.GradientInference`)."""
+
+    lr: float = option(0.05, "Adam learning rate of z", min=0.0)
+    steps_per_frame: float = option(0.25, "Adam steps per observed frame (each observe() call)", min=0.0)
+    min_steps: int = option(20, "at least this many steps per observe() call", min=0)
+    max_steps: int = option(200, "at most this many steps per observe() call", min=1)
+    recent_frames: int = option(600, "the loss is over the windows of the last this many frames; 0: all", min=0)
+    windows: str = option(
+        "free",
+        "which recent windows the loss is over, and how they are predicted: network (all, by the network); free "
+        "(free motion only, by the world's free step with z's pair forces: exact under the true z); both (free ones "
+        "by the free step, the others by the network)",
+        choices=WINDOWS,
+    )
+    batch: int = option(256, "windows per step, drawn from the recent ones (all where fewer)", min=1)
+    network_lr: float = option(3e-4, "Adam learning rate of the network with adapt world+network", min=0.0)
+    seed: int = option(0, "seed of the windows drawn per step", min=0, max=2**32 - 1)
+
+
+@dataclass
+class LearnedObserverConfig:
+    """The posterior over the 3,645 setups with the model as the likelihood
+    (:class:`~physlearn.inference.learned_observer.LearnedObserver`)."""
+
+    temperature: float = option(
+        1e-6,
+        "likelihood scale: log p(frames | setup) = -(sum of the windows' weighted losses) / (2 temperature)",
+        min=1e-9,
+    )
+    windows: str = option(
+        "free", "which windows are scored and how they are predicted (as gradient.windows)", choices=WINDOWS
+    )
+    stride: int = option(5, "score every this many-th window (1: all); each costs 3,645 forward passes", min=1)
+    chunk: int = option(8, "windows scored per batch of 3,645 x chunk forward passes (memory)", min=1)
+
+
+@dataclass
+class InferenceConfig:
+    """Which inference, how the network takes part, and each method's settings."""
+
+    method: str = option(
+        "gradient",
+        "gradient: steps on z against the recent frames' loss; observer: posterior over the 3,645 setups with the "
+        "model as likelihood; ideal: the ideal observer (the simulator as likelihood)",
+        choices=METHODS,
+    )
+    adapt: str = option(
+        "world",
+        "world: the network stays frozen, only z is inferred; world+network: the network trains on the world's "
+        "frames too (the dissertation's way; gradient only), reported apart",
+        choices=ADAPT,
+    )
+    gradient: GradientConfig = option(GradientConfig(), "gradient inference")
+    observer: LearnedObserverConfig = option(LearnedObserverConfig(), "the learned observer")
+    ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer")
+
+
+def build_inference(config: InferenceConfig, model: Predictor | None, weights: torch.Tensor | None):
+    """The :class:`~physlearn.inference.base.WorldInference` ``config.method`` names, for a conditioned ``model``
+    with its loss ``weights`` (the ideal observer needs neither)."""
+    from physlearn.inference.gradient import GradientInference
+    from physlearn.inference.ideal import IdealObserverInference
+    from physlearn.inference.learned_observer import LearnedObserver
+
+    if config.method == "ideal":
+        return IdealObserverInference(config.ideal)
+    if model is None or not getattr(model, "conditioned", False):
+        raise InputError(
+            "inference.method", f"{config.method} needs a conditioned model (model.relational.conditioned)"
+        )
+    if config.adapt != "world" and config.method != "gradient":
+        raise InputError("inference.adapt", f"{config.adapt} is for the gradient method only")
+    if config.method == "gradient":
+        return GradientInference(model, weights, config.gradient, adapt_network=config.adapt == "world+network")
+    return LearnedObserver(model, weights, config.observer)

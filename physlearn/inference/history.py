@@ -1,0 +1,50 @@
+"""The frames of one world seen so far, and its windows (5 input frames, the next frame's pucks as target)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from physlearn.data.windows import INPUT_FRAMES
+from physlearn.models.relational import contact_gate
+from physlearn.observer.posterior import check_frames
+from physlearn.world.layout import PUCKS
+
+
+class FrameHistory:
+    """A growing (T, 22) float32 record; window t is frames t-5 .. t-1 with frame t's pucks as the target."""
+
+    def __init__(self) -> None:
+        self.frames = np.zeros((0, 0), dtype=np.float32)
+        #: Per frame index: whether the window ending there is free motion (every puck free and unheld).
+        self.free = np.zeros(0, dtype=bool)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def append(self, frames: np.ndarray) -> np.ndarray:
+        """Add the next frames (n, 22); returns the targets (frame indices) of the windows they complete."""
+        new = check_frames(frames).astype(np.float32)
+        before = len(self.frames)
+        self.frames = new if before == 0 else np.concatenate([self.frames, new])
+        targets = np.arange(max(before, INPUT_FRAMES), len(self.frames))
+        free = np.zeros(len(self.frames), dtype=bool)
+        free[: len(self.free)] = self.free
+        if len(targets):
+            inputs, _ = self.windows(targets)
+            free[targets] = (contact_gate(torch.from_numpy(inputs)) == 0).all(dim=1)[:, 0].numpy()
+        self.free = free
+        return targets
+
+    def windows(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inputs (k, 5, 22) and targets (k, 16) of the windows ending at frames ``targets``."""
+        targets = np.asarray(targets, dtype=np.int64)
+        inputs = self.frames[targets[:, None] - INPUT_FRAMES + np.arange(INPUT_FRAMES)]
+        return inputs, self.frames[targets][:, PUCKS]
+
+    def recent_targets(self, frames: int, free_only: bool = False) -> np.ndarray:
+        """The targets of the windows within the last ``frames`` frames (0: all); ``free_only``: of those in free
+        motion only (:func:`physlearn.models.relational.contact_gate` 0 for every puck)."""
+        first = INPUT_FRAMES if not frames else max(INPUT_FRAMES, len(self.frames) - frames)
+        targets = np.arange(first, len(self.frames))
+        return targets[self.free[targets]] if free_only else targets

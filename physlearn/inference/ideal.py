@@ -1,0 +1,51 @@
+"""The ideal observer (:mod:`physlearn.observer`: the simulator as the likelihood) behind the inference interface.
+
+z is the posterior mean of the setups' latents; the judgements are the marginals' most probable answers (as
+:func:`physlearn.observer.posterior.judge` gives them); ``uncertainty()`` is the posterior's entropy in nats.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from physlearn.inference.base import WorldJudgement
+from physlearn.models.world_latent import all_latents
+from physlearn.observer.config import ObserverConfig
+from physlearn.observer.posterior import Posterior, judge
+
+
+def posterior_judgement(log_post: np.ndarray, space) -> WorldJudgement:
+    """The marginals' most probable answers of a log posterior over ``space``."""
+    judged = judge(log_post, space)
+    return WorldJudgement(judged.force_answers, int(judged.heavy_marginal.argmax()))
+
+
+def posterior_mean_latent(log_post: np.ndarray) -> np.ndarray:
+    """The posterior mean (10,) of z over the 3,645 setups."""
+    return (np.exp(log_post) @ all_latents()).astype(np.float32)
+
+
+class IdealObserverInference:
+    """The ideal observer's posterior as a :class:`~physlearn.inference.base.WorldInference`."""
+
+    def __init__(self, config: ObserverConfig | None = None):
+        self.config = config or ObserverConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self.posterior = Posterior(self.config)
+        self.frames_seen = 0
+
+    def observe(self, frames: np.ndarray) -> None:
+        self.posterior.observe(frames)
+        self.frames_seen = self.posterior.frames_seen
+
+    @property
+    def z(self) -> np.ndarray:
+        return posterior_mean_latent(self.posterior.log_probabilities())
+
+    def uncertainty(self) -> float:
+        return self.posterior.entropy()
+
+    def judgement(self) -> WorldJudgement:
+        return posterior_judgement(self.posterior.log_probabilities(), self.posterior.space)
