@@ -18,7 +18,7 @@ WINDOWS = ("network", "free", "both")
 
 @dataclass
 class GradientConfig:
-    """Gradient steps on z against the recent frames' loss (:class:`~physlearn.inference.gradient.GradientInference`)."""
+    """Gradient steps on z against the recent frames' loss (:mod:`physlearn.inference.gradient`)."""
 
     lr: float = option(0.05, "Adam learning rate of z", min=0.0)
     steps_per_frame: float = option(0.25, "Adam steps per observed frame (each observe() call)", min=0.0)

@@ -1,0 +1,129 @@
+"""The setup-conditioned predictor and world inference, on a tiny model trained once for the module.
+
+Margins were measured on this fixture (the free step's loss: 2.3e-14 with z true, 8.9e-5 with the prior mean; the
+gradient signs and the observer's p(true) were all right) and are asserted with room.
+"""
+
+import numpy as np
+import pytest
+import torch
+
+from physlearn.data.generate import DataConfig, generate
+from physlearn.data.shards import load_trials
+from physlearn.data.windows import WindowedSamples
+from physlearn.evaluation.oracle import trial_setups
+from physlearn.evaluation.predictor import load_predictor
+from physlearn.inference.config import InferenceConfig, build_inference
+from physlearn.inference.learned_observer import LearnedObserver
+from physlearn.models.predictor import (
+    ModelConfig,
+    build_predictor,
+    checkpoint_tensors,
+    model_from_checkpoint,
+    weighted_loss,
+)
+from physlearn.models.relational import RelationalConfig, contact_gate
+from physlearn.models.world_latent import FORCES, all_latents, prior_mean, setup_latent, setup_latents
+from physlearn.observer.hypotheses import full_space
+from physlearn.training.predictor import PretrainConfig, pretrain
+from physlearn.world.setups import WorldSetup
+
+#: A held-out world where every puck feels a force, so the forces' ratios show every mass.
+HELD_OUT = [3, -3, 3, -3, 3, -3, "B"]
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    root = tmp_path_factory.mktemp("conditioned")
+    sets = {
+        "train": DataConfig(name="train", trials=60, frames_per_trial=300, no_force_fraction=0.1, seed=1, workers=0),
+        "test": DataConfig(name="test", trials=6, frames_per_trial=300, no_force_fraction=0.0, seed=2, workers=0),
+        "world": DataConfig(name="world", trials=2, frames_per_trial=600, setup=HELD_OUT, seed=3, workers=0),
+    }
+    for name, config in sets.items():
+        config.trials_per_shard = config.trials
+        config.interactive_fraction = 0.0 if name == "world" else 0.3
+        generate(config, root / name, progress=False)
+    model = ModelConfig(
+        kind="relational",
+        zero_init_output=True,
+        relational=RelationalConfig(width=24, free_motion="predict", conditioned=True),
+    )
+    config = PretrainConfig(
+        run_dir=str(root / "run"),
+        train_data=str(root / "train"),
+        test_data=str(root / "test"),
+        model=model,
+        lr=3e-3,
+        lr_schedule="cosine",
+        epochs=3,
+        batch_size=64,
+        epoch_samples=12000,
+        test_samples=2000,
+        checkpoint_every=2,
+    )
+    result = pretrain(config, progress=False)
+    return root, load_predictor(result["checkpoint"])
+
+
+def test_old_checkpoints_load_unconditioned():
+    """A checkpoint whose model config predates ``conditioned`` loads as the unconditioned model it was, and z
+    changes nothing there."""
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=8)))
+    meta_model = {"kind": "relational", "hidden": 22, "zero_init_output": False, "relational": {"width": 8}}
+    meta = {"format": "physlearn.predictor", "model": meta_model}
+    loaded, _ = model_from_checkpoint("old.pt", checkpoint_tensors(model, torch.ones(4)), meta)
+    assert not loaded.conditioned
+    frames = torch.rand(3, 5, 22) + 1.0
+    torch.testing.assert_close(loaded(frames), loaded(frames, torch.ones(10)))
+
+
+def test_z_true_beats_the_prior_mean_on_held_out_worlds(trained):
+    """On the held-out trials' free-motion windows the model's z pathway (its free step with z's pair forces) with
+    z true beats the prior mean. A model this small is not yet better through its network (the free windows' loss
+    of the whole model was 6.2e-5 with z true, 6.8e-5 with the prior mean); docs/conditioned.md measures the
+    whole model's margin on all windows at the pre-training budgets."""
+    root, predictor = trained
+    test = load_trials(root / "test")
+    samples = WindowedSamples(test.frames)
+    inputs, targets = samples.batch(np.arange(len(samples)))
+    inputs, targets = torch.from_numpy(inputs), torch.from_numpy(targets)
+    free = (contact_gate(inputs) == 0).all(dim=1)[:, 0]
+    trial, _ = samples.locate(np.arange(len(samples)))
+    true = torch.from_numpy(setup_latents(trial_setups(test))[trial])
+    losses = {}
+    for name, z in (("true", true), ("prior", torch.from_numpy(prior_mean()))):
+        with torch.no_grad():
+            pred = predictor.model.free_step(inputs[free], z[free] if z.dim() == 2 else z)
+        losses[name] = float(weighted_loss(pred, targets[free], predictor.weights))
+    print(f"free windows {int(free.sum())}: free step with z true {losses['true']:.3g}, prior {losses['prior']:.3g}")
+    assert int(free.sum()) > 300 and losses["true"] < 0.1 * losses["prior"]
+
+
+def test_gradient_z_gets_the_pair_forces_signs_right(trained):
+    root, predictor = trained
+    test = load_trials(root / "test")
+    inference = build_inference(InferenceConfig(method="gradient"), predictor.model, predictor.weights)
+    right, pairs = 0, 0
+    for frames, setup in zip(test.frames, trial_setups(test), strict=True):
+        inference.reset()
+        inference.observe(frames)
+        truth = setup_latent(setup)[FORCES]
+        acting = truth != 0
+        right += int((np.sign(inference.z[FORCES][acting]) == truth[acting]).sum())
+        pairs += int(acting.sum())
+    assert pairs >= 12 and right / pairs >= 0.9
+
+
+def test_learned_observer_concentrates_on_the_true_setup(trained):
+    root, predictor = trained
+    world = load_trials(root / "world")
+    observer = LearnedObserver(predictor.model, predictor.weights)
+    observer.observe(world.frames[0])
+    log_post = observer.log_probabilities()
+    assert np.exp(log_post).sum() == pytest.approx(1.0, abs=1e-9)
+    truth = WorldSetup.parse(HELD_OUT)
+    p_true = float(np.exp(log_post[full_space().index(truth)]))
+    assert p_true > 0.9
+    assert observer.judgement().score(truth) == (1.0, True)
+    np.testing.assert_allclose(observer.z, all_latents()[full_space().index(truth)], atol=0.05)
