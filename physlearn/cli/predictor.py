@@ -49,6 +49,10 @@ def register(subparsers) -> None:
     ev.add_argument("--json", metavar="PATH", help="also write the figures as JSON to PATH")
     ev.set_defaults(handler=_evaluate)
 
+    from physlearn.cli import identify
+
+    identify.register(sub)
+
 
 def _pretrain(args) -> int:
     from physlearn.config import load_config

@@ -4,13 +4,17 @@ Margins were measured on this fixture (the free step's loss: 2.3e-14 with z true
 gradient signs and the observer's p(true) were all right) and are asserted with room.
 """
 
+import json
+
 import numpy as np
 import pytest
 import torch
 
+from physlearn.cli.main import main
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples
+from physlearn.evaluation.identification import headroom, identify_trial
 from physlearn.evaluation.oracle import trial_setups
 from physlearn.evaluation.predictor import load_predictor
 from physlearn.inference.config import InferenceConfig, build_inference
@@ -127,3 +131,38 @@ def test_learned_observer_concentrates_on_the_true_setup(trained):
     assert p_true > 0.9
     assert observer.judgement().score(truth) == (1.0, True)
     np.testing.assert_allclose(observer.z, all_latents()[full_space().index(truth)], atol=0.05)
+
+
+def test_identification_on_a_noise_free_world(trained, tmp_path):
+    """The learned observer's z from a noise-free world leaves no regret and answers every question; the ideal
+    headroom is the prior mixture's loss above the oracle's, and `predictor identify` writes it all."""
+    root, predictor = trained
+    world = load_trials(root / "world")
+    truth = WorldSetup.parse(HELD_OUT)
+    methods = {"observer": LearnedObserver(predictor.model, predictor.weights)}
+    record = identify_trial(world.frames[0], truth, methods, predictor.model, predictor.weights, (30, 600), 300)
+    last = record["methods"]["observer"]["600"]
+    assert last["force_accuracy"] == 1.0 and last["mass_accuracy"] == 1.0
+    assert abs(last["identification_regret"]) < 1e-3 * record["loss_z_true"]
+    room = headroom(world.frames[0], truth, 20, predictor.weights, seed=0)
+    assert room["headroom"] == pytest.approx(room["prior_mixture"] - room["oracle"]) and room["headroom"] > 0
+    out = tmp_path / "identify"
+    args = ["predictor", "identify", str(predictor.path), "--data", str(root / "world"), "--out", str(out)]
+    options = ["--trials", "1", "--methods", "observer", "--frames", "30,600", "--headroom-windows", "5"]
+    assert main([*args, *options]) == 0
+    result = json.loads((out / "identification.json").read_text())
+    assert result["summary"]["observer"]["force_accuracy"]["600"]["mean"] == 1.0
+    assert result["people"]["force"]["passive"] == pytest.approx(0.611)
+    assert (out / "judgements.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [("--methods", "psychic", "psychic: choose from"), ("--frames", "30,x", "comma-separated whole numbers")],
+)
+def test_identify_bad_options_exit_2(trained, tmp_path, capsys, option, value, message):
+    root, predictor = trained
+    args = ["predictor", "identify", str(predictor.path), "--data", str(root / "world"), "--out", str(tmp_path / "o")]
+    assert main([*args, option, value]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
