@@ -45,28 +45,34 @@ def _compare(args) -> int:
     from physlearn.config import load_config
     from physlearn.experiments.config import CompareConfig
 
-    return run_comparison(load_config(CompareConfig, args.config, args.overrides), args.no_progress)
+    return run_comparison(load_config(CompareConfig, args.config, args.overrides), args.no_progress, args.overwrite)
 
 
 def _figure_6_3(args) -> int:
     from physlearn.config import load_config
     from physlearn.experiments.figure_6_3 import Figure63Config, figure_6_3
 
-    return run_stoppable(figure_6_3, load_config(Figure63Config, args.config, args.overrides), args.no_progress)
+    config = load_config(Figure63Config, args.config, args.overrides)
+    return run_stoppable(figure_6_3, config, args.no_progress, args.overwrite)
 
 
-def run_comparison(config, no_progress: bool) -> int:
-    """The comparison under a signal flag (see :func:`run_stoppable`)."""
+def run_comparison(config, no_progress: bool, overwrite: bool = False) -> int:
+    """The comparison under a signal flag (see :func:`run_stoppable`), its config checked before anything is touched."""
     from physlearn.experiments.comparison import compare
+    from physlearn.experiments.config import validate
 
-    return run_stoppable(compare, config, no_progress)
+    validate(config)
+    return run_stoppable(compare, config, no_progress, overwrite)
 
 
-def run_stoppable(job, config, no_progress: bool) -> int:
-    """Run a staged job under a signal flag; 0 with the report (a stopped stage ends the command, see below)."""
+def run_stoppable(job, config, no_progress: bool, overwrite: bool = False) -> int:
+    """Run a staged job under a signal flag, holding its run directory's lock; 0 with the report (a stopped stage
+    ends the command, see below). ``overwrite`` removes every stage first (:func:`~physlearn.experiments.stages.
+    clear_job`); without it a finished stage is kept only if its config is the one asked for."""
     from physlearn.distributed.session import in_submitted_job
+    from physlearn.experiments.stages import clear_job
     from physlearn.progress import wanted
-    from physlearn.runs import graceful_stop
+    from physlearn.runs import RunLock, check_writable_dir, graceful_stop
 
     if in_submitted_job() and not config.root.is_absolute():
         print(
@@ -75,8 +81,17 @@ def run_stoppable(job, config, no_progress: bool) -> int:
             file=sys.stderr,
             flush=True,
         )
-    # A stopped stage raises JobStopped (a runs.Stopped): physlearn.cli.main prints it and exits EXIT_STOPPED.
-    with graceful_stop() as stop:
-        report = job(config, progress=wanted(no_progress), stop=stop, log=lambda line: print(line, flush=True))
+    check_writable_dir(config.root)
+    config.root.mkdir(parents=True, exist_ok=True)
+    lock = RunLock(config.root)
+    lock.acquire()
+    try:
+        if overwrite:
+            clear_job(config.root)
+        # A stopped stage raises JobStopped (a runs.Stopped): physlearn.cli.main prints it and exits EXIT_STOPPED.
+        with graceful_stop() as stop:
+            report = job(config, progress=wanted(no_progress), stop=stop, log=lambda line: print(line, flush=True))
+    finally:
+        lock.release()
     print(f"report: {report.resolve()}")  # absolute: under ray job submit the job's working dir is Ray's
     return 0

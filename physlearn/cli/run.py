@@ -38,7 +38,7 @@ def _run(args) -> int:
     from physlearn.experiments.config import CompareConfig
 
     config = load_config(CompareConfig, args.config, args.overrides)
-    status = run_comparison(config, args.no_progress)
+    status = run_comparison(config, args.no_progress, args.overwrite)
     if status == 0:
         print(f"tensorboard --logdir {config.root}")
     return status

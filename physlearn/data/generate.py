@@ -7,6 +7,13 @@ interactive and has forces; it groups trials into shards and gives each shard it
 shard's compressed bytes. So the bytes depend on the config alone, not on the number of workers
 or the order they finish in. ``workers: 0`` runs the same shards in this process (serial mode).
 
+**One writer, and a set replaced whole.** ``data generate`` holds the run lock (``run.lock``,
+:class:`~physlearn.runs.RunLock`) in the set directory for as long as it writes, so a second process on the same
+``--out`` is refused in one line naming the first. ``--overwrite`` on a directory holding a set writes the new set
+beside it (``.<name>.replacing``) and swaps the two directories only when the new one is complete (one
+``renameat2(RENAME_EXCHANGE)`` where the file system has it), so the old set stays readable until then and a
+stopped replacement is finished by the same command.
+
 **Interrupted sets resume.** Before the first shard, ``partial.json`` records the config; after each
 shard is written, its sha256 and counts are added to it. ``manifest.json`` is written last, and only
 then is ``partial.json`` removed, so a set is complete exactly when it has a manifest. Running the
@@ -17,7 +24,11 @@ request lets the shards in flight finish, records them and raises :class:`~physl
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import json
+import os
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,7 +55,7 @@ from physlearn.data.shards import (
 from physlearn.distributed.session import bounded_map, init_ray
 from physlearn.errors import InputError
 from physlearn.progress import ProgressBar
-from physlearn.runs import Stopped, check_writable_dir
+from physlearn.runs import LOCK_FILE, RunLock, Stopped, check_writable_dir
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES, TRIAL_FRAMES
 from physlearn.world.layout import FRAME_SIZE
 from physlearn.world.setups import HEAVY_CHOICES, PAIRS, STRENGTH_VALUES, WorldSetup, random_setup
@@ -240,7 +251,7 @@ def _run_ray(plans: list[ShardPlan], workers: int, on_done: Callable[[dict], Non
             raise
 
 
-def _identity(config: DataConfig) -> dict[str, Any]:
+def set_identity(config: DataConfig) -> dict[str, Any]:
     """What the set's bytes depend on: the config without ``workers`` (kept in the manifest and partial.json)."""
     return {k: v for k, v in config_to_dict(config).items() if k != "workers"}
 
@@ -251,30 +262,40 @@ def _set_files(out: Path) -> list[Path]:
     return [path for pattern in patterns for path in out.glob(pattern)]
 
 
+def _contents(out: Path) -> list[Path]:
+    """What a set directory holds besides its lock (``run.lock`` and the lock's temporary files)."""
+    if not out.exists():
+        return []
+    return [p for p in out.iterdir() if p.name != LOCK_FILE and not p.name.startswith(f".{LOCK_FILE}.")]
+
+
+def _is_set(out: Path) -> bool:
+    return (out / MANIFEST).exists() or (out / PARTIAL).exists()
+
+
 def _kept_shards(out: Path, config: DataConfig, overwrite: bool) -> dict[int, dict]:
     """The finished shards of a partial set of this config (checksums verified); {} for a new set.
 
     A complete set, a partial set of another config, or a folder that is not a set is refused, unless
     ``overwrite`` (for a set) removes it first.
     """
-    if not out.exists() or not any(out.iterdir()):
+    if not _contents(out):
         return {}
-    is_set = (out / MANIFEST).exists() or (out / PARTIAL).exists()
-    if is_set and overwrite:
+    if _is_set(out) and overwrite:
         for path in _set_files(out):
             path.unlink()
-        if not any(out.iterdir()):
+        if not _contents(out):
             return {}
     if (out / MANIFEST).exists():
         raise InputError(str(out), "already holds a complete trial set; choose a new directory or pass --overwrite")
     if not (out / PARTIAL).exists():
         raise InputError(str(out), "is not empty and not a trial set; choose a new directory (nothing is overwritten)")
     partial = read_partial(out)
-    if partial["config"] != json.loads(json.dumps(_identity(config))):
+    if partial["config"] != json.loads(json.dumps(set_identity(config))):
         differ = sorted(
             k
-            for k in set(partial["config"]) | set(_identity(config))
-            if partial["config"].get(k) != json.loads(json.dumps(_identity(config))).get(k)
+            for k in set(partial["config"]) | set(set_identity(config))
+            if partial["config"].get(k) != json.loads(json.dumps(set_identity(config))).get(k)
         )
         raise InputError(
             str(out),
@@ -307,13 +328,98 @@ def generate(
     out = Path(out)
     plans = plan_shards(config)
     check_writable_dir(out, "set directory")
-    kept = _kept_shards(out, config, overwrite)
+    created = not out.exists()
+    _make_dir(out)
+    lock = RunLock(out)
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        lock.acquire()
+        if overwrite and _is_set(out):
+            return _replace_set(config, out, plans, progress, stop)
+        return _write_set(config, out, plans, progress, stop, overwrite)
+    finally:
+        lock.release()
+        if created and not _contents(out):
+            shutil.rmtree(out, ignore_errors=True)
+
+
+def _make_dir(path: Path) -> None:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InputError(str(out), f"cannot create the set directory: {exc.strerror}") from None
+        raise InputError(str(path), f"cannot create the set directory: {exc.strerror}") from None
+
+
+def staging_dir(out: Path) -> Path:
+    """Where ``--overwrite`` writes the set that replaces the one in ``out`` (hidden, beside it)."""
+    return out.parent / f".{out.name}.replacing"
+
+
+def _replace_set(
+    config: DataConfig, out: Path, plans: list[ShardPlan], progress: bool, stop: Callable[[], bool] | None
+) -> dict[str, Any]:
+    """Write the new set beside ``out`` and swap it in only when it is complete: ``out`` keeps the old set until then.
+
+    A staged set of another config (a replacement stopped and then asked for differently) is started again; one of
+    this config is finished, so a stopped ``--overwrite`` is completed by the same command.
+    """
+    staging = staging_dir(out)
+    _make_dir(staging)
+    lock = RunLock(staging)
+    try:
+        lock.acquire()
+        manifest = _write_set(
+            config,
+            staging,
+            plans,
+            progress,
+            stop,
+            overwrite=_is_set(staging) and not ((staging / PARTIAL).exists() and _partial_matches(staging, config)),
+        )
+        _exchange(staging, out)
+    finally:
+        lock.release()
+    shutil.rmtree(staging, ignore_errors=True)  # the old set, after the exchange
+    return manifest
+
+
+def _partial_matches(out: Path, config: DataConfig) -> bool:
+    try:
+        return read_partial(out)["config"] == json.loads(json.dumps(set_identity(config)))
+    except InputError:
+        return False
+
+
+#: ``renameat2``'s flag that swaps two paths in one step (Linux >= 3.15, on ext4, tmpfs, xfs, btrfs).
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a: Path, b: Path) -> None:
+    """Swap directories ``a`` and ``b``: atomically with ``renameat2``, else with two renames (a reader may then find
+    ``b`` missing for a moment, never half a set)."""
+    libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+    renameat2 = getattr(libc, "renameat2", None)
+    if renameat2 is not None:
+        if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+            return
+    aside = a.with_name(a.name + ".old")
+    os.rename(b, aside)
+    os.rename(a, b)
+    os.rename(aside, a)
+
+
+def _write_set(
+    config: DataConfig,
+    out: Path,
+    plans: list[ShardPlan],
+    progress: bool,
+    stop: Callable[[], bool] | None,
+    overwrite: bool,
+) -> dict[str, Any]:
+    """Write (or finish) the set of ``config`` in the locked directory ``out``."""
+    kept = _kept_shards(out, config, overwrite)
     results: dict[int, dict] = dict(kept)
-    write_partial(out, _identity(config), results)
+    write_partial(out, set_identity(config), results)
     todo = [plan for plan in plans if plan.index not in results]
     bar = ProgressBar(config.trials, f"data {config.name}", "trial", enabled=progress)
     bar.show(config.trials - sum(len(p.setups) for p in todo))
@@ -325,7 +431,7 @@ def generate(
             "sha256": sha256(result["bytes"]),
             "size": len(result["bytes"]),
         }
-        write_partial(out, _identity(config), results)
+        write_partial(out, set_identity(config), results)
         bar.advance(len(plans[result["index"]].setups))
 
     if config.workers == 0:
@@ -357,7 +463,7 @@ def generate(
         "format": FORMAT,
         "version": FORMAT_VERSION,
         "name": config.name,
-        "config": _identity(config),
+        "config": set_identity(config),
         "seed": config.seed,
         "trials": config.trials,
         "frames_per_trial": config.frames_per_trial,

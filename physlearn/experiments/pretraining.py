@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from physlearn.data.generate import DataConfig, generate
+from physlearn.data.generate import DataConfig, generate, set_identity
 from physlearn.data.shards import MANIFEST
 from physlearn.experiments.config import CompareConfig
-from physlearn.experiments.stages import JobStopped, check_stop, mark_stage_done, stage_done
+from physlearn.experiments.stages import JobStopped, check_made_by, check_stop, mark_stage_done, stage_done
 from physlearn.progress import ProgressBar
 from physlearn.runs import Run, prepare_run
 from physlearn.training.catch import CatchConfig, CatchTrainer
@@ -30,6 +30,40 @@ DISSERTATION_WORLDS = ([0, 3, 0, 3, -3, 0, "B"], [0, 0, 0, 0, 0, 0, "same"])
 _PRETRAIN_SETS = {"train": ("train_trials", 0.3, 0.3, 1), "test": ("test_trials", 0.5, 0.0, 2)}
 #: Test windows scored after every pre-training epoch.
 PRETRAIN_TEST_SAMPLES = 10_000
+#: The keys of ``pretrain`` each stage's output depends on (its marker records them, see stage_done).
+_PREDICTOR_KEYS = (
+    "train_trials",
+    "test_trials",
+    "frames_per_trial",
+    "epochs",
+    "epoch_samples",
+    "batch_size",
+    "lr",
+    "kind",
+    "hidden",
+    "free_motion",
+)
+_CATCH_KEYS = ("catch_actions", "catch_minutes", "catch_worlds")
+
+
+def predictor_stage_config(config: CompareConfig, excluded: list[list[Any]]) -> dict[str, Any]:
+    """What the pre-trained predictor depends on: its ``pretrain`` keys, the seed and the held-out worlds."""
+    p = config.pretrain
+    return {
+        "pretrain": {k: getattr(p, k) for k in _PREDICTOR_KEYS},
+        "world_seed": config.world_seed,
+        "held_out_worlds": excluded,
+    }
+
+
+def catch_stage_config(config: CompareConfig) -> dict[str, Any]:
+    """What the pre-trained catch agent depends on."""
+    p = config.pretrain
+    return {
+        "pretrain": {k: getattr(p, k) for k in _CATCH_KEYS},
+        "world_seed": config.world_seed,
+        "active": {"agent": {"hidden": config.active.agent.hidden}},
+    }
 
 
 def held_out_worlds(n: int, seed: int) -> list[list[Any]]:
@@ -49,25 +83,29 @@ def pretrain_predictor(config: CompareConfig, excluded: list[list[Any]], progres
         return p.predictor_checkpoint
     root = config.root / "pretrain"
     run_dir = root / "predictor"
-    done = stage_done(run_dir)
+    identity = predictor_stage_config(config, excluded)
+    done = stage_done(run_dir, identity)
     if done is not None:
         return done["checkpoint"]
     for name, (trials_key, interactive, no_force, seed_offset) in _PRETRAIN_SETS.items():
         out = root / f"data_{name}"
+        trials = getattr(p, trials_key)
+        data = DataConfig(
+            name=name,
+            trials=trials,
+            frames_per_trial=p.frames_per_trial,
+            interactive_fraction=interactive,
+            no_force_fraction=no_force,
+            seed=config.world_seed + seed_offset,
+            exclude_setups=excluded,
+            trials_per_shard=max(1, trials // 4),
+            workers=0 if config.serial else 2,
+        )
         if not (out / MANIFEST).exists():
-            trials = getattr(p, trials_key)
-            data = DataConfig(
-                name=name,
-                trials=trials,
-                frames_per_trial=p.frames_per_trial,
-                interactive_fraction=interactive,
-                no_force_fraction=no_force,
-                seed=config.world_seed + seed_offset,
-                exclude_setups=excluded,
-                trials_per_shard=max(1, trials // 4),
-                workers=0 if config.serial else 2,
-            )
             generate(data, out, progress=progress)
+        else:  # a set of an earlier run: only if it is the set this config asks for
+            made = read_json(out / MANIFEST, "trial set manifest")
+            check_made_by(out, made.get("config") if isinstance(made, dict) else None, set_identity(data), "this set")
         check_stop(stop, "pre-training data")
     pre = PretrainConfig(
         run_dir=str(run_dir),
@@ -98,6 +136,7 @@ def pretrain_predictor(config: CompareConfig, excluded: list[list[Any]], progres
             "steps": result["steps"],
             "test_loss": result["test_loss"],
         },
+        identity,
     )
     return result["checkpoint"]
 
@@ -113,7 +152,8 @@ def pretrain_agent(config: CompareConfig, progress: bool, stop: Any = None) -> s
         return p.agent_checkpoint
     run_dir = config.root / "pretrain" / "catch"
     latest = run_dir / "checkpoints" / "latest.pt"
-    done = stage_done(run_dir)
+    identity = catch_stage_config(config)
+    done = stage_done(run_dir, identity)
     if done is not None and latest.exists():
         return str(latest)
     minutes_left = p.catch_minutes - _seconds_trained(latest) / 60 if p.catch_minutes > 0 else 0.0
@@ -155,6 +195,7 @@ def pretrain_agent(config: CompareConfig, progress: bool, stop: Any = None) -> s
             "cap_minutes": p.catch_minutes,
             "cut_by_cap": reason == "time",
         },
+        identity,
     )
     return str(latest)
 

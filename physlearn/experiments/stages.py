@@ -1,5 +1,9 @@
 """What the comparison's stages share: a completion marker per stage, and one way to stop the whole job.
 
+A marker records the config that made the stage (its keys and their sha256): a finished stage is reused only when
+the config asked for is the same, and otherwise refused in one line naming the keys that differ (``--overwrite``
+starts the job again). So a predictor pre-trained for 1 epoch is never reported as one of 2.
+
 A stage's marker (``done.json`` in its directory) is written only when the stage ran to its budget, so a stage cut
 short by Ctrl-C or SIGTERM is never taken as done: the next run resumes it from its last checkpoint. A signal in any
 stage raises :class:`JobStopped` (a :class:`physlearn.runs.Stopped`, the one "stopped on request" of every command),
@@ -9,15 +13,21 @@ which ends the whole job (no later stage runs, no report is written); the comman
 
 from __future__ import annotations
 
+import hashlib
 import json
+import shutil
 from pathlib import Path
 from typing import Any
 
 from physlearn.atomic import write_text
-from physlearn.runs import Stopped
+from physlearn.errors import InputError
+from physlearn.runs import CONFIG_FILE, LOCK_FILE, Stopped
 from physlearn.userfiles import read_json
 
 DONE_FILE = "done.json"
+#: The marker's keys for the config that made the stage, and its hash.
+STAGE_CONFIG = "config"
+STAGE_HASH = "config_sha256"
 
 
 class JobStopped(Stopped):
@@ -32,15 +42,84 @@ class JobStopped(Stopped):
         return (type(self), (self.stage,))
 
 
-def stage_done(directory: str | Path) -> dict[str, Any] | None:
-    """The marker of a stage that ran to its budget, or ``None``."""
+def _normal(value: Any) -> Any:
+    """``value`` as JSON gives it back (tuples as lists), so a recorded config compares equal to the one asked for."""
+    return json.loads(json.dumps(value))
+
+
+def config_hash(identity: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(_normal(identity), sort_keys=True).encode()).hexdigest()
+
+
+def differing_keys(made: Any, asked: Any, prefix: str = "") -> list[str]:
+    """The dotted keys whose values differ between two configs (nested dicts compared key by key)."""
+    if isinstance(made, dict) and isinstance(asked, dict):
+        keys = sorted(set(made) | set(asked))
+        return [d for k in keys for d in differing_keys(made.get(k), asked.get(k), f"{prefix}{k}.")]
+    return [] if made == asked else [prefix.rstrip(".") or "config"]
+
+
+def check_made_by(directory: str | Path, made: Any, asked: dict[str, Any], what: str) -> None:
+    """Refuse (:class:`InputError`) a stage's output in ``directory`` made by another config than ``asked``."""
+    if made is None:
+        raise InputError(str(directory), f"{what} does not record the config that made it; pass --overwrite to redo it")
+    differ = differing_keys(_normal(made), _normal(asked))
+    if differ:
+        shown = ", ".join(f"{k} (was {_lookup(made, k)!r}, asked {_lookup(asked, k)!r})" for k in differ[:4])
+        more = f" and {len(differ) - 4} more" if len(differ) > 4 else ""
+        raise InputError(
+            str(directory),
+            f"{what} was made with another config: {shown}{more}; pass --overwrite to start again",
+        )
+
+
+def _lookup(config: Any, dotted: str) -> Any:
+    for part in dotted.split("."):
+        if not isinstance(config, dict):
+            return None
+        config = config.get(part)
+    return config
+
+
+def stage_done(directory: str | Path, identity: dict[str, Any] | None = None) -> dict[str, Any] | None:
+    """The marker of a stage that ran to its budget, or ``None``.
+
+    With ``identity`` (the config the stage is asked for) a marker made by another config is refused
+    (:func:`check_made_by`), so a stale stage is never reused.
+    """
     path = Path(directory) / DONE_FILE
-    return read_json(path, "stage marker") if path.exists() else None
+    if not path.exists():
+        return None
+    done = read_json(path, "stage marker")
+    if identity is not None:
+        made = done.get(STAGE_CONFIG) if isinstance(done, dict) else None
+        check_made_by(directory, made, identity, "this finished stage")
+    return done
 
 
-def mark_stage_done(directory: str | Path, info: dict[str, Any]) -> None:
-    """Record that the stage in ``directory`` ran to its budget (with what the next stage needs from it)."""
+def mark_stage_done(directory: str | Path, info: dict[str, Any], identity: dict[str, Any] | None = None) -> None:
+    """Record that the stage in ``directory`` ran to its budget (with what the next stage needs from it, and the
+    config that made it)."""
+    if identity is not None:
+        info = {**info, STAGE_CONFIG: _normal(identity), STAGE_HASH: config_hash(identity)}
     write_text(Path(directory) / DONE_FILE, json.dumps(info, indent=2) + "\n")
+
+
+def clear_job(root: Path) -> None:
+    """``--overwrite`` on a staged job: remove every stage and report of the run directory (not its lock).
+
+    Only a directory that holds a job's ``config.yaml`` is cleared, so a mistyped ``run_dir`` never empties a folder
+    that is not a run.
+    """
+    if not (root / CONFIG_FILE).exists():
+        return
+    for path in root.iterdir():
+        if path.name == LOCK_FILE or path.name.startswith(f".{LOCK_FILE}."):
+            continue
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
 
 
 def check_stop(stop: Any, stage: str) -> None:

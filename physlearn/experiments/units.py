@@ -28,9 +28,10 @@ from physlearn.devices import ray_gpu_request
 from physlearn.distributed.session import bounded_map
 from physlearn.evaluation.curves import Curve, curve_json, parse_curve, world_key
 from physlearn.experiments.config import CompareConfig
+from physlearn.experiments.stages import check_made_by
 from physlearn.runs import CHECKPOINT_DIR, CONFIG_FILE, Run, prepare_run
 from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer
-from physlearn.userfiles import read_bytes, read_text
+from physlearn.userfiles import read_bytes, read_text, read_yaml
 
 UNITS_DIR = "units"
 SUMMARY_FILE = "summary.json"
@@ -189,6 +190,13 @@ class UnitStore:
     def __init__(self, config: CompareConfig):
         self.root = config.root / UNITS_DIR
 
+    def check_config(self, unit: ActiveConfig) -> None:
+        """Refuse a unit directory that an earlier run filled with another config (its ``config.yaml``)."""
+        path = Path(unit.run_dir) / CONFIG_FILE
+        if path.exists():
+            made = read_yaml(path, "unit config")
+            check_made_by(path.parent, made, config_to_dict(unit), "this unit")
+
     def finished(self, unit: ActiveConfig) -> Curve | None:
         """The unit's curve if it has run to its budget."""
         path = Path(unit.run_dir) / CURVE_FILE
@@ -244,6 +252,8 @@ def run_units(
     """
     store = UnitStore(config)
     names = {unit.run_dir: str(Path(unit.run_dir).relative_to(store.root)) for unit in units}
+    for unit in units:
+        store.check_config(unit)  # every unit before any runs: a stale unit is refused before work is done
     pending = []
     for unit in units:
         curve = store.finished(unit)
