@@ -1,5 +1,5 @@
 import sys
 
-from physlearn.cli.main import main
+from physlearn.cli.main import entry
 
-sys.exit(main())
+sys.exit(entry())

@@ -37,6 +37,12 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
         yield temp
         os.chmod(temp, _default_mode())
         os.replace(temp, path)
+    except OSError as exc:
+        temp.unlink(missing_ok=True)
+        if exc.filename is None and exc.errno is not None:
+            # A failed write (a full disk) names no file: name the output, so the one-line error can.
+            raise OSError(exc.errno, exc.strerror or os.strerror(exc.errno), str(path)) from exc
+        raise
     except BaseException:
         temp.unlink(missing_ok=True)
         raise

@@ -22,12 +22,14 @@ def packaged_configs() -> list[str]:
 
 
 def resolve_config_path(name_or_path: str) -> str:
-    """The file ``--config`` means: an existing path as given; otherwise the packaged config it names.
+    """The file ``--config`` means: an existing file as given; otherwise the packaged config it names.
 
-    ``catch``, ``catch.yaml``, ``configs/catch.yaml`` and ``data/train`` all name packaged configs. Anything
-    else is returned unchanged, so the config loader reports the missing file by the name the user typed.
+    ``catch``, ``catch.yaml``, ``configs/catch.yaml`` and ``data/train`` all name packaged configs. A directory of
+    that name (``./data/test``, where the README's commands write the test set) is no config file, so it does not
+    hide the packaged ``data/test``; a local file always wins over a packaged name. Anything else is returned
+    unchanged, so the config loader reports the missing file by the name the user typed.
     """
-    if Path(name_or_path).expanduser().exists():
+    if Path(name_or_path).expanduser().is_file():
         return name_or_path
     parts = PurePosixPath(name_or_path.replace("\\", "/")).parts
     if parts and parts[0] == _CONFIGS_PREFIX:

@@ -125,8 +125,12 @@ class Run:
         """Append ``metrics`` (tags such as ``predictor/test_loss``) to metrics.jsonl and TensorBoard."""
         self.begin()
         clean = {k: float(v) for k, v in metrics.items() if v is not None and math.isfinite(float(v))}
-        with open(self.root / METRICS_FILE, "a") as handle:
-            handle.write(json.dumps({"step": int(step), "time": time.time(), **clean}) + "\n")
+        path = self.root / METRICS_FILE
+        try:
+            with open(path, "a") as handle:
+                handle.write(json.dumps({"step": int(step), "time": time.time(), **clean}) + "\n")
+        except OSError as exc:  # a full disk: name the file (a write's error names none)
+            raise OSError(exc.errno, exc.strerror, str(path)) from exc
         if self.writer is not None:
             for tag, value in clean.items():
                 self.writer.add_scalar(tag, value, int(step))
@@ -258,11 +262,14 @@ def load_checkpoint(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """
     import torch  # see save_checkpoint: only where checkpoints are touched
 
-    pt = Path(path)
-    if pt.suffix != ".pt":
-        pt = pt.with_suffix(".pt")
+    given = Path(path)
+    pt = given if given.suffix == ".pt" else given.with_suffix(".pt")
     js = pt.with_suffix(".json")
     if not pt.exists():
+        if pt.is_symlink():
+            raise InputError(str(pt), "is a symbolic link that leads nowhere (broken, or a loop)")
+        if pt != given:
+            raise InputError(str(given), f"is not a checkpoint .pt, and there is no {pt.name} beside it")
         raise InputError(str(pt), "no such checkpoint")
     data = read_bytes(pt, "checkpoint")
     try:
@@ -496,6 +503,12 @@ class StopRequested:
         return self.requested
 
 
+def stopped_after_checkpoint(signal_name: str | None, checkpoint: Any) -> Stopped:
+    """The :class:`Stopped` a training command raises after its result line: the stderr line says what was saved."""
+    by = f"by {signal_name}" if signal_name else "on a signal"
+    return Stopped(f"{by}; checkpoint {checkpoint} saved; run the same command with --resume to continue")
+
+
 def _install(handler) -> dict:
     """Install ``handler`` for SIGINT and SIGTERM (main thread only); returns the handlers it replaced."""
     previous = {}
@@ -507,11 +520,31 @@ def _install(handler) -> dict:
     return previous
 
 
+def _interrupt(signum, frame):
+    """After a stop was requested and the job saved: a further signal ends the command at once (exit 130)."""
+    raise KeyboardInterrupt
+
+
+def _stop_now(signum, frame):
+    """Before any job loop listens (imports, validation) or in a command without one: stop here, keep what is written.
+
+    Every output is written whole to a temporary name and renamed (:mod:`physlearn.atomic`), so ending at any
+    point leaves what was there; the CLI prints one ``stopped:`` line and exits 0, not the shell's 130 or 143.
+    """
+    raise Stopped(f"by {signal.Signals(signum).name}; every file written so far is kept whole")
+
+
+def stop_on_signals() -> None:
+    """Install :func:`_stop_now` for SIGINT and SIGTERM: the command's first handlers, from the process's start."""
+    _install(_stop_now)
+
+
 @contextmanager
 def graceful_stop() -> Iterator[StopRequested]:
     """Turn Ctrl-C and SIGTERM into a flag, so a job can write a last checkpoint and exit cleanly.
 
-    A second signal while stopping raises KeyboardInterrupt as usual. ``ray.init`` replaces the SIGTERM
+    A second signal while stopping raises KeyboardInterrupt as usual, also after the block (the job saved, and is
+    ending: exit 130, never the shell's 143 of a default handler put back). ``ray.init`` replaces the SIGTERM
     handler; :func:`physlearn.distributed.session.init_ray` puts this one back after it, and polling the flag
     re-installs it (see :class:`StopRequested`).
     """
@@ -530,4 +563,4 @@ def graceful_stop() -> Iterator[StopRequested]:
         yield stop
     finally:
         for sig, old in previous.items():
-            signal.signal(sig, old)
+            signal.signal(sig, _interrupt if stop.requested else old)

@@ -5,7 +5,13 @@ from __future__ import annotations
 import json
 import sys
 
+from physlearn.cli.numbers import integer_in, number_in, seed
 from physlearn.cli.options import add_config_options, add_print_config
+
+#: Test episodes of evaluate-catch: they run 256 at a time, so this bounds a run to hours, not for ever.
+MAX_EPISODES = 100_000
+#: Actions before a test episode fails (the dissertation's 500; a puck is caught in about 40).
+MAX_EPISODE_ACTIONS = 100_000
 
 
 def register(subparsers) -> None:
@@ -36,10 +42,25 @@ def register(subparsers) -> None:
     ev.add_argument(
         "checkpoint", help="checkpoint .pt written by pretrain-catch (e.g. runs/catch/checkpoints/latest.pt)"
     )
-    ev.add_argument("--episodes", type=int, default=200, help="test episodes (default 200)")
-    ev.add_argument("--seed", type=int, default=12345, help="random seed of the test worlds")
-    ev.add_argument("--max-actions", type=int, default=500, help="actions before an episode fails (default 500)")
-    ev.add_argument("--epsilon", type=float, default=0.0, help="exploration while testing (default 0: greedy)")
+    ev.add_argument(
+        "--episodes",
+        type=integer_in(1, MAX_EPISODES + 1, f"in [1, {MAX_EPISODES}]"),
+        default=200,
+        help=f"test episodes, at most {MAX_EPISODES} (default 200)",
+    )
+    ev.add_argument("--seed", type=seed, default=12345, help="random seed of the test worlds, in [0, 2**32)")
+    ev.add_argument(
+        "--max-actions",
+        type=integer_in(1, MAX_EPISODE_ACTIONS + 1, f"in [1, {MAX_EPISODE_ACTIONS}]"),
+        default=500,
+        help="actions before an episode fails (default 500)",
+    )
+    ev.add_argument(
+        "--epsilon",
+        type=number_in(0.0, 1.0, "in [0, 1]"),
+        default=0.0,
+        help="exploration while testing (default 0: greedy)",
+    )
     ev.add_argument("--hidden", type=int, default=None, help="expected hidden size (default: the checkpoint's config)")
     ev.set_defaults(handler=_evaluate)
 
@@ -65,7 +86,11 @@ def _pretrain(args) -> int:
     bar.close()
     run.close()
     result["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
-    print(json.dumps(result))
+    print(json.dumps(result), flush=True)
+    if result.get("reason") == "stopped":
+        from physlearn.runs import stopped_after_checkpoint
+
+        raise stopped_after_checkpoint(stop.signal_name, result["checkpoint"])
     return 0
 
 
@@ -73,14 +98,8 @@ def _evaluate(args) -> int:
     from physlearn.agents.rqn import check_shape, shape_of
     from physlearn.errors import InputError
     from physlearn.evaluation.catch import evaluate_catch, json_line, table_lines
-    from physlearn.runs import load_checkpoint
+    from physlearn.runs import graceful_stop, load_checkpoint
 
-    if args.episodes < 1:
-        raise InputError("--episodes", f"must be at least 1, got {args.episodes}")
-    if args.max_actions < 1:
-        raise InputError("--max-actions", f"must be at least 1, got {args.max_actions}")
-    if not 0.0 <= args.epsilon <= 1.0:
-        raise InputError("--epsilon", f"must be in [0, 1], got {args.epsilon}")
     tensors, meta = load_checkpoint(args.checkpoint)
     weights = tensors.get("network")
     if not isinstance(weights, dict) or "head.weight" not in weights:
@@ -88,7 +107,8 @@ def _evaluate(args) -> int:
     check_shape(weights, args.hidden if args.hidden is not None else meta.get("hidden"), args.checkpoint)
     hidden = shape_of(weights)["hidden"]
     try:
-        result = evaluate_catch(weights, hidden, args.episodes, args.seed, args.max_actions, args.epsilon)
+        with graceful_stop() as stop:
+            result = evaluate_catch(weights, hidden, args.episodes, args.seed, args.max_actions, args.epsilon, stop)
     except RuntimeError as exc:  # load_state_dict: shapes or keys do not match the RQN
         raise InputError(args.checkpoint, f"does not match the RQN network: {str(exc).splitlines()[0]}") from None
     print("\n".join(table_lines(result)))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 
-from physlearn.cli.numbers import integer_in, number_in
+from physlearn.cli.numbers import integer_in, number_in, seed
 from physlearn.cli.options import add_config_options
 from physlearn.errors import InputError
 
@@ -23,11 +23,12 @@ BENCHES = {
 
 #: A measuring time longer than this is a typo (each bench runs several variants and rounds of it).
 MAX_SECONDS = 3600.0
+#: A shorter measuring time may time no round at all of a slow variant (1e-9 s divided by zero).
+MIN_SECONDS = 0.1
 
 
-#: A positive, finite measuring time: 0, negative or NaN would measure nothing (and divide by zero).
-_seconds = number_in(0.0, MAX_SECONDS, f"in (0, {MAX_SECONDS:g}] seconds", low_open=True)
-_seed = integer_in(0, 2**32, "in [0, 2**32)")
+#: A finite measuring time above the floor: 0, negative, NaN or a nanosecond would measure nothing.
+_seconds = number_in(MIN_SECONDS, MAX_SECONDS, f"in [{MIN_SECONDS:g}, {MAX_SECONDS:g}] seconds")
 _width = integer_in(1, None, "at least 1")
 
 
@@ -41,9 +42,9 @@ def register(subparsers) -> None:
         "--seconds",
         type=_seconds,
         default=None,
-        help=f"measuring time per variant, in (0, {MAX_SECONDS:g}] (default: each bench's own)",
+        help=f"measuring time per variant, in [{MIN_SECONDS:g}, {MAX_SECONDS:g}] (default: each bench's own)",
     )
-    parser.add_argument("--seed", type=_seed, default=0, help="random seed (>= 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="random seed (>= 0)")
     parser.add_argument(
         "--kind",
         default=None,

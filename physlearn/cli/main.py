@@ -11,6 +11,8 @@ import argparse
 import errno
 import importlib
 import importlib.util
+import os
+import signal
 import sys
 
 from physlearn.errors import InputError
@@ -52,6 +54,10 @@ _PATH_ERRNOS = {
 }
 
 
+#: A full disk or quota: the output that could not be written is named, and the command can be run again.
+_FULL_ERRNOS = {errno.ENOSPC, errno.EDQUOT}
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse whose usage errors are one line (``physlearn CMD: error: ...``) and exit status 2."""
 
@@ -86,15 +92,53 @@ def main(argv: list[str] | None = None) -> int:
         print(f"physlearn {args.command}: stopped: {_one_line(str(exc))}", file=sys.stderr)
         return EXIT_STOPPED
     except OSError as exc:
-        # The safety net behind the explicit path checks: an output path the system refuses is bad input.
+        # The safety net behind the explicit path checks: an output path the system refuses is bad input, and a
+        # full disk is named with the file it could not write (what was written before stays: every file is
+        # written whole). An error naming no file is an internal one: its traceback is kept (exit status 1).
+        if exc.filename is None:
+            raise
+        if exc.errno in _FULL_ERRNOS:
+            print(
+                f"physlearn {args.command}: error: {exc.filename}: {exc.strerror}; the files written before are "
+                "kept: free space and run the same command again (with --resume for a run directory)",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
         if exc.errno not in _PATH_ERRNOS:
             raise
-        where = exc.filename if exc.filename is not None else "output"
-        print(f"physlearn {args.command}: error: {where}: {exc.strerror}", file=sys.stderr)
+        print(f"physlearn {args.command}: error: {exc.filename}: {exc.strerror}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"physlearn {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+
+
+def entry() -> int:
+    """The ``physlearn`` process: a signal is a clean stop from its first moment, and one during exit ends it at once.
+
+    :func:`main` alone (run in-process by tests) leaves the caller's handlers as they were. Here SIGINT/SIGTERM
+    first stop the command with one ``stopped:`` line and exit 0 (:func:`physlearn.runs.stop_on_signals`: without
+    it a signal during the imports killed the process with 143), job loops then turn them into their stop flag, and
+    once :func:`main` returned (interpreter and Ray shutting down) a signal exits 130 at once, instead of a
+    KeyboardInterrupt raised in an atexit callback.
+    """
+    from physlearn.runs import stop_on_signals
+
+    stop_on_signals()
+    try:
+        status = main()
+    except Stopped as exc:  # a signal before main's own handling began (argument parsing, imports)
+        print(f"physlearn: stopped: {_one_line(str(exc))}", file=sys.stderr)
+        status = EXIT_STOPPED
+    sys.stdout.flush()
+    sys.stderr.flush()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _exit_interrupted)
+    return status
+
+
+def _exit_interrupted(signum, frame):
+    os._exit(EXIT_INTERRUPTED)
 
 
 def _one_line(text: str) -> str:
@@ -103,4 +147,4 @@ def _one_line(text: str) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

@@ -43,3 +43,7 @@ def number_in(low: float, high: float, bounds: str, *, low_open: bool = False) -
         return value
 
     return parse
+
+
+#: A random seed: numpy's seeds are 32-bit words, so one outside [0, 2**32) is refused rather than failing inside.
+seed = integer_in(0, 2**32, "in [0, 2**32)")

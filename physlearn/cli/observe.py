@@ -55,6 +55,8 @@ def load_frames(path: Path) -> tuple[list[np.ndarray], list | None]:
         array = array[None]
     if array.ndim != 3:
         raise InputError(str(path), f"frames must have shape (N, T, 22) or (T, 22), got {array.shape}")
+    if len(array) == 0:
+        raise InputError(str(path), "holds no trials (shape (0, T, 22)): nothing to observe")
     return [check_frames(f, f"{path}[{k}]") for k, f in enumerate(array)], None
 
 
@@ -102,12 +104,27 @@ def _record(judgement, log_post: np.ndarray) -> dict:
     return record
 
 
+#: Frames the observer takes between polls of the stop flag: a trial of 1,800 frames takes 15-25 s, so a signal is
+#: answered within about a second.
+_STOP_POLL_FRAMES = 60
+
+
+def _observe_until_stopped(posterior, trial: np.ndarray, stop) -> bool:
+    """Feed ``trial`` to ``posterior`` a slice at a time; False if a stop was requested before it was all seen."""
+    for start in range(0, len(trial), _STOP_POLL_FRAMES):
+        if stop:
+            return False
+        posterior.observe(trial[start : start + _STOP_POLL_FRAMES])
+    return True
+
+
 def run(args: argparse.Namespace) -> int:
     from physlearn.atomic import atomic_output
     from physlearn.cli.simulate import check_output_path
     from physlearn.observer.config import ObserverConfig
     from physlearn.observer.hypotheses import FORCE_NAMES, HEAVY_CHOICES, PAIR_NAMES, full_space
     from physlearn.observer.posterior import Posterior
+    from physlearn.runs import Stopped, graceful_stop
     from physlearn.world.setups import WorldSetup
 
     if args.out is not None:
@@ -118,8 +135,6 @@ def run(args: argparse.Namespace) -> int:
     config.validate()
     frames, setups = load_frames(args.frames)
     if args.trials is not None:
-        if args.trials < 1:
-            raise InputError("--trials", f"must be at least 1, got {args.trials}")
         frames = frames[: args.trials]
     if args.truth is not None:
         truth = load_truth(args.truth, len(frames))
@@ -132,16 +147,18 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{args.frames}[{k}]", f"needs at least 2 frames, got {len(trial)}")
     space = full_space()
     judgements, records = [], []
-    for k, trial in enumerate(frames):
-        posterior = Posterior(ObserverConfig(**{**config.__dict__, "seed": config.seed + k}), space)
-        posterior.observe(trial)
-        judgement = posterior.judge(truth[k] if truth else None)
-        judgements.append(judgement)
-        print(_describe(k, judgement), flush=True)
-        if args.out is not None:
-            records.append(_record(judgement, posterior.log_probabilities()))
+    with graceful_stop() as stop:
+        for k, trial in enumerate(frames):
+            posterior = Posterior(ObserverConfig(**{**config.__dict__, "seed": config.seed + k}), space)
+            if not _observe_until_stopped(posterior, trial, stop):
+                break
+            judgement = posterior.judge(truth[k] if truth else None)
+            judgements.append(judgement)
+            print(_describe(k, judgement), flush=True)
+            if args.out is not None:
+                records.append(_record(judgement, posterior.log_probabilities()))
     summary = None
-    if truth is not None:
+    if truth is not None and judgements:
         summary = {
             "trials": len(judgements),
             "force_accuracy": float(np.mean([j.force_correct.mean() for j in judgements])),
@@ -158,17 +175,23 @@ def run(args: argparse.Namespace) -> int:
             "heavy_values": list(HEAVY_CHOICES),
             "trials": records,
             "summary": summary,
+            "stopped": bool(stop.requested),
         }
         with atomic_output(args.out) as temp:
-            temp.write_text(json.dumps(document))
+            temp.write_text(json.dumps(document, allow_nan=False))
     if summary is not None:
-        print(json.dumps(summary))
+        print(json.dumps(summary, allow_nan=False))
+    sys.stdout.flush()
+    if stop.requested:
+        kept = f"; {args.out} holds them" if args.out is not None else ""
+        raise Stopped(f"by {stop.signal_name} after {len(judgements)} of {len(frames)} trials{kept}")
     sys.stdout.flush()
     return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from physlearn.observer.config import DEFAULT_SEGMENT_FRAMES, DEFAULT_SIGMA
+    from physlearn.cli.numbers import integer_in, number_in, seed
+    from physlearn.observer.config import DEFAULT_SEGMENT_FRAMES, DEFAULT_SIGMA, MAX_SIGMA, MIN_SIGMA
 
     parser = subparsers.add_parser(
         "observe",
@@ -182,17 +205,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", type=Path, default=None, help="write every trial's posterior and marginals to this .json"
     )
     parser.add_argument(
-        "--sigma", type=float, default=DEFAULT_SIGMA, help=f"perceptual noise in metres (default {DEFAULT_SIGMA})"
+        "--sigma",
+        type=number_in(MIN_SIGMA, MAX_SIGMA, f"in [{MIN_SIGMA:g}, {MAX_SIGMA:g}] metres"),
+        default=DEFAULT_SIGMA,
+        help=f"perceptual noise in metres, in [{MIN_SIGMA:g}, {MAX_SIGMA:g}] (default {DEFAULT_SIGMA})",
     )
     parser.add_argument(
         "--segment-frames",
-        type=int,
+        type=integer_in(1, None, "at least 1"),
         default=DEFAULT_SEGMENT_FRAMES,
         help=f"frames between restarts from the observed state (default {DEFAULT_SEGMENT_FRAMES})",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the perceptual noise (trial k uses seed + k)")
+    parser.add_argument(
+        "--seed", type=seed, default=0, help="seed of the perceptual noise (trial k uses seed + k), in [0, 2**32)"
+    )
     parser.add_argument(
         "--frames-are-noisy", action="store_true", help="add no perceptual noise: the frames carry their own"
     )
-    parser.add_argument("--trials", type=int, default=None, help="score only the first N trials")
+    parser.add_argument(
+        "--trials", type=integer_in(1, None, "at least 1"), default=None, help="score only the first N trials"
+    )
     parser.set_defaults(handler=run)

@@ -60,8 +60,13 @@ def _pretrain(args) -> int:
     state = "stopped early" if result["stopped"] else "done"
     print(
         f"{state}: {result['epochs']} epochs, {result['steps']} steps, test loss {result['test_loss']:.4f}, checkpoint "
-        f"{result['checkpoint']}"
+        f"{result['checkpoint']}",
+        flush=True,
     )
+    if result["stopped"]:
+        from physlearn.runs import stopped_after_checkpoint
+
+        raise stopped_after_checkpoint(None, result["checkpoint"])
     return 0
 
 

@@ -54,5 +54,9 @@ def _train(args) -> int:
     run.close()
     result.pop("curve")
     result["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
-    print(json.dumps(result))
+    print(json.dumps(result), flush=True)
+    if result.get("reason") == "stopped":
+        from physlearn.runs import stopped_after_checkpoint
+
+        raise stopped_after_checkpoint(stop.signal_name, result["checkpoint"])
     return 0

@@ -418,6 +418,8 @@ def _write_set(
 ) -> dict[str, Any]:
     """Write (or finish) the set of ``config`` in the locked directory ``out``."""
     kept = _kept_shards(out, config, overwrite)
+    if config.workers > 0:
+        init_ray(num_cpus=config.workers)  # before the first write: a failed start leaves nothing behind
     results: dict[int, dict] = dict(kept)
     write_partial(out, set_identity(config), results)
     todo = [plan for plan in plans if plan.index not in results]

@@ -9,8 +9,9 @@ same bytes (and the same sha256 in the manifest). ``np.load`` reads them as usua
 Loading checks everything a user could get wrong: a missing manifest or shard, a shard whose
 sha256 does not match the manifest, a shard numpy cannot read, shapes that disagree with the
 manifest, manifest fields of the wrong type, a shard entry naming a file outside the set, frames that
-are not finite (NaN or Inf), a partial set (``partial.json`` without a manifest: generation was
-interrupted). Each raises :class:`~physlearn.errors.InputError` naming the file.
+are not finite (NaN or Inf) or that no world makes (:mod:`physlearn.world.frame_checks`), a partial
+set (``partial.json`` without a manifest: generation was interrupted). Each raises
+:class:`~physlearn.errors.InputError` naming the file.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import numpy as np
 from physlearn.atomic import write_bytes
 from physlearn.errors import InputError
 from physlearn.userfiles import read_bytes, read_json
+from physlearn.world.frame_checks import check_frame_values
 from physlearn.world.layout import FRAME_SIZE
 
 MANIFEST = "manifest.json"
@@ -183,6 +185,7 @@ def _read_shard(path: Path, entry: dict[str, Any], frames_per_trial: int, verify
         raise InputError(
             str(path), f"frames hold NaN or infinite values (first at trial {trial}, frame {frame}, column {column})"
         )
+    check_frame_values(frames, f"{path}: trial")
     return arrays
 
 

@@ -3,19 +3,36 @@
 One place decides how physlearn reaches Ray, so every command behaves the same under ``ray job submit`` (join the
 running cluster, whose workers' logs must reach ``ray job logs``) and on a laptop (a private local runtime whose
 worker logs stay out of the progress bars).
+
+**Private unless told to join.** Without an address (``--set ...address=``, ``RAY_ADDRESS``, or a submitted job's
+``RAY_JOB_ID``) a command starts its own runtime with ``address="local"``, even when a ``ray start`` cluster runs on
+the machine: plain ``ray.init()`` would join that cluster, refuse the CPU count, and mix the job's tasks with
+another's. To use such a cluster, give its address.
+
+**A bounded wait.** Before joining a ``host:port`` address the driver checks, for at most
+:data:`CONNECT_TIMEOUT_S` (``PHYSLEARN_RAY_CONNECT_TIMEOUT_S`` to change it), that something listens there; an
+unreachable address is one line and exit 2 instead of ``ray.init`` waiting for ever with the signals held. A
+SIGINT/SIGTERM during that wait stops the command at once (:class:`~physlearn.runs.Stopped`), and callers start Ray
+before they write anything, so a failed start leaves nothing behind.
 """
 
 from __future__ import annotations
 
 import os
 import signal
+import socket
 import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, TypeVar
 
 import ray
 
 T = TypeVar("T")
+
+#: How long a driver waits for a cluster's address to answer before refusing it (seconds).
+CONNECT_TIMEOUT_S = 15.0
+CONNECT_TIMEOUT_ENV = "PHYSLEARN_RAY_CONNECT_TIMEOUT_S"
 
 #: Set by Ray's job supervisor in the environment of every ``ray job submit`` entrypoint (its runtime env and
 #: metadata, as JSON); a driver started any other way, even one joining a cluster, does not have it.
@@ -40,6 +57,9 @@ def init_ray(num_cpus: int = 2, address: str = "") -> str:
     """
     if ray.is_initialized():
         return "existing"
+    target = address or os.environ.get("RAY_ADDRESS", "")
+    if joining_cluster(address) and target:
+        wait_for_address(target, "address" if address else "RAY_ADDRESS")
     handlers = _job_stop_handlers()
     # A stop signal arriving while ray.init runs would meet Ray's handlers (Python's sys.exit, then the core
     # worker's abort): hold it until the job's handlers are back. Threads Ray starts meanwhile keep it blocked,
@@ -49,12 +69,65 @@ def init_ray(num_cpus: int = 2, address: str = "") -> str:
         if joining_cluster(address):
             ray.init(address=address or "auto", log_to_driver=True)
             return "cluster"
-        ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, configure_logging=False)
+        # address="local": a private runtime, never a `ray start` cluster of this machine (see the module docstring).
+        ray.init(
+            address="local", num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, configure_logging=False
+        )
         return "local"
     finally:
         _reinstall(handlers)
         if held is not None:
             signal.pthread_sigmask(signal.SIG_SETMASK, held)
+
+
+def _host_port(address: str) -> tuple[str, int] | None:
+    """The (host, port) of a ``host:port`` or ``ray://host:port`` address; None for ``auto`` or another URL."""
+    text = address.removeprefix("ray://")
+    host, sep, port = text.rpartition(":")
+    if not sep or not host or "/" in text or not port.isdigit():
+        return None
+    return host.strip("[]"), int(port)
+
+
+def wait_for_address(address: str, where: str) -> None:
+    """Wait (bounded, signals honoured) until something listens at ``address``; else an InputError naming it."""
+    from physlearn.errors import InputError
+    from physlearn.runs import Stopped
+
+    target = _host_port(address)
+    if target is None:
+        return
+    try:
+        timeout = float(os.environ.get(CONNECT_TIMEOUT_ENV, CONNECT_TIMEOUT_S))
+    except ValueError:
+        raise InputError(CONNECT_TIMEOUT_ENV, "must be a number of seconds") from None
+    handlers = _job_stop_handlers()
+
+    def stop_waiting(signum, frame):
+        if signum in handlers:
+            handlers[signum](signum, frame)  # the job's flag (a second signal raises KeyboardInterrupt there)
+        raise Stopped(f"by {signal.Signals(signum).name} while waiting for the Ray cluster at {address}")
+
+    if handlers:
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, stop_waiting)
+    deadline = time.monotonic() + timeout
+    try:
+        while True:
+            try:
+                socket.create_connection(target, timeout=min(1.0, timeout)).close()
+                return
+            except OSError:
+                if time.monotonic() >= deadline:
+                    break
+                time.sleep(0.2)
+    finally:
+        _reinstall(handlers)
+    raise InputError(
+        f"{where} {address}",
+        f"no Ray cluster answers there (waited {timeout:g} s; {CONNECT_TIMEOUT_ENV} changes it): start it, "
+        "or give another address",
+    )
 
 
 #: The signals a job turns into a clean stop (see :func:`physlearn.runs.graceful_stop`).

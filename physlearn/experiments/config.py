@@ -108,6 +108,8 @@ class CompareConfig:
 
 def validate(config: CompareConfig) -> None:
     """Checks across fields that the typed config cannot make alone; raises :class:`InputError`."""
+    if not config.methods:
+        raise InputError("methods", "is empty: name at least one method (random is the table's reference)")
     for k, method in enumerate(config.methods):
         if method not in METHODS:
             raise InputError(f"methods[{k}]", f"{method!r} is not one of {', '.join(METHODS)}")

@@ -106,11 +106,13 @@ def model_from_checkpoint(path: str, tensors: dict[str, Any], meta: dict[str, An
     """Rebuild a predictor and its loss weights; another kind of checkpoint raises InputError naming ``path``."""
 
     if meta.get("format") != CHECKPOINT_FORMAT:
-        raise InputError(
-            str(path),
-            f"is a checkpoint of {meta.get('format', 'something else')!r}, not a world predictor "
-            f"({CHECKPOINT_FORMAT!r})",
-        )
+        if "format" in meta:
+            kind = f"a checkpoint of {meta['format']!r}"
+        elif "network" in tensors:
+            kind = "an RQN agent's checkpoint (agent pretrain-catch, train)"
+        else:
+            kind = "a checkpoint without a format"
+        raise InputError(str(path), f"is {kind}, not a world predictor ({CHECKPOINT_FORMAT!r})")
     if "model" not in tensors or "loss_weights" not in tensors or "model" not in meta:
         raise InputError(str(path), "world predictor checkpoint lacks its model state or loss weights")
     try:

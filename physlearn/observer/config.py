@@ -12,6 +12,10 @@ from physlearn.errors import InputError
 #: ``python -m physlearn.observer.calibrate``). Large because the observer integrates every frame at 60 fps:
 #: it stands in for all of a person's limits, not for visual acuity alone.
 DEFAULT_SIGMA = 1.5
+#: The range of sigma (m): below it the likelihood's 1 / sigma^2 overflows for any error; above it (the arena is 6 m
+#: wide) every setup is equally likely, and at 1e308 sigma^2 is infinite and the posterior NaN.
+MIN_SIGMA = 1e-6
+MAX_SIGMA = 1000.0
 #: Default segment length (frames); see ``ObserverConfig.segment_frames``.
 DEFAULT_SEGMENT_FRAMES = 30
 
@@ -40,7 +44,10 @@ class ObserverConfig:
 
     segment_frames: int = option(DEFAULT_SEGMENT_FRAMES, "frames between restarts from the observed state (K)", min=1)
     sigma: float = option(
-        DEFAULT_SIGMA, "perceptual noise (m) per puck coordinate per frame, also the likelihood's", min=1e-6
+        DEFAULT_SIGMA,
+        "perceptual noise (m) per puck coordinate per frame, also the likelihood's",
+        min=MIN_SIGMA,
+        max=MAX_SIGMA,
     )
     perception_noise: bool = option(True, "add noise of sigma to the seen puck positions (false: frames already noisy)")
     seed: int = option(0, "seed of the perceptual noise")
@@ -49,5 +56,5 @@ class ObserverConfig:
 
         if self.segment_frames < 1:
             raise InputError("segment_frames", f"must be at least 1, got {self.segment_frames}")
-        if not self.sigma > 0:
-            raise InputError("sigma", f"must be positive, got {self.sigma}")
+        if not MIN_SIGMA <= self.sigma <= MAX_SIGMA:  # NaN fails both
+            raise InputError("sigma", f"must be in [{MIN_SIGMA:g}, {MAX_SIGMA:g}] metres, got {self.sigma}")

@@ -28,21 +28,25 @@ from physlearn.observer.config import ObserverConfig
 from physlearn.observer.hypotheses import N_FORCE_VALUES, N_HEAVY_VALUES, HypothesisSpace, full_space, setup_codes
 from physlearn.observer.replay import HypothesisWorlds
 from physlearn.world.constants import N_PUCKS
+from physlearn.world.frame_checks import check_frame_values, check_real
 from physlearn.world.layout import FRAME_SIZE, POS, puck_view
 from physlearn.world.setups import HEAVY_CHOICES, WorldSetup
 
 
 def check_frames(frames: np.ndarray, field: str = "frames") -> np.ndarray:
-    """Frames (T, 22) as float64; wrong shapes and non-finite values are an :class:`InputError`."""
+    """Frames (T, 22) as float64; wrong shapes, complex or non-finite values and values no world makes
+    (:func:`~physlearn.world.frame_checks.check_frame_values`) are an :class:`InputError`."""
     frames = np.asarray(frames)
     if frames.ndim != 2 or frames.shape[1] != FRAME_SIZE:
         raise InputError(field, f"must have shape (T, {FRAME_SIZE}), got {frames.shape}")
     if not np.issubdtype(frames.dtype, np.number):
         raise InputError(field, f"must be numbers, got dtype {frames.dtype}")
+    check_real(frames, field)
     frames = frames.astype(np.float64)
     bad = np.argwhere(~np.isfinite(frames))
     if len(bad):
         raise InputError(f"{field}[{bad[0][0]}]", f"column {bad[0][1]} is not finite ({frames[tuple(bad[0])]})")
+    check_frame_values(frames, field)
     return frames
 
 

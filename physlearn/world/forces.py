@@ -26,6 +26,8 @@ def _accelerations(pos, strengths, masses, out):
                 dx = pos[m, j, 0] - pos[m, i, 0]
                 dy = pos[m, j, 1] - pos[m, i, 1]
                 r2 = dx * dx + dy * dy
+                if r2 == 0.0:  # coincident centres: no direction, so no force (loaders refuse such frames)
+                    continue
                 scale = g * masses[m, j] / (r2 * math.sqrt(r2))
                 ax += scale * dx
                 ay += scale * dy

@@ -427,3 +427,143 @@ def test_start_speeds_up_to_the_maximum_simulate(tmp_path, capsys):
     assert main(["simulate", str(spec), "--out", str(tmp_path / "f.npy")]) == 0
     frames = np.load(tmp_path / "f.npy")
     assert np.isfinite(frames).all()
+
+
+def _impossible(kind):
+    """An edit of frames (N, T, 22) that no world makes: (edit, words the message must hold)."""
+
+    def edit(frames):
+        frames = frames.copy()
+        if kind == "far":
+            frames[1, 7, 6] = 1e30  # puck A's x
+        elif kind == "beyond the wall":
+            frames[1, 7, 6] = 100.0
+        elif kind == "negative":
+            frames[1, 7, 7] = -0.5  # puck A's y
+        elif kind == "held 7":
+            frames[1, 7, 3] = 7.0  # puck B's held flag
+        elif kind == "coincident":
+            frames[1, 7, 10:12] = frames[1, 7, 6:8]  # puck B on puck A
+        return frames
+
+    expected = {
+        "far": "puck A at x = 1e+30 m is outside the arena",
+        "beyond the wall": "puck A at x = 100 m is outside the arena",
+        "negative": "puck A at y = -0.5 m is outside the arena",
+        "held 7": "held flag of puck B is 7, not 0 or 1",
+        "coincident": "pucks A and B overlap",
+    }[kind]
+    return edit, expected
+
+
+@pytest.mark.parametrize("kind", ["far", "beyond the wall", "negative", "held 7", "coincident"])
+@pytest.mark.parametrize("where", ["data inspect", "pretrain", "evaluate data", "observe set", "observe npy"])
+def test_frames_no_world_makes_are_refused_where_they_enter(files, tmp_path, capsys, kind, where):
+    edit, expected = _impossible(kind)
+    if where == "observe npy":
+        with np.load(files / "set" / "shard_00000.npz") as npz:
+            np.save(tmp_path / "frames.npy", edit(npz["frames"]))
+        argv = ["observe", tmp_path / "frames.npy", "--out", tmp_path / "post.json"]
+        _one_line_exit_2(argv, capsys, "frames.npy[1][7]", expected)
+        assert not (tmp_path / "post.json").exists()
+        return
+    data = _copy_set(files, tmp_path, frames=edit)
+    argv = {
+        "data inspect": ["data", "inspect", data],
+        "pretrain": [*_pretrain(files, tmp_path / "r"), "--set", f"train_data={data}"],
+        "evaluate data": ["predictor", "evaluate", files / "good.pt", "--data", data],
+        "observe set": ["observe", data, "--out", tmp_path / "post.json"],
+    }[where]
+    _one_line_exit_2(argv, capsys, "shard_00000.npz: trial[1][7]", expected)
+    assert not (tmp_path / "r").exists() and not (tmp_path / "post.json").exists()
+
+
+@pytest.mark.parametrize(
+    "array, expected",
+    [
+        (np.full((1, 70, 22), 1.0 + 1.0j), "must be real numbers, got dtype complex128"),
+        (np.zeros((0, 70, 22)), "holds no trials"),
+    ],
+)
+def test_frames_files_must_be_real_and_hold_a_trial(tmp_path, capsys, array, expected):
+    np.save(tmp_path / "frames.npy", array)
+    _one_line_exit_2(["observe", tmp_path / "frames.npy"], capsys, "frames.npy", expected)
+
+
+@pytest.mark.parametrize(
+    "argv, expected",
+    [
+        (["agent", "evaluate-catch", "x.pt", "--seed", "-1"], "--seed: '-1' must be in [0, 2**32)"),
+        (["agent", "evaluate-catch", "x.pt", "--seed", str(2**70)], "in [0, 2**32)"),
+        (["agent", "evaluate-catch", "x.pt", "--episodes", "1180591620717411303424"], "in [1, 100000]"),
+        (["agent", "evaluate-catch", "x.pt", "--epsilon", "nan"], "--epsilon"),
+        (["observe", "x.npy", "--seed", "-1"], "in [0, 2**32)"),
+        (["observe", "x.npy", "--seed", str(2**70)], "in [0, 2**32)"),
+        (["observe", "x.npy", "--sigma", "inf"], "in [1e-06, 1000] metres"),
+        (["observe", "x.npy", "--sigma", "1e308"], "in [1e-06, 1000] metres"),
+        (["observe", "x.npy", "--sigma", "0"], "in [1e-06, 1000] metres"),
+        (["observe", "x.npy", "--trials", "0"], "at least 1"),
+        (["bench", "sim", "--seconds", "1e-300"], "in [0.1, 3600] seconds"),
+        (["bench", "predictor", "--seconds", "1e-9"], "in [0.1, 3600] seconds"),
+        (["bench", "rqn", "--seconds", "1e-9"], "in [0.1, 3600] seconds"),
+        (["bench", "observer", "--seconds", "1e-9"], "in [0.1, 3600] seconds"),
+    ],
+)
+def test_cli_numbers_outside_their_range(capsys, argv, expected):
+    _one_line_exit_2(argv, capsys, expected)
+
+
+def test_an_empty_method_list_is_refused_before_anything_is_written(tmp_path, capsys):
+    run_dir = tmp_path / "cmp"
+    argv = ["experiment", "compare", "--no-progress", "--set", f"run_dir={run_dir}", "--set", "methods=[]"]
+    _one_line_exit_2(argv, capsys, "methods: is empty")
+    assert not run_dir.exists()
+
+
+def test_checkpoint_paths_are_named_as_given(files, tmp_path, capsys):
+    (tmp_path / "loop.pt").symlink_to(tmp_path / "loop.pt")
+    _one_line_exit_2(["agent", "evaluate-catch", tmp_path / "loop.pt"], capsys, "loop.pt", "symbolic link")
+    (tmp_path / "empty.json").write_text("{}")
+    _one_line_exit_2(["agent", "evaluate-catch", tmp_path / "empty.json"], capsys, "empty.json: is not a checkpoint")
+    actor_weights = {"network": {"head.weight": torch.zeros(6, 8)}}
+    save_checkpoint(tmp_path / "agent", actor_weights, {"hidden": 8, "step": 0})
+    argv = ["predictor", "evaluate", tmp_path / "agent.pt", "--data", files / "set"]
+    _one_line_exit_2(argv, capsys, "agent.pt: is an RQN agent's checkpoint")
+
+
+def test_a_full_disk_names_the_file_and_keeps_what_was_written(files, tmp_path, capsys, monkeypatch):
+    """ENOSPC simulated on the second shard's write (a real full disk needs a mount, i.e. root)."""
+    import errno
+    import os
+
+    write_bytes = Path.write_bytes
+
+    def full_on_the_second_shard(self, data):
+        if self.name.startswith(".shard_00001."):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return write_bytes(self, data)
+
+    out = tmp_path / "set"
+    monkeypatch.setattr(Path, "write_bytes", full_on_the_second_shard)
+    _one_line_exit_2(_generate(out), capsys, f"{out / 'shard_00001.npz'}: No space left on device", "are kept")
+    assert json.loads((out / "partial.json").read_text())["shards"].keys() == {"0"}
+    monkeypatch.undo()
+    assert main([str(a) for a in _generate(out)]) == 0  # the same command finishes the set, to the same bytes
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == {
+        p.name: p.read_bytes() for p in (files / "set").iterdir()
+    }
+
+
+def test_an_os_error_naming_no_file_is_an_internal_error_with_its_traceback(tmp_path, capsys, monkeypatch):
+    """Not "output: No such file or directory": the user gave no such path (a vanished working directory did it)."""
+    import errno
+
+    import physlearn.data.generate as generate_module
+
+    def vanished_cwd(config):
+        raise FileNotFoundError(errno.ENOENT, "No such file or directory")
+
+    monkeypatch.setattr(generate_module, "plan_shards", vanished_cwd)
+    with pytest.raises(FileNotFoundError):
+        main([str(a) for a in _generate(tmp_path / "set")])
+    assert "output" not in capsys.readouterr().err

@@ -158,6 +158,7 @@ def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_e
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err[-2000:]
     assert out.startswith("stopped early: 0 epochs") and "checkpoint None" not in out
+    assert "physlearn predictor: stopped: on a signal; checkpoint " in err.strip().splitlines()[-1]
     _, meta = load_checkpoint(run / "checkpoints" / "latest.pt")
     assert meta["epoch"] == 0 and 0 < meta["within_epoch"]["steps"] < 4000
     resumed = _run("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--resume", "--no-progress")
@@ -186,6 +187,7 @@ def _stopped_json(proc: subprocess.Popen, sig: int) -> dict:
     out, err = proc.communicate(timeout=180)
     assert proc.returncode == 0, err[-3000:]
     assert "SIGTERM received" not in err and "Traceback" not in err
+    assert ": stopped: by SIGTERM; checkpoint " in err.strip().splitlines()[-1]  # issue 23, item 15
     result = json.loads(out.strip().splitlines()[-1])
     assert result["reason"] == "stopped"
     return result

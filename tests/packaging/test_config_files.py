@@ -47,3 +47,10 @@ def test_packaged_configs_and_reference_data_are_inside_the_package():
         configs = CHECKOUT / "configs"
         in_checkout = {str(p.relative_to(configs).with_suffix("")) for p in configs.rglob("*.yaml")}
         assert set(packaged_configs()) == in_checkout
+
+
+def test_a_directory_of_a_packaged_name_does_not_hide_it(tmp_path, monkeypatch):
+    """The README's layout puts the test set in ./data/test: ``--config data/test`` still means the packaged config."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "data" / "test").mkdir(parents=True)
+    assert Path(resolve_config_path("data/test")) == CONFIG_DIR / "data" / "test.yaml"

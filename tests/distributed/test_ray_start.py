@@ -1,0 +1,86 @@
+"""Starting Ray neither hangs nor joins what it was not told to (issue 23, items 5 and 7).
+
+An unreachable cluster address is refused in one line after a bounded wait, a signal during that wait stops the
+command at once, and neither leaves ``partial.json`` or ``run.lock`` behind. Without an address a command starts a
+private runtime (``address="local"``), never the machine's ``ray start`` cluster.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import ray
+from under_test import subprocess_env
+
+from physlearn.config_files import resolve_config_path
+from physlearn.distributed import session
+from physlearn.runs import LOCK_FILE
+
+
+def _unused_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _physlearn(tmp_path, *args, env_extra=None) -> subprocess.Popen:
+    env = {**subprocess_env(), **(env_extra or {})}
+    return subprocess.Popen(
+        [sys.executable, "-m", "physlearn", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
+
+
+def test_an_unreachable_address_is_refused_after_a_bounded_wait_leaving_nothing(tmp_path):
+    address = f"127.0.0.1:{_unused_port()}"
+    out = tmp_path / "set"
+    argv = ["data", "generate", "--config", str(resolve_config_path("data/test")), "--out", str(out)]
+    argv += ["--set", "trials=2", "--set", "frames_per_trial=60", "--set", "workers=2", "--no-progress"]
+    proc = _physlearn(tmp_path, *argv, env_extra={"RAY_ADDRESS": address, session.CONNECT_TIMEOUT_ENV: "2"})
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err
+    assert err.strip() == (
+        f"physlearn data: error: RAY_ADDRESS {address}: no Ray cluster answers there (waited 2 s; "
+        f"{session.CONNECT_TIMEOUT_ENV} changes it): start it, or give another address"
+    )
+    assert not out.exists()
+
+
+def test_a_signal_while_waiting_for_a_cluster_stops_at_once_and_leaves_no_lock(tmp_path):
+    run_dir = tmp_path / "catch"
+    argv = ["agent", "pretrain-catch", "--no-progress", "--set", f"run_dir={run_dir}"]
+    argv += ["--set", f"rollout.address=127.0.0.1:{_unused_port()}", "--set", "rollout.workers=1"]
+    proc = _physlearn(tmp_path, *argv, env_extra={session.CONNECT_TIMEOUT_ENV: "600"})
+    try:
+        time.sleep(6.0)  # past the imports, into the wait (a signal earlier is a clean stop as well)
+        assert proc.poll() is None, proc.stderr.read()
+        proc.send_signal(signal.SIGTERM)
+        started = time.time()
+        _, err = proc.communicate(timeout=60)
+        assert time.time() - started < 10
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert "stopped: by SIGTERM" in err.strip().splitlines()[-1] and "Traceback" not in err
+    assert not (run_dir / LOCK_FILE).exists()
+
+
+def test_without_an_address_the_runtime_is_private(monkeypatch):
+    """A ``ray start`` cluster on the machine is joined by a bare ``ray.init()``; physlearn asks for a local one."""
+    calls = []
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)
+    monkeypatch.setattr(ray, "init", lambda **kwargs: calls.append(kwargs))
+    for variable in ("RAY_ADDRESS", "RAY_JOB_ID"):
+        monkeypatch.delenv(variable, raising=False)
+    assert session.init_ray(num_cpus=3) == "local"
+    assert calls[0]["address"] == "local" and calls[0]["num_cpus"] == 3
+    assert "RAY_ADDRESS" not in os.environ
