@@ -197,7 +197,16 @@ def _clear_run_files(root: Path) -> None:
 
 
 def save_checkpoint(path: str | Path, tensors: dict[str, Any], meta: dict[str, Any]) -> Path:
-    """Atomically write ``path.pt``, then ``path.json`` (the manifest, holding the ``.pt``'s sha256)."""
+    """Atomically write ``path.pt``, then ``path.json`` (the manifest, holding the ``.pt``'s sha256).
+
+    A second Ctrl-C while it writes ends the command only after the pair is complete (:func:`saving`), so the
+    checkpoint a stop was saving is kept.
+    """
+    with saving():
+        return _save_checkpoint(path, tensors, meta)
+
+
+def _save_checkpoint(path: str | Path, tensors: dict[str, Any], meta: dict[str, Any]) -> Path:
     # torch only where a checkpoint is touched: every command imports this module (run directories, signals), and
     # torch's import costs about a second that `physlearn data ...` and `--help` need not pay.
     import torch
@@ -520,9 +529,36 @@ def _install(handler) -> dict:
     return previous
 
 
-def _interrupt(signum, frame):
-    """After a stop was requested and the job saved: a further signal ends the command at once (exit 130)."""
+_saves_in_progress = 0
+_interrupt_pending = False
+
+
+@contextmanager
+def saving() -> Iterator[None]:
+    """A save that a second stop signal must not cut: the signal's KeyboardInterrupt is raised when it is done."""
+    global _saves_in_progress, _interrupt_pending
+    _saves_in_progress += 1
+    try:
+        yield
+    finally:
+        _saves_in_progress -= 1
+    if _saves_in_progress == 0 and _interrupt_pending:
+        _interrupt_pending = False
+        raise KeyboardInterrupt
+
+
+def _interrupt_after_saving() -> None:
+    """A second stop signal: KeyboardInterrupt now, or once the save in progress is complete."""
+    global _interrupt_pending
+    if _saves_in_progress:
+        _interrupt_pending = True
+        return
     raise KeyboardInterrupt
+
+
+def _interrupt(signum, frame):
+    """After a stop was requested and the job saved: a further signal ends the command (exit 130)."""
+    _interrupt_after_saving()
 
 
 def _stop_now(signum, frame):
@@ -552,7 +588,8 @@ def graceful_stop() -> Iterator[StopRequested]:
 
     def handler(signum, frame):
         if stop.requested:
-            raise KeyboardInterrupt
+            _interrupt_after_saving()
+            return
         stop.requested = True
         stop.signal_name = signal.Signals(signum).name
 

@@ -13,6 +13,10 @@ from dataclasses import dataclass
 from physlearn.config import option
 from physlearn.devices import DEVICES
 
+#: Replay is allocated whole when a run starts, about 440 bytes an action (a 1e11-action replay asked for 40 TiB):
+#: 10 million actions are about 4.4 GB, twenty times the defaults.
+MAX_REPLAY_CAPACITY = 10_000_000
+
 
 @dataclass
 class AgentConfig:
@@ -60,8 +64,10 @@ class RQNTrainingConfig:
 
     agent: AgentConfig = option(AgentConfig(), "the RQN and its learner")
     epsilon: EpsilonConfig = option(EpsilonConfig(), "exploration schedule over finished episodes")
-    replay_capacity: int = option(500_000, "replay size in actions", min=2)
-    learn_start: int = option(10_000, "transitions added to replay before the RQN trains", min=1)
+    replay_capacity: int = option(500_000, "replay size in actions", min=2, max=MAX_REPLAY_CAPACITY)
+    learn_start: int = option(
+        10_000, "transitions added to replay before the RQN trains", min=1, max=MAX_REPLAY_CAPACITY
+    )
     replay_ratio: float = option(4.0, "sampled transitions the RQN trains on per environment action", min=0.0)
     publish_every: int = option(20, "RQN updates between weight publishes", min=1)
     device: str = option(

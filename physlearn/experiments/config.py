@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from physlearn.config import option
+from physlearn.data.generate import MAX_FRAMES_PER_TRIAL, MAX_TRIALS
 from physlearn.errors import InputError
 from physlearn.methods import METHODS
 from physlearn.models.predictor import KINDS
@@ -23,18 +24,21 @@ class PretrainStageConfig:
     )
     agent_checkpoint: str = option("", "use this catch agent; '' pre-trains one in the run directory (below)")
     train_trials: int = option(
-        200, "general training trials for the predictor (random setups, held-out worlds excluded)", min=1
+        200,
+        "general training trials for the predictor (random setups, held-out worlds excluded)",
+        min=1,
+        max=MAX_TRIALS,
     )
-    test_trials: int = option(40, "general test trials", min=1)
-    frames_per_trial: int = option(1800, "frames per pre-training trial", min=10)
+    test_trials: int = option(40, "general test trials", min=1, max=MAX_TRIALS)
+    frames_per_trial: int = option(1800, "frames per pre-training trial", min=10, max=MAX_FRAMES_PER_TRIAL)
     epochs: int = option(4, "predictor pre-training epochs", min=1)
     epoch_samples: int = option(100_000, "windows per epoch (0: all)", min=0)
-    batch_size: int = option(64, "predictor pre-training batch", min=1)
+    batch_size: int = option(64, "predictor pre-training batch", min=1, max=65536)
     lr: float = option(1e-3, "predictor pre-training learning rate", min=0.0)
     kind: str = option(
         "additive", "predictor kind to pre-train (README, 'The world predictor': relational learns more)", choices=KINDS
     )
-    hidden: int = option(22, "predictor LSTM hidden size", min=1)
+    hidden: int = option(22, "predictor LSTM hidden size", min=1, max=4096)
     free_motion: str = option(
         "none",
         "relational kind: where the free-motion rule takes the free pucks (none, predict, always; README 'The "
@@ -50,7 +54,7 @@ class PretrainStageConfig:
         "stage",
         min=0.0,
     )
-    catch_worlds: int = option(64, "worlds per catch worker", min=1)
+    catch_worlds: int = option(64, "worlds per catch worker", min=1, max=4096)
 
 
 @dataclass
@@ -64,7 +68,7 @@ class CompareConfig:
         max=3645,
     )
     world_seed: int = option(2024, "random seed choosing the random held-out worlds")
-    seeds: int = option(2, "random seeds per world and method", min=1)
+    seeds: int = option(2, "random seeds per world and method", min=1, max=1000)
     methods: list[str] = option(list(METHODS), "methods to compare (random is the reference of the table)")
     parallel_units: int = option(
         2, "units run at once (1: each on the Ray actor-learner; more: Ray tasks of 1 CPU)", min=1, max=64

@@ -191,7 +191,11 @@ class UnitStore:
         self.root = config.root / UNITS_DIR
 
     def check_config(self, unit: ActiveConfig) -> None:
-        """Refuse a unit directory that an earlier run filled with another config (its ``config.yaml``)."""
+        """Refuse a finished unit that an earlier run made with another config (its ``config.yaml``).
+
+        A unit stopped before its budget is resumed with the config asked for (a larger budget continues it), as
+        a stopped stage is; only a finished one would be reported as the config's result.
+        """
         path = Path(unit.run_dir) / CONFIG_FILE
         if path.exists():
             made = read_yaml(path, "unit config")
@@ -252,11 +256,13 @@ def run_units(
     """
     store = UnitStore(config)
     names = {unit.run_dir: str(Path(unit.run_dir).relative_to(store.root)) for unit in units}
+    finished = {unit.run_dir: store.finished(unit) for unit in units}
     for unit in units:
-        store.check_config(unit)  # every unit before any runs: a stale unit is refused before work is done
+        if finished[unit.run_dir] is not None:
+            store.check_config(unit)  # every unit before any runs: a stale finished unit is refused before work
     pending = []
     for unit in units:
-        curve = store.finished(unit)
+        curve = finished[unit.run_dir]
         if curve is None:
             pending.append(unit)
         else:

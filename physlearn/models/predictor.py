@@ -36,7 +36,7 @@ class ModelConfig:
         "relational: interaction network over the pucks predicting each one's change",
         choices=KINDS,
     )
-    hidden: int = option(22, "LSTM hidden size (the dissertation's 22; additive and direct)", min=1)
+    hidden: int = option(22, "LSTM hidden size (the dissertation's 22; additive and direct)", min=1, max=4096)
     zero_init_output: bool = option(
         False, "start the output layer at zero (an Additive model then starts as the infinite-inertia baseline)"
     )

@@ -118,7 +118,7 @@ class RelationalConfig:
     """The relational predictor's size and its free-motion rule (used when ``kind`` is relational)."""
 
     width: int = option(
-        64, "width of the node encoder, edge function and node function (two hidden layers each)", min=1
+        64, "width of the node encoder, edge function and node function (two hidden layers each)", min=1, max=4096
     )
     free_motion: str = option(
         "none",

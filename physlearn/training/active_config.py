@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from physlearn.agents.config import AgentConfig, EpsilonConfig, RQNTrainingConfig
+from physlearn.agents.config import MAX_REPLAY_CAPACITY, AgentConfig, EpsilonConfig, RQNTrainingConfig
 from physlearn.config import option
 from physlearn.distributed.runner import WorkerPoolConfig
 from physlearn.training.intrinsic import IntrinsicConfig
@@ -89,8 +89,10 @@ class ActiveConfig(RQNTrainingConfig, LoopConfig):
     )
     separate: SeparateConfig = option(SeparateConfig(), "the separate framework's loops")
     rollout: ActiveRolloutConfig = option(ActiveRolloutConfig(), "rollout workers")
-    replay_capacity: int = option(200_000, "replay size in actions", min=2)
-    learn_start: int = option(2_000, "transitions added to replay before the RQN trains", min=1)
+    replay_capacity: int = option(200_000, "replay size in actions", min=2, max=MAX_REPLAY_CAPACITY)
+    learn_start: int = option(
+        2_000, "transitions added to replay before the RQN trains", min=1, max=MAX_REPLAY_CAPACITY
+    )
     agent: AgentConfig = option(
         AgentConfig(target_update_every=50),
         "the RQN and its learner (a target copy every 50 updates: tens of copies in a unit of 100,000 frames)",

@@ -31,7 +31,9 @@ CHECKPOINT_KIND = "catch-agent"
 
 @dataclass
 class RolloutConfig(WorkerPoolConfig):
-    max_episode_actions: int = option(500, "an episode ends after this many actions without a catch", min=1)
+    max_episode_actions: int = option(
+        500, "an episode ends after this many actions without a catch", min=1, max=100_000
+    )
 
 
 @dataclass

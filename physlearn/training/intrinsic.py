@@ -51,7 +51,10 @@ class IntrinsicConfig:
         min=0.0,
     )
     info_gain_hypotheses: int = option(
-        64, "info_gain: setups each world's posterior weighs, the true one included (a uniform sample; 0: all)", min=0
+        64,
+        "info_gain: setups each world's posterior weighs, the true one included (a uniform sample; 0: all)",
+        min=0,
+        max=3645,
     )
     observer: ObserverConfig = option(ObserverConfig(), "info_gain: the ideal observer (segment, perceptual noise)")
 

@@ -40,11 +40,14 @@ class KnowledgeConfig:
     """How much of a unit's play the ideal observer scores (0 worlds: none)."""
 
     worlds: int = option(
-        0, "world instances whose play the observer follows (0: no knowledge columns; the comparison: 2)", min=0
+        0,
+        "world instances whose play the observer follows (0: no knowledge columns; the comparison: 2)",
+        min=0,
+        max=256,  # each follows all 3,645 setups in a batched space of its own
     )
     max_frames: int = option(1800, "frames of each followed world scored at most (1,800: one trial)", min=1)
     hypotheses: int = option(
-        0, "setups the observer weighs, the true one included (a uniform sample; 0: all 3,645)", min=0
+        0, "setups the observer weighs, the true one included (a uniform sample; 0: all 3,645)", min=0, max=3645
     )
     observer: ObserverConfig = option(ObserverConfig(), "the ideal observer (segment length, perceptual noise)")
 

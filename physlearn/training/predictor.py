@@ -57,7 +57,7 @@ class PretrainConfig:
         choices=("constant", "cosine"),
     )
     epochs: int = option(50, "epochs to train (in total, counting those before a resume)", min=1)
-    batch_size: int = option(20, "minibatch size (the dissertation's 20)", min=1)
+    batch_size: int = option(20, "minibatch size (the dissertation's 20)", min=1, max=65536)
     epoch_samples: int = option(0, "training windows per epoch, drawn without replacement; 0: all of them", min=0)
     test_samples: int = option(20000, "test windows (a fixed random sample) scored after each epoch; 0: all", min=0)
     checkpoint_every: int = option(10, "write a checkpoint every this many epochs (and after the last)", min=1)

@@ -567,3 +567,21 @@ def test_an_os_error_naming_no_file_is_an_internal_error_with_its_traceback(tmp_
     with pytest.raises(FileNotFoundError):
         main([str(a) for a in _generate(tmp_path / "set")])
     assert "output" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "argv, key",
+    [
+        (["agent", "pretrain-catch", "--set", "replay_capacity=100000000000"], "replay_capacity"),
+        (["train", "random", "--set", "replay_capacity=100000000000"], "replay_capacity"),
+        (["experiment", "compare", "--set", "active.replay_capacity=20000000"], "active.replay_capacity"),
+        (["experiment", "compare", "--set", "pretrain.train_trials=10000000"], "pretrain.train_trials"),
+        (["predictor", "pretrain", "--set", "model.hidden=100000"], "model.hidden"),
+        (["predictor", "pretrain", "--set", "batch_size=10000000"], "batch_size"),
+        (["experiment", "compare", "--set", "active.knowledge.hypotheses=5000"], "active.knowledge.hypotheses"),
+    ],
+)
+def test_keys_whose_memory_or_time_grows_are_bounded(tmp_path, capsys, argv, key):
+    run_dir = tmp_path / "run"
+    _one_line_exit_2([*argv, "--set", f"run_dir={run_dir}"], capsys, f"{key}: ", "is above the maximum")
+    assert not run_dir.exists()

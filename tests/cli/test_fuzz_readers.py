@@ -1,11 +1,17 @@
 """Fuzzing the readers of trial specs and configs through the CLI (in this process): whatever bytes, JSON or YAML
 a user hands over, the command ends with status 0 or 2, at most two lines on stderr, no traceback, and no output
 file when it fails. Hypothesis draws the inputs (seeded by its database and derandomised in CI); the example
-counts keep the whole file to about 20-30 s on one core."""
+counts keep the whole file to about 20-30 s on one core.
+
+The command-line numbers (seeds, counts, durations, sigma) and the values inside frames files are fuzzed too: any
+number a user types ends in 0 or 2 with one line, and frames the observer accepts give a posterior whose summary is
+strict JSON with finite numbers (a puck at 1e30 once scored an accuracy of 1.0, sigma inf printed NaN)."""
 
 import json
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -170,6 +176,96 @@ def test_any_set_override_is_one_line(tmp_path, capsys, override):
         ],
         out,
     )
+
+
+#: Numbers as a user might type them: any integer or float (NaN, the infinities, 2**70 included) or other text.
+typed_numbers = st.one_of(
+    st.integers(min_value=-(2**80), max_value=2**80).map(str),
+    st.floats().map(repr),
+    st.sampled_from(["1e-300", "1e308", "-0", "0x10", "1_000", " 3", ""]),
+    st.text(max_size=8),
+)
+NUMBER_OPTIONS = {
+    "observe": ["--sigma", "--seed", "--segment-frames", "--trials"],
+    "evaluate-catch": ["--episodes", "--seed", "--max-actions", "--epsilon", "--hidden"],
+}
+
+
+@FUZZ
+@given(values=st.lists(st.tuples(st.integers(0, 4), typed_numbers), min_size=1, max_size=3))
+def test_any_number_given_to_evaluate_catch_is_one_line(tmp_path, capsys, values):
+    """The checkpoint does not exist, so numbers that all pass end in 2 on it, quickly."""
+    options = NUMBER_OPTIONS["evaluate-catch"]
+    words = [w for k, value in values for w in (options[k % len(options)], value)]
+    assert _check(capsys, ["agent", "evaluate-catch", tmp_path / "none.pt", *words], tmp_path / "none.pt") == 2
+
+
+def _strict_json(text: str):
+    def refuse(name):
+        raise AssertionError(f"{name} in the posterior: not JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def _observe_checked(tmp_path, capsys, frames: np.ndarray, setups, *options: str) -> None:
+    """``observe`` on ``frames`` with the truth: 0 or 2 in one line, and when 0 a strict-JSON posterior whose
+    summary is finite and whose marginals are probabilities."""
+    np.save(tmp_path / "frames.npy", frames)
+    (tmp_path / "truth.json").write_text(json.dumps(setups))
+    out = tmp_path / "post.json"
+    out.unlink(missing_ok=True)
+    argv = ["observe", tmp_path / "frames.npy", "--truth", tmp_path / "truth.json", "--out", out, *options]
+    if _check(capsys, argv, out) == 0:
+        document = _strict_json(out.read_text())
+        assert all(math.isfinite(v) for v in document["summary"].values())
+        assert 0.0 <= document["summary"]["mean_p_true"] <= 1.0
+        for trial in document["trials"]:
+            marginals = np.array(trial["force_marginals"] + [trial["heavy_marginal"]], dtype=object)
+            for row in marginals:
+                assert all(0.0 <= p <= 1.0 + 1e-9 for p in row) and abs(sum(row) - 1.0) < 1e-6
+
+
+@settings(FUZZ, max_examples=30)
+@given(values=st.lists(st.tuples(st.integers(0, 3), typed_numbers), min_size=1, max_size=3))
+def test_any_number_given_to_observe_refuses_or_gives_finite_json(tmp_path, capsys, real_trial, values):
+    options = NUMBER_OPTIONS["observe"]
+    words = [w for k, value in values for w in (options[k % len(options)], value)]
+    base, setups = real_trial
+    _observe_checked(tmp_path, capsys, base, setups, *words)
+
+
+@pytest.fixture(scope="module")
+def real_trial(tmp_path_factory):
+    """One generated trial of 10 frames (the shortest a set holds): frames a world makes, to break."""
+    from physlearn.data.generate import DataConfig, generate
+    from physlearn.data.shards import load_trials
+
+    out = tmp_path_factory.mktemp("trial") / "set"
+    manifest = generate(DataConfig(trials=1, frames_per_trial=10, trials_per_shard=1, workers=0), out, progress=False)
+    return load_trials(out).frames[0].astype(np.float64), manifest["setups"]
+
+
+@st.composite
+def broken_frames(draw, base):
+    """``base`` (T, 22) with a few values replaced (any float, a held flag of 7, an out-of-arena place) or one
+    puck moved onto another."""
+    frames = base.copy()
+    for _ in range(draw(st.integers(1, 3))):
+        t = draw(st.integers(0, len(frames) - 1))
+        if draw(st.integers(0, 4)) == 0:
+            i, j = draw(st.sampled_from([(0, 1), (1, 2), (2, 3), (0, 3)]))
+            frames[t, 6 + 4 * j : 8 + 4 * j] = frames[t, 6 + 4 * i : 8 + 4 * i]
+        else:
+            value = draw(st.floats() | st.sampled_from([0.0, 1.0, 7.0, -0.5, 100.0, 1e30, 5.9, 0.21]))
+            frames[t, draw(st.integers(0, 21))] = value
+    return frames
+
+
+@settings(FUZZ, max_examples=25)
+@given(data=st.data())
+def test_observe_on_any_frames_values_refuses_or_gives_finite_json(tmp_path, capsys, real_trial, data):
+    base, setups = real_trial
+    _observe_checked(tmp_path, capsys, data.draw(broken_frames(base)), setups)
 
 
 if __name__ == "__main__":

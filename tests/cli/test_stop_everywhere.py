@@ -108,3 +108,28 @@ def test_a_signal_during_the_imports_is_a_clean_stop(tmp_path):
     finally:
         proc.kill()
     assert not (tmp_path / "frames.npy").exists()
+
+
+def test_two_sigints_20_ms_apart_keep_the_checkpoint_and_end_without_a_traceback(tmp_path):
+    from physlearn.runs import load_checkpoint
+
+    for name, seed in (("train", 1), ("test", 2)):
+        generate(DataConfig(trials=2, seed=seed, frames_per_trial=300, workers=0), tmp_path / name, progress=False)
+    run = tmp_path / "run"
+    settings = [f"train_data={tmp_path / 'train'}", f"test_data={tmp_path / 'test'}", f"run_dir={run}"]
+    settings += ["batch_size=1", "epochs=1", "test_samples=50", "checkpoint_steps=0", "model.hidden=8"]
+    proc = _start(tmp_path, "predictor", "pretrain", "--no-progress", *[w for s in settings for w in ("--set", s)])
+    try:
+        _wait_for(lambda: (run / "config.yaml").exists(), proc)  # written when training begins
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        time.sleep(0.02)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode in (0, 130), err[-2000:]
+    assert "Traceback" not in err and "Exception ignored" not in err, err[-2000:]
+    last = err.strip().splitlines()[-1]
+    assert last == "physlearn predictor: interrupted" or last.startswith("physlearn predictor: stopped: ")
+    load_checkpoint(run / "checkpoints" / "latest.pt")  # the stop's checkpoint, whole
