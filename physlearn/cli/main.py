@@ -122,9 +122,11 @@ def entry() -> int:
     once :func:`main` returned (interpreter and Ray shutting down) a signal exits 130 at once, instead of a
     KeyboardInterrupt raised in an atexit callback.
     """
+    from physlearn.jobs import survive_a_vanishing_working_dir
     from physlearn.runs import stop_on_signals
 
     stop_on_signals()
+    survive_a_vanishing_working_dir()
     try:
         status = main()
     except Stopped as exc:  # a signal before main's own handling began (argument parsing, imports)

@@ -28,25 +28,18 @@ from typing import Any, TypeVar
 
 import ray
 
+from physlearn.jobs import SUBMITTED_JOB_ENV, in_submitted_job  # noqa: F401 - their home was here
+
 T = TypeVar("T")
 
 #: How long a driver waits for a cluster's address to answer before refusing it (seconds).
 CONNECT_TIMEOUT_S = 15.0
 CONNECT_TIMEOUT_ENV = "PHYSLEARN_RAY_CONNECT_TIMEOUT_S"
 
-#: Set by Ray's job supervisor in the environment of every ``ray job submit`` entrypoint (its runtime env and
-#: metadata, as JSON); a driver started any other way, even one joining a cluster, does not have it.
-SUBMITTED_JOB_ENV = "RAY_JOB_CONFIG_JSON_ENV_VAR"
-
 
 def joining_cluster(address: str = "") -> bool:
     """True when this process should join an existing Ray cluster rather than start its own runtime."""
     return bool(address or os.environ.get("RAY_ADDRESS") or os.environ.get("RAY_JOB_ID"))
-
-
-def in_submitted_job() -> bool:
-    """True when this process is the driver of a ``ray job submit`` job, whose working dir Ray deletes later."""
-    return SUBMITTED_JOB_ENV in os.environ
 
 
 def init_ray(num_cpus: int = 2, address: str = "") -> str:

@@ -84,3 +84,27 @@ def test_without_an_address_the_runtime_is_private(monkeypatch):
     assert session.init_ray(num_cpus=3) == "local"
     assert calls[0]["address"] == "local" and calls[0]["num_cpus"] == 3
     assert "RAY_ADDRESS" not in os.environ
+
+
+VANISHING_CWD = """
+import os, shutil, sys, tempfile
+import torch
+from physlearn.jobs import survive_a_vanishing_working_dir
+work = tempfile.mkdtemp()
+os.chdir(work)
+survive_a_vanishing_working_dir()  # what physlearn's entry point does first
+shutil.rmtree(work)  # ray job submit unpacking the working dir again under the running driver
+torch.optim.Adam(torch.nn.Linear(2, 2).parameters())  # torch's dynamo config read os.getcwd() here
+print("optimizer built")
+"""
+
+
+def test_a_submitted_jobs_driver_survives_its_working_dir_vanishing(tmp_path):
+    """The fresh two-node cluster's first job failed so (issue 23, item 17); a real process, a real vanished cwd."""
+    from physlearn.jobs import SUBMITTED_JOB_ENV
+
+    env = {**subprocess_env(), SUBMITTED_JOB_ENV: '{"runtime_env": {}, "metadata": {}}'}
+    done = subprocess.run(
+        [sys.executable, "-c", VANISHING_CWD], capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300
+    )
+    assert done.returncode == 0 and done.stdout.strip() == "optimizer built", done.stderr[-2000:]
