@@ -30,7 +30,6 @@ def register(subparsers) -> None:
         config_help=f"YAML config (default: the packaged {RUN_CONFIG!r}, configs/{RUN_CONFIG}.yaml)",
         example="active.frames=50000",
         default=RUN_CONFIG,
-        overwrite=False,
     )
     add_print_config(parser, _config)
     parser.set_defaults(handler=_run)
@@ -52,7 +51,7 @@ def _run(args) -> int:
     from physlearn.cli.experiment import run_comparison
 
     config = _config(args)
-    status = run_comparison(config, args.no_progress)
+    status = run_comparison(config, args.no_progress, args.overwrite)
     if status == 0:
         print(f"tensorboard --logdir {config.root}")
     return status
