@@ -81,8 +81,8 @@ def test_compare_defaults_to_the_packaged_compare_config():
     assert args.config.endswith("configs/compare.yaml")
 
 
-@pytest.mark.parametrize("words", [("run",), ("experiment", "compare"), ("experiment", "figure-6-3"), ("bench", "sim")])
-def test_jobs_that_resume_what_they_find_have_no_overwrite_option(capsys, words):
-    """A staged job keeps finished stages (re-running resumes): --overwrite would be accepted and do nothing."""
-    assert main([*words, "--overwrite"]) == 2
+def test_bench_has_no_overwrite_option(capsys):
+    """A bench writes no run to start again: --overwrite would be accepted and do nothing. (The staged jobs, run,
+    experiment compare and figure-6-3, do take it: it removes every stage first, docs/reliability.md.)"""
+    assert main(["bench", "sim", "--overwrite"]) == 2
     assert "unrecognized arguments: --overwrite" in capsys.readouterr().err
