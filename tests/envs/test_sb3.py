@@ -8,6 +8,7 @@ from __future__ import annotations
 import warnings
 
 import gymnasium as gym
+import numpy as np
 import pytest
 import torch
 
@@ -57,3 +58,23 @@ def test_ppo_learns_from_the_flat_env():
     before = _parameters(model)
     model.learn(total_timesteps=128)
     assert model.num_timesteps >= 128 and _changed(before, model)
+
+
+def test_ppo_trains_on_the_curiosity_reward_of_one_shared_online_predictor():
+    """The example (python -m physlearn.examples.curiosity_sb3) at a tiny budget: every env step of both envs trains
+    the one predictor, the reward PPO learns from is the loss drop alone (extrinsic weight 0), and the untrained
+    predictor's loss falls as it learns online."""
+    from physlearn.examples.curiosity_sb3 import train
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # 5-sample updates: more threads only contend (2 s of CPU here, minutes on a busy box)
+    try:
+        run = train(256, n_envs=2, n_steps=64, max_actions=50, seed=0)
+    finally:
+        torch.set_num_threads(threads)
+    assert run.model.num_timesteps >= 256 and len(run.steps) == run.model.num_timesteps
+    assert run.signal.predictor.updates == len(run.steps)
+    assert all(step["reward"] == pytest.approx(step["intrinsic_reward"], rel=1e-5) for step in run.steps)
+    assert any(step["extrinsic_reward"] != 0.0 for step in run.steps)  # there was an extrinsic reward to leave out
+    losses = [step["predictor_loss"] for step in run.steps]
+    assert np.mean(losses[-64:]) < np.mean(losses[:64])
