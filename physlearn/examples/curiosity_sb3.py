@@ -123,6 +123,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--extrinsic-weight", type=float, default=0.0, help="weight of the catch + approach reward")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)  # updates of 5 samples and a small policy: more threads only contend
     run = train(
         args.steps,
         predictor=args.predictor,
