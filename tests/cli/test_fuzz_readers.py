@@ -179,10 +179,14 @@ def test_any_set_override_is_one_line(tmp_path, capsys, override):
 
 
 #: Numbers as a user might type them: any integer or float (NaN, the infinities, 2**70 included) or other text.
+#: The edges first: values that once passed a check and failed later (a seed of -1 or 2**70, sigma inf or 1e308).
 typed_numbers = st.one_of(
+    st.sampled_from(
+        ["-1", "0", "inf", "-inf", "nan", "1e308", "1e-300", str(2**32), str(2**70), "1180591620717411303424"]
+    ),
     st.integers(min_value=-(2**80), max_value=2**80).map(str),
     st.floats().map(repr),
-    st.sampled_from(["1e-300", "1e308", "-0", "0x10", "1_000", " 3", ""]),
+    st.sampled_from(["-0", "0x10", "1_000", " 3", ""]),
     st.text(max_size=8),
 )
 NUMBER_OPTIONS = {
