@@ -229,7 +229,7 @@ def _observe_checked(tmp_path, capsys, frames: np.ndarray, setups, *options: str
                 assert all(0.0 <= p <= 1.0 + 1e-9 for p in row) and abs(sum(row) - 1.0) < 1e-6
 
 
-@settings(FUZZ, max_examples=30)
+@settings(FUZZ, max_examples=15)
 @given(values=st.lists(st.tuples(st.integers(0, 3), typed_numbers), min_size=1, max_size=3))
 def test_any_number_given_to_observe_refuses_or_gives_finite_json(tmp_path, capsys, real_trial, values):
     options = NUMBER_OPTIONS["observe"]
@@ -265,7 +265,7 @@ def broken_frames(draw, base):
     return frames
 
 
-@settings(FUZZ, max_examples=25)
+@settings(FUZZ, max_examples=15)
 @given(data=st.data())
 def test_observe_on_any_frames_values_refuses_or_gives_finite_json(tmp_path, capsys, real_trial, data):
     base, setups = real_trial

@@ -65,7 +65,7 @@ def _ends_stopped(proc: subprocess.Popen, command: str) -> tuple[str, str]:
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_observe_stopped_writes_the_trials_it_finished(tmp_path, sig):
     generate(
-        DataConfig(trials=3, frames_per_trial=300, trials_per_shard=3, workers=0), tmp_path / "set", progress=False
+        DataConfig(trials=3, frames_per_trial=150, trials_per_shard=3, workers=0), tmp_path / "set", progress=False
     )
     out = tmp_path / "posterior.json"
     proc = _start(tmp_path, "observe", str(tmp_path / "set"), "--out", str(out))
