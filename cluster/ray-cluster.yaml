@@ -3,7 +3,8 @@
 #   ray up cluster/ray-cluster.yaml
 #   ray dashboard cluster/ray-cluster.yaml &        # forwards the dashboard (port 8265) to localhost
 #   ray job submit --address http://127.0.0.1:8265 --working-dir . \
-#       --runtime-env-json '{"excludes": ["/.venv", "/runs", "/data", "/checkpoints", "/build", "/dist", ".git", "*.pt"]}' \
+#       --runtime-env-json '{"excludes": ["/.venv", "/runs", "/data", "/checkpoints", "/build", "/dist", ".git", "*.pt"],
+#                            "env_vars": {"RAY_JOB_STOP_WAIT_TIME_S": "60"}}' \
 #       -- python -m physlearn agent pretrain-catch --config catch --set rollout.workers=16 \
 #          --set run_dir=/home/ubuntu/physlearn-runs/catch
 #   ray rsync-down cluster/ray-cluster.yaml /home/ubuntu/physlearn-runs/ runs/cluster/   # fetch the outputs

@@ -27,6 +27,7 @@ spec:
   runtimeEnvYAML: |
     env_vars:
       PYTHONUNBUFFERED: "1"
+      RAY_JOB_STOP_WAIT_TIME_S: "60"   # `ray job stop` waits this long for the last checkpoint (default 3 s)
   rayClusterSpec:
     rayVersion: "2.61.0"             # = RAY_VERSION in cluster/Dockerfile
     headGroupSpec:

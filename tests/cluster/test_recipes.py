@@ -95,3 +95,14 @@ def test_rayjob_writes_to_the_heads_volume_and_names_a_packaged_config():
         for c in g["template"]["spec"]["containers"]
     }
     assert len(images) == 1 and images.pop() in _dockerfile()
+
+
+def test_the_recipes_give_a_stopped_job_time_to_save():
+    """``ray job stop`` kills a job 3 s after its SIGTERM unless RAY_JOB_STOP_WAIT_TIME_S says more; a Ray-mode catch
+    pre-training took 17-25 s to write its last checkpoint and leave (issue 23, item 15)."""
+    env = yaml.safe_load(_rayjob()["spec"]["runtimeEnvYAML"])["env_vars"]
+    assert int(env["RAY_JOB_STOP_WAIT_TIME_S"]) >= 30
+    launcher = (CLUSTER / "ray-cluster.yaml").read_text()
+    assert re.search(r'"RAY_JOB_STOP_WAIT_TIME_S": "(\d+)"', launcher) and all(
+        int(s) >= 30 for s in re.findall(r'"RAY_JOB_STOP_WAIT_TIME_S": "(\d+)"', launcher)
+    )
