@@ -15,7 +15,9 @@ NAME=${NAME:-compare}
 UNITS=${UNITS:-48}
 SETS=${SETS:-}
 PORT=${PORT:-8265}
-EXCLUDES='{"excludes": ["/.venv", "/runs", "/data", "/checkpoints", "/build", "/dist", ".git", "*.pt", "*.mp4"]}'
+# what the job's working dir leaves out, and how long `ray job stop` waits for the stages in flight to save (3 s default)
+EXCLUDES='{"excludes": ["/.venv", "/runs", "/data", "/checkpoints", "/build", "/dist", ".git", "*.pt", "*.mp4"],
+  "env_vars": {"RAY_JOB_STOP_WAIT_TIME_S": "60"}}'
 extra=()
 for option in $SETS; do extra+=(--set "$option"); done
 

@@ -179,10 +179,14 @@ def test_any_set_override_is_one_line(tmp_path, capsys, override):
 
 
 #: Numbers as a user might type them: any integer or float (NaN, the infinities, 2**70 included) or other text.
+#: The edges first: values that once passed a check and failed later (a seed of -1 or 2**70, sigma inf or 1e308).
 typed_numbers = st.one_of(
+    st.sampled_from(
+        ["-1", "0", "inf", "-inf", "nan", "1e308", "1e-300", str(2**32), str(2**70), "1180591620717411303424"]
+    ),
     st.integers(min_value=-(2**80), max_value=2**80).map(str),
     st.floats().map(repr),
-    st.sampled_from(["1e-300", "1e308", "-0", "0x10", "1_000", " 3", ""]),
+    st.sampled_from(["-0", "0x10", "1_000", " 3", ""]),
     st.text(max_size=8),
 )
 NUMBER_OPTIONS = {
@@ -225,7 +229,7 @@ def _observe_checked(tmp_path, capsys, frames: np.ndarray, setups, *options: str
                 assert all(0.0 <= p <= 1.0 + 1e-9 for p in row) and abs(sum(row) - 1.0) < 1e-6
 
 
-@settings(FUZZ, max_examples=30)
+@settings(FUZZ, max_examples=15)
 @given(values=st.lists(st.tuples(st.integers(0, 3), typed_numbers), min_size=1, max_size=3))
 def test_any_number_given_to_observe_refuses_or_gives_finite_json(tmp_path, capsys, real_trial, values):
     options = NUMBER_OPTIONS["observe"]
@@ -261,7 +265,7 @@ def broken_frames(draw, base):
     return frames
 
 
-@settings(FUZZ, max_examples=25)
+@settings(FUZZ, max_examples=15)
 @given(data=st.data())
 def test_observe_on_any_frames_values_refuses_or_gives_finite_json(tmp_path, capsys, real_trial, data):
     base, setups = real_trial

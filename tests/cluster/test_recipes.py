@@ -182,3 +182,16 @@ def test_launcher_recipe_submits_the_comparison_and_fetches_its_run_directory():
     assert workers["resources"]["CPU"] < config.parallel_units <= workers["max_workers"] * workers["resources"]["CPU"]
     rsync = _script_command(text, "ray rsync-down", defaults)
     assert rsync[2] == defaults["CLUSTER"] and rsync[3].rstrip("/") == config.run_dir
+
+
+def test_the_recipes_give_a_stopped_job_time_to_save():
+    """``ray job stop`` kills a job 3 s after its SIGTERM unless RAY_JOB_STOP_WAIT_TIME_S says more; a Ray-mode catch
+    pre-training took 17-25 s to write its last checkpoint and leave (issue 23, item 15)."""
+    for name in RAYJOBS:
+        env = yaml.safe_load(_rayjob(name)["spec"]["runtimeEnvYAML"])["env_vars"]
+        assert int(env["RAY_JOB_STOP_WAIT_TIME_S"]) >= 30, name
+    assert '"RAY_JOB_STOP_WAIT_TIME_S": "60"' in (CLUSTER / "compare.sh").read_text()
+    launcher = (CLUSTER / "ray-cluster.yaml").read_text()
+    assert re.search(r'"RAY_JOB_STOP_WAIT_TIME_S": "(\d+)"', launcher) and all(
+        int(s) >= 30 for s in re.findall(r'"RAY_JOB_STOP_WAIT_TIME_S": "(\d+)"', launcher)
+    )
