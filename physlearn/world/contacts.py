@@ -6,8 +6,10 @@ The reference steps ``b2World.Step(1/60, 3, 3)``. For the pucks that is, per ste
    a puck within the walls' skin (centre within ``PUCK_RADIUS + POLYGON_SKIN`` of a face).
 2. **Islands**: bodies linked by contacts are solved together. Box2D seeds them from its body list (the last
    created first: puck D, C, B, A) and walks each body's contacts newest first, so that is the order of the
-   constraints in the sequential-impulse solver; here a contact's age is when it began touching (Box2D's
-   contact objects are born a little earlier, when their bounding boxes start to overlap).
+   constraints in the sequential-impulse solver. A contact is born when the two bodies' *fat* bounding boxes
+   start to overlap and dies when they part (the broad phase, b2DynamicTree as Box2DWeb has it: a box is
+   fattened by 0.1 m plus twice the step's travel on each side whenever the body's swept box leaves it), so that
+   is emulated too, for the order alone.
 3. **Velocities** (b2ContactSolver): each constraint is warm-started with the impulses it ended the last step
    with, if it touched then; a contact approaching faster than 1 m/s gets the restitution bias; then 3
    iterations, each solving every constraint's friction (bounded by mu times its normal impulse so far) before
@@ -27,9 +29,8 @@ Everything is compiled with numba and each world is solved on its own, so a worl
 batch.
 
 Arrays: ``pos``/``vel`` (M, 4, 2), ``spin`` (M, 4), ``inv_mass`` (M, 4); per world ``N_CONTACTS`` possible
-contacts (the 6 puck pairs, then puck k with wall w at ``N_PAIRS + N_WALLS * k + w``) with their warm-start
-impulses ``impulses`` (M, N_CONTACTS, 2: normal, tangent) and ``touch_since`` (M, N_CONTACTS), the step at
-which each began touching (-1: not touching).
+contacts (the 6 puck pairs, then puck k with wall w at ``N_PAIRS + N_WALLS * k + w``), whose state between
+steps is a :class:`ContactState`.
 """
 
 from __future__ import annotations
@@ -40,6 +41,8 @@ import numpy as np
 from numba import njit
 
 from physlearn.world.constants import (
+    ARENA_HEIGHT,
+    ARENA_WIDTH,
     DT,
     LINEAR_SLOP,
     N_PUCKS,
@@ -50,6 +53,7 @@ from physlearn.world.constants import (
     PUCK_WALL_FRICTION,
     PUCK_WALL_RESTITUTION,
     RESTITUTION_VELOCITY_THRESHOLD,
+    WALL_HALF_THICKNESS,
     WALL_X_MAX,
     WALL_X_MIN,
     WALL_Y_MAX,
@@ -85,7 +89,40 @@ N_WALLS = len(WALL_AXIS)
 N_CONTACTS = N_PAIRS + N_PUCKS * N_WALLS
 #: Most constraints one world can have at once: every pair, and each puck against two walls (a corner).
 _MAX_CONSTRAINTS = N_PAIRS + 2 * N_PUCKS
-_NOT_TOUCHING = -1
+#: No contact object for this pair (its fat boxes do not overlap).
+NO_CONTACT = -1
+#: b2_aabbExtension and b2_aabbMultiplier: how much the broad phase fattens a body's bounding box.
+AABB_EXTENSION = 0.1
+AABB_MULTIPLIER = 2.0
+#: The walls' boxes (x0, y0, x1, y1), fattened once when they are created.
+WALL_BOXES = np.array(
+    [
+        (
+            0.0 - AABB_EXTENSION,
+            -WALL_HALF_THICKNESS - AABB_EXTENSION,
+            ARENA_WIDTH + AABB_EXTENSION,
+            WALL_Y_MIN + AABB_EXTENSION,
+        ),
+        (
+            0.0 - AABB_EXTENSION,
+            WALL_Y_MAX - AABB_EXTENSION,
+            ARENA_WIDTH + AABB_EXTENSION,
+            ARENA_HEIGHT + WALL_HALF_THICKNESS + AABB_EXTENSION,
+        ),
+        (
+            -WALL_HALF_THICKNESS - AABB_EXTENSION,
+            0.0 - AABB_EXTENSION,
+            WALL_X_MIN + AABB_EXTENSION,
+            ARENA_HEIGHT + AABB_EXTENSION,
+        ),
+        (
+            WALL_X_MAX - AABB_EXTENSION,
+            0.0 - AABB_EXTENSION,
+            ARENA_WIDTH + WALL_HALF_THICKNESS + AABB_EXTENSION,
+            ARENA_HEIGHT + AABB_EXTENSION,
+        ),
+    ]
+)
 #: A disc's moment of inertia per unit mass.
 _INERTIA_PER_MASS = 0.5 * PUCK_RADIUS**2
 
@@ -175,7 +212,7 @@ def _relative_velocity(vel, spin, m, a, b, rax, ray, rbx, rby):
 
 
 @njit(cache=True)
-def _island_order(touching, touch_since, m, order, island_end):
+def _island_order(touching, created, m, order, island_end):
     """Constraints of world ``m`` in Box2D's island order; returns their count (islands end at ``island_end``)."""
     n = 0
     n_islands = 0
@@ -199,8 +236,8 @@ def _island_order(touching, touch_since, m, order, island_end):
                     a, b = _contact_bodies(c)
                     if a != body and b != body:
                         continue
-                    if touch_since[m, c] >= best_since:
-                        best, best_since = c, touch_since[m, c]
+                    if created[m, c] > best_since:
+                        best, best_since = c, created[m, c]
                 if best < 0:
                     break
                 contact_seen[best] = True
@@ -219,7 +256,89 @@ def _island_order(touching, touch_since, m, order, island_end):
 
 
 @njit(cache=True)
-def _solve(pos, vel, spin, inv_mass, impulses, touch_since, step_index, with_pairs, end):
+def _contact_index(p, q):
+    """The contact between proxies ``p`` and ``q`` (0-3 pucks, 4-7 walls); -1 for two walls."""
+    if p > q:
+        p, q = q, p
+    if q < N_PUCKS:
+        return p * (2 * N_PUCKS - p - 1) // 2 + (q - p - 1)
+    if p >= N_PUCKS:
+        return -1
+    return N_PAIRS + N_WALLS * p + (q - N_PUCKS)
+
+
+@njit(cache=True)
+def _box(fat, m, p, i):
+    """Coordinate ``i`` (x0, y0, x1, y1) of proxy ``p``'s fat box."""
+    return fat[m, p, i] if p < N_PUCKS else WALL_BOXES[p - N_PUCKS, i]
+
+
+@njit(cache=True)
+def _boxes_overlap(fat, m, p, q):
+    return not (
+        _box(fat, m, q, 0) > _box(fat, m, p, 2)
+        or _box(fat, m, q, 1) > _box(fat, m, p, 3)
+        or _box(fat, m, p, 0) > _box(fat, m, q, 2)
+        or _box(fat, m, p, 1) > _box(fat, m, q, 3)
+    )
+
+
+@njit(cache=True)
+def _find_new_contacts(fat, created, sequence, m, moved, n_moved):
+    """b2ContactManager.FindNewContacts: a contact for every new overlap of a moved proxy's fat box, newest last."""
+    for s in range(n_moved):
+        p = moved[s]
+        for q in range(N_PUCKS + N_WALLS):
+            c = _contact_index(p, q) if q != p else -1
+            if c >= 0 and created[m, c] == NO_CONTACT and _boxes_overlap(fat, m, p, q):
+                created[m, c] = sequence[m]
+                sequence[m] += 1
+
+
+@njit(cache=True)
+def _synchronize(fat, m, k, x0, y0, x1, y1):
+    """b2Body.SynchronizeFixtures for puck ``k`` swept from (x0, y0) to (x1, y1); returns whether its proxy moved.
+
+    Box2DWeb's b2DynamicTree.MoveProxy: a swept box that leaves the fat box is fattened by the extension plus
+    the multiplier times the travel, on both sides of each axis.
+    """
+    lx, ly = min(x0, x1) - PUCK_RADIUS, min(y0, y1) - PUCK_RADIUS
+    ux, uy = max(x0, x1) + PUCK_RADIUS, max(y0, y1) + PUCK_RADIUS
+    if fat[m, k, 0] <= lx and fat[m, k, 1] <= ly and ux <= fat[m, k, 2] and uy <= fat[m, k, 3]:
+        return False
+    ex = AABB_EXTENSION + AABB_MULTIPLIER * abs(x1 - x0)
+    ey = AABB_EXTENSION + AABB_MULTIPLIER * abs(y1 - y0)
+    fat[m, k, 0], fat[m, k, 1], fat[m, k, 2], fat[m, k, 3] = lx - ex, ly - ey, ux + ex, uy + ey
+    return True
+
+
+@njit(cache=True)
+def _broad_phase_start(pos, fat, created, sequence, fresh, m):
+    """The broad phase at a step's start: a fresh world's proxies created and their contacts found (as b2World.Step
+    does after bodies are made), then contacts whose fat boxes parted destroyed (b2ContactManager.Collide)."""
+    if fresh[m]:
+        moved = np.arange(N_PUCKS + N_WALLS)
+        for k in range(N_PUCKS):
+            fat[m, k, 0] = pos[m, k, 0] - PUCK_RADIUS - AABB_EXTENSION
+            fat[m, k, 1] = pos[m, k, 1] - PUCK_RADIUS - AABB_EXTENSION
+            fat[m, k, 2] = pos[m, k, 0] + PUCK_RADIUS + AABB_EXTENSION
+            fat[m, k, 3] = pos[m, k, 1] + PUCK_RADIUS + AABB_EXTENSION
+        created[m, :] = NO_CONTACT
+        _find_new_contacts(fat, created, sequence, m, moved, len(moved))
+        fresh[m] = False
+    for c in range(N_CONTACTS):
+        if created[m, c] == NO_CONTACT:
+            continue
+        if c < N_PAIRS:
+            p, q = PAIRS[c, 0], PAIRS[c, 1]
+        else:
+            p, q = (c - N_PAIRS) // N_WALLS, N_PUCKS + (c - N_PAIRS) % N_WALLS
+        if not _boxes_overlap(fat, m, p, q):
+            created[m, c] = NO_CONTACT
+
+
+@njit(cache=True)
+def _solve(pos, vel, spin, inv_mass, impulses, created, fat, sequence, fresh, with_pairs, end):
     n_worlds = pos.shape[0]
     order = np.empty(_MAX_CONSTRAINTS, dtype=np.int64)
     island_end = np.empty(N_PUCKS + 1, dtype=np.int64)
@@ -228,19 +347,21 @@ def _solve(pos, vel, spin, inv_mass, impulses, touch_since, step_index, with_pai
     bias = np.empty(_MAX_CONSTRAINTS)
     acc = np.empty((_MAX_CONSTRAINTS, 2))
     touching = np.empty(N_CONTACTS, dtype=np.bool_)
+    moved = np.empty(N_PUCKS, dtype=np.int64)
     for m in range(n_worlds):
-        # 1. Contacts at the step's start; a contact that did not touch in the last step starts cold.
+        # 1. Contacts at the step's start; one that does not touch keeps no impulses (its manifold is empty).
+        _broad_phase_start(pos, fat, created, sequence, fresh, m)
         for c in range(N_CONTACTS):
             touching[c] = (with_pairs or c >= N_PAIRS) and _touching(pos, m, c)
+            if touching[c] and created[m, c] == NO_CONTACT:
+                # Touching shapes always have overlapping fat boxes in Box2D; a state written from outside (an
+                # observed frame) may not have its contact yet.
+                created[m, c] = sequence[m]
+                sequence[m] += 1
             if not touching[c]:
-                touch_since[m, c] = _NOT_TOUCHING
                 impulses[m, c, 0] = 0.0
                 impulses[m, c, 1] = 0.0
-            elif touch_since[m, c] == _NOT_TOUCHING:
-                touch_since[m, c] = step_index
-                impulses[m, c, 0] = 0.0
-                impulses[m, c, 1] = 0.0
-        n, n_islands = _island_order(touching, touch_since, m, order, island_end)
+        n, n_islands = _island_order(touching, created, m, order, island_end)
         # 3. Velocity constraints: geometry, effective masses, restitution bias, warm start, iterations.
         _init_constraints(pos, vel, spin, inv_mass, impulses, m, order, n, geo, masses, bias, acc)
         for s in range(n):
@@ -260,8 +381,18 @@ def _solve(pos, vel, spin, inv_mass, impulses, touch_since, step_index, with_pai
         for isl in range(n_islands):
             _solve_positions(end, m, order, first, island_end[isl], BAUMGARTE)
             first = island_end[isl]
+        # The broad phase follows the bodies (b2World.Solve: SynchronizeFixtures, body list order, then
+        # FindNewContacts).
+        n_moved = 0
+        for k in range(N_PUCKS - 1, -1, -1):
+            if _synchronize(fat, m, k, pos[m, k, 0], pos[m, k, 1], end[m, k, 0], end[m, k, 1]):
+                moved[n_moved] = k
+                n_moved += 1
+        _find_new_contacts(fat, created, sequence, m, moved, n_moved)
         # 6. Wall impacts.
-        _solve_impacts(pos, end, vel, spin, inv_mass, impulses, touching, touch_since, m, order, geo, masses, bias, acc)
+        _solve_impacts(
+            pos, end, vel, spin, inv_mass, impulses, touching, created, fat, sequence, m, order, geo, masses, bias, acc
+        )
 
 
 @njit(cache=True)
@@ -410,7 +541,9 @@ def _advance(start, end, t0, m, k, t):
 
 
 @njit(cache=True)
-def _solve_impacts(pos, end, vel, spin, inv_mass, impulses, touching, touch_since, m, order, geo, masses, bias, acc):
+def _solve_impacts(
+    pos, end, vel, spin, inv_mass, impulses, touching, created, fat, sequence, m, order, geo, masses, bias, acc
+):
     """b2World.SolveTOI for world ``m``: wall impacts in time order, each solved with its puck's island.
 
     Each puck is swept from ``pos`` (its start) to ``end``; the earliest impact of any puck with any wall moves
@@ -426,16 +559,22 @@ def _solve_impacts(pos, end, vel, spin, inv_mass, impulses, touching, touch_sinc
     in_island = np.zeros(N_PUCKS, dtype=np.bool_)
     contact_seen = np.zeros(N_CONTACTS, dtype=np.bool_)
     queue = np.empty(N_PUCKS, dtype=np.int64)
+    moved = np.empty(N_PUCKS, dtype=np.int64)
     for _ in range(_MAX_IMPACTS_PER_STEP):
+        # The earliest impact over the wall contacts, the newest first on a tie (the world's contact list).
         best, best_time = -1, 1.0
-        for c in range(N_CONTACTS - 1, N_PAIRS - 1, -1):
+        for c in range(N_PAIRS, N_CONTACTS):
+            if created[m, c] == NO_CONTACT:
+                continue
             k, w = (c - N_PAIRS) // N_WALLS, (c - N_PAIRS) % N_WALLS
             if toi[c] < 0.0:
                 alpha = _time_of_impact(start[m, k, 0], start[m, k, 1], ends[m, k, 0], ends[m, k, 1], w)
                 if 0.0 < alpha < 1.0:
                     alpha = min((1.0 - alpha) * t0[k] + alpha, 1.0)
                 toi[c] = alpha
-            if 0.0 < toi[c] < best_time:
+            if not 0.0 < toi[c] < 1.0:
+                continue
+            if toi[c] < best_time or (toi[c] == best_time and created[m, c] > created[m, best]):
                 best, best_time = c, toi[c]
         if best < 0:
             break
@@ -445,8 +584,6 @@ def _solve_impacts(pos, end, vel, spin, inv_mass, impulses, touching, touch_sinc
         touching[best] = _touching(ends, m, best)
         if not touching[best]:
             continue  # as Box2D: the puck waits at the moment of impact
-        if touch_since[m, best] < 0:
-            touch_since[m, best] = touch_since[m].max() + 1
         # The island, breadth first from the puck; its contacts newest first.
         in_island[:] = False
         contact_seen[:] = False
@@ -462,8 +599,8 @@ def _solve_impacts(pos, end, vel, spin, inv_mass, impulses, touching, touch_sinc
                     if not touching[c] or contact_seen[c]:
                         continue
                     a, b = _contact_bodies(c)
-                    if (a == body or b == body) and touch_since[m, c] >= pick_since:
-                        pick, pick_since = c, touch_since[m, c]
+                    if (a == body or b == body) and created[m, c] > pick_since:
+                        pick, pick_since = c, created[m, c]
                 if pick < 0:
                     break
                 contact_seen[pick] = True
@@ -482,29 +619,63 @@ def _solve_impacts(pos, end, vel, spin, inv_mass, impulses, touching, touch_sinc
             body = queue[s]
             _integrate(start, vel, m, body, (1.0 - best_time) * DT, ends)
         _solve_positions(ends, m, order, 0, n, _TOI_BAUMGARTE)
+        n_moved = 0
         for s in range(tail):
             body = queue[s]
             for c in range(N_PAIRS, N_CONTACTS):
                 if (c - N_PAIRS) // N_WALLS == body:
                     toi[c] = -1.0
+            if _synchronize(fat, m, body, start[m, body, 0], start[m, body, 1], ends[m, body, 0], ends[m, body, 1]):
+                moved[n_moved] = body
+                n_moved += 1
+        _find_new_contacts(fat, created, sequence, m, moved, n_moved)
+
+
+class ContactState:
+    """What a world's contacts keep between steps: each contact's impulses (what Box2D warm-starts from), the
+    contact objects (their creation order) and the broad phase's fat boxes.
+
+    ``impulses`` (M, N_CONTACTS, 2: normal, tangent), ``created`` (M, N_CONTACTS: a per-world creation number,
+    NO_CONTACT for none), ``fat`` (M, 4, 4: x0, y0, x1, y1 per puck), ``sequence`` (M,) the next creation number,
+    ``fresh`` (M,) worlds whose broad phase is built anew at their next step (as a new b2World's is).
+    """
+
+    def __init__(self, n_worlds: int):
+        self.impulses = np.zeros((n_worlds, N_CONTACTS, 2))
+        self.created = np.full((n_worlds, N_CONTACTS), NO_CONTACT, dtype=np.int64)
+        self.fat = np.zeros((n_worlds, N_PUCKS, 4))
+        self.sequence = np.zeros(n_worlds, dtype=np.int64)
+        self.fresh = np.ones(n_worlds, dtype=np.bool_)
+
+    def forget(self, worlds: np.ndarray | slice = slice(None)) -> None:
+        """``worlds`` start afresh: no impulses, no contacts, the broad phase rebuilt at their next step."""
+        self.impulses[worlds] = 0.0
+        self.created[worlds] = NO_CONTACT
+        self.sequence[worlds] = 0
+        self.fresh[worlds] = True
 
 
 def solve_contacts(
-    pos: np.ndarray,
-    vel: np.ndarray,
-    spin: np.ndarray,
-    inv_mass: np.ndarray,
-    impulses: np.ndarray,
-    touch_since: np.ndarray,
-    step_index: int,
-    with_pairs: bool = True,
+    pos: np.ndarray, vel: np.ndarray, spin: np.ndarray, inv_mass: np.ndarray, state: ContactState, with_pairs: bool
 ) -> np.ndarray:
     """One step's contact solve, move and wall impacts from ``pos``; returns where the pucks end the step.
 
-    ``vel`` and ``spin`` (contiguous) are solved in place, ``impulses`` and ``touch_since`` updated for the next
-    step. ``with_pairs=False`` leaves the puck pairs out (a caller that knows no two pucks touch).
+    ``vel`` and ``spin`` (contiguous) are solved in place and ``state`` updated for the next step.
+    ``with_pairs=False`` leaves the puck pairs out of the solve (a caller that knows no two pucks touch).
     """
     end = np.empty_like(pos)
     start = np.array(pos, dtype=np.float64)  # a copy: the impact sweep advances it
-    _solve(start, vel, spin, inv_mass, impulses, touch_since, np.int64(step_index), with_pairs, end)
+    _solve(
+        start,
+        vel,
+        spin,
+        inv_mass,
+        state.impulses,
+        state.created,
+        state.fat,
+        state.sequence,
+        state.fresh,
+        with_pairs,
+        end,
+    )
     return end

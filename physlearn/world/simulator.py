@@ -39,7 +39,7 @@ from physlearn.world.constants import (
     HELD_DAMPING,
     N_PUCKS,
 )
-from physlearn.world.contacts import N_CONTACTS, solve_contacts
+from physlearn.world.contacts import ContactState, solve_contacts
 from physlearn.world.cursor import Action, move_cursors
 from physlearn.world.forces import pair_accelerations
 from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, POS, VEL, pack_frames, puck_view
@@ -55,7 +55,6 @@ _FREE_DAMPING_FACTOR = max(0.0, 1.0 - DT * FREE_DAMPING)
 _HELD_DAMPING_FACTOR = max(0.0, 1.0 - DT * HELD_DAMPING)
 #: Row k is the held flags while puck k is held; the last row (index NOTHING_HELD) is all zero.
 _HELD_ONE_HOT = np.vstack([np.eye(N_PUCKS), np.zeros(N_PUCKS)])
-_NOT_TOUCHING = -1
 
 
 class BatchedWorlds:
@@ -88,11 +87,8 @@ class BatchedWorlds:
         self.masses = np.ones((n_worlds, N_PUCKS))
         self.strengths = np.zeros((n_worlds, N_PUCKS, N_PUCKS))
         self.setups: list[WorldSetup | None] = [None] * n_worlds
-        #: Per world and possible contact: the impulses (normal, tangent) it ended the last step with, and the step
-        #: at which it began touching (contacts.py).
-        self._impulses = np.zeros((n_worlds, N_CONTACTS, 2))
-        self._touch_since = np.full((n_worlds, N_CONTACTS), _NOT_TOUCHING, dtype=np.int64)
-        self._steps = 0
+        #: What the worlds' contacts keep between steps (warm-start impulses, contact order, broad phase).
+        self._contacts = ContactState(n_worlds)
 
     # -- resetting ----------------------------------------------------------------------
 
@@ -115,8 +111,7 @@ class BatchedWorlds:
         self.cursor_vel[worlds] = 0.0
         self.held[worlds] = NOTHING_HELD
         self.damped[worlds] = False
-        self._impulses[worlds] = 0.0
-        self._touch_since[worlds] = _NOT_TOUCHING
+        self._contacts.forget(worlds)
         for m, setup in zip(worlds, setups):
             self.setups[m] = setup
 
@@ -127,8 +122,7 @@ class BatchedWorlds:
         A caller that restarts every world from unrelated states (the oracles, one test window per world) calls
         this after setting them; :meth:`reset_worlds` does it for the worlds it resets.
         """
-        self._impulses[:] = 0.0
-        self._touch_since[:] = _NOT_TOUCHING
+        self._contacts.forget()
 
     # -- one frame ----------------------------------------------------------------------
 
@@ -146,10 +140,7 @@ class BatchedWorlds:
         self.damped[holding, self.held[holding]] = True
         vel *= np.where(self.damped, _HELD_DAMPING_FACTOR, _FREE_DAMPING_FACTOR)[..., None]
         self.spin = np.ascontiguousarray(self.spin)
-        self._steps += 1
-        end = solve_contacts(
-            self.pos, vel, self.spin, 1.0 / self.masses, self._impulses, self._touch_since, self._steps, contact_solve
-        )
+        end = solve_contacts(self.pos, vel, self.spin, 1.0 / self.masses, self._contacts, contact_solve)
         self.vel = vel
         self.pos = end
 
