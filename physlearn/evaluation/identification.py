@@ -136,6 +136,8 @@ def identify_trial(
 
 
 MEASURES = ("force_accuracy", "mass_accuracy", "identification_regret")
+#: The summaries by play: a trial's ``interactive`` flag (the random interactor) or not (passive).
+PLAYS = {"passive": False, "random": True}
 
 
 def summarise(trials: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -179,7 +181,16 @@ def identify(
         results.append(record)
         if on_trial is not None:
             on_trial(k)
-    out = {"trials": results, "summary": summarise(results), "people": people()["judgement_accuracy_experiment_1"]}
+    out = {
+        "trials": results,
+        "summary": summarise(results),
+        "by_play": {
+            play: summarise(chosen)
+            for play, flag in PLAYS.items()
+            if (chosen := [r for r in results if r["interactive"] == flag])
+        },
+        "people": people()["judgement_accuracy_experiment_1"],
+    }
     if headroom_windows:
         out["headroom_world_specific"] = float(np.mean([r["headroom"]["headroom"] for r in results]))
         out["loss_z_true"] = float(np.mean([r["loss_z_true"] for r in results]))

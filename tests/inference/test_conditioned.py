@@ -152,6 +152,7 @@ def test_identification_on_a_noise_free_world(trained, tmp_path):
     assert main([*args, *options]) == 0
     result = json.loads((out / "identification.json").read_text())
     assert result["summary"]["observer"]["force_accuracy"]["600"]["mean"] == 1.0
+    assert result["by_play"]["passive"] == result["summary"] and "random" not in result["by_play"]
     assert result["people"]["force"]["passive"] == pytest.approx(0.611)
     assert (out / "judgements.png").stat().st_size > 0
 
