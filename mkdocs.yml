@@ -24,6 +24,7 @@ nav:
       - The environment for RL: environment.md
       - Trial data and predictors: predictor.md
       - The RQN agent and the loop: agent.md
+      - Reports and the curiosity wrapper: reports.md
       - On a cluster: cluster.md
       - Reliability: reliability.md
   - Design:
