@@ -28,7 +28,7 @@ EVALUATE=${EVALUATE:-1}
 TAG=${TAG:-}
 read -r -a SETS <<< "${SETS:-}"
 PUBLISHED="additive:1.0e-3 additive:1.0e-4"
-for rule in none always predict; do
+for rule in none predict always; do  # the published order
   PUBLISHED="$PUBLISHED relational:1.0e-3::$rule relational:1.0e-4::$rule relational:1.0e-3:cosine:$rule"
 done
 if [ -n "${KINDS:-}${LRS:-}" ]; then
