@@ -576,6 +576,18 @@ def stop_on_signals() -> None:
 
 
 @contextmanager
+def stop_at_once() -> Iterator[None]:
+    """For work that saves nothing (an evaluation that prints a table): SIGINT/SIGTERM stop it where it is, with
+    :class:`Stopped` (one ``stopped:`` line, exit 0), even inside a long draw that polls no flag."""
+    previous = _install(_stop_now)
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+@contextmanager
 def graceful_stop() -> Iterator[StopRequested]:
     """Turn Ctrl-C and SIGTERM into a flag, so a job can write a last checkpoint and exit cleanly.
 

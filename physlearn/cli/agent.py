@@ -98,7 +98,7 @@ def _evaluate(args) -> int:
     from physlearn.agents.rqn import check_shape, shape_of
     from physlearn.errors import InputError
     from physlearn.evaluation.catch import evaluate_catch, json_line, table_lines
-    from physlearn.runs import graceful_stop, load_checkpoint
+    from physlearn.runs import load_checkpoint, stop_at_once
 
     tensors, meta = load_checkpoint(args.checkpoint)
     weights = tensors.get("network")
@@ -107,8 +107,8 @@ def _evaluate(args) -> int:
     check_shape(weights, args.hidden if args.hidden is not None else meta.get("hidden"), args.checkpoint)
     hidden = shape_of(weights)["hidden"]
     try:
-        with graceful_stop() as stop:
-            result = evaluate_catch(weights, hidden, args.episodes, args.seed, args.max_actions, args.epsilon, stop)
+        with stop_at_once():  # nothing to save: the table needs every episode
+            result = evaluate_catch(weights, hidden, args.episodes, args.seed, args.max_actions, args.epsilon)
     except RuntimeError as exc:  # load_state_dict: shapes or keys do not match the RQN
         raise InputError(args.checkpoint, f"does not match the RQN network: {str(exc).splitlines()[0]}") from None
     print("\n".join(table_lines(result)))

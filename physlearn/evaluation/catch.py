@@ -11,29 +11,25 @@ agent acts greedily unless ``epsilon`` is given.
 from __future__ import annotations
 
 import json
-from typing import Any
 
 import numpy as np
 
 from physlearn.agents.random_agent import RandomAgent
 from physlearn.agents.rqn import RQNActor
 from physlearn.envs.episodes import EpisodeBatch, EpisodeEnd, WorldChooser
-from physlearn.runs import Stopped
 
 #: The dissertation's Table 6.2: (caught, episodes, mean actions) of each agent.
 DISSERTATION_TABLE = {"random": (112, 200, 151.88), "trained": (195, 200, 37.92)}
 
 
 def play_catch_episodes(
-    agent, episodes: int, seed=0, max_actions: int = 500, epsilon: float = 0.0, batch: int = 256, stop: Any = None
+    agent, episodes: int, seed=0, max_actions: int = 500, epsilon: float = 0.0, batch: int = 256
 ) -> list[EpisodeEnd]:
     """Each of ``episodes`` test worlds' one catch episode, played by ``agent`` through the episode engine.
 
     The worlds' setups and starts are drawn from ``seed`` (an int or a SeedSequence) one episode
     after another, as a rollout worker draws its first episodes; they run ``batch`` at a time.
-    Returns one :class:`~physlearn.envs.episodes.EpisodeEnd` per episode, in order. ``stop`` (a flag set by a
-    signal) is polled every action: a stopped evaluation raises :class:`~physlearn.runs.Stopped` (the table needs
-    every episode, so there is nothing partial to report).
+    Returns one :class:`~physlearn.envs.episodes.EpisodeEnd` per episode, in order.
     """
     setups, starts = WorldChooser().choose_many(np.random.default_rng(seed), episodes)
     ends: list[EpisodeEnd] = []
@@ -43,18 +39,16 @@ def play_catch_episodes(
         engine.begin(setups[lo:hi], starts[lo:hi])
         found: list[EpisodeEnd] = []
         while engine.live.any():
-            if stop:
-                raise Stopped(f"after {len(ends)} of {episodes} episodes (the table needs them all); re-run it")
             found.extend(engine.step(agent.select_action(engine.obs.astype(np.float32), epsilon)).ended)
         ends.extend(EpisodeEnd(lo + e.world, e.actions, e.caught) for e in sorted(found, key=lambda e: e.world))
     return ends
 
 
 def run_catch_episodes(
-    agent, episodes: int, seed=0, max_actions: int = 500, epsilon: float = 0.0, batch: int = 256, stop: Any = None
+    agent, episodes: int, seed=0, max_actions: int = 500, epsilon: float = 0.0, batch: int = 256
 ) -> dict:
     """Play ``episodes`` catch episodes with ``agent`` (``select_action(states, epsilon)``); their statistics."""
-    ends = play_catch_episodes(agent, episodes, seed, max_actions, epsilon, batch, stop)
+    ends = play_catch_episodes(agent, episodes, seed, max_actions, epsilon, batch)
     caught = np.array([e.caught for e in ends], dtype=bool)
     actions = np.array([e.actions for e in ends], dtype=np.int64)
     n_caught = int(caught.sum())
@@ -73,14 +67,13 @@ def evaluate_catch(
     seed: int = 0,
     max_actions: int = 500,
     epsilon: float = 0.0,
-    stop: Any = None,
 ) -> dict:
     """The trained agent (from ``network_weights``) and a random agent on the same test worlds."""
     actor = RQNActor(hidden, seed=seed)
     if network_weights is not None:
         actor.network.load_state_dict(network_weights)
-    trained = run_catch_episodes(actor, episodes, seed, max_actions, epsilon, stop=stop)
-    rand = run_catch_episodes(RandomAgent(seed), episodes, seed, max_actions, stop=stop)
+    trained = run_catch_episodes(actor, episodes, seed, max_actions, epsilon)
+    rand = run_catch_episodes(RandomAgent(seed), episodes, seed, max_actions)
     return {
         "success_rate": trained["success_rate"],
         "mean_actions": trained["mean_actions"],

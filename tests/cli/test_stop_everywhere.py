@@ -82,7 +82,7 @@ def test_observe_stopped_writes_the_trials_it_finished(tmp_path, sig):
     assert json.loads(stdout.strip().splitlines()[-1])["trials"] == len(document["trials"])
 
 
-def test_evaluate_catch_stops_between_actions(tmp_path):
+def test_evaluate_catch_stops_where_it_is(tmp_path):
     actor = RQNActor(hidden=8)
     checkpoint = save_checkpoint(tmp_path / "agent", {"network": actor.network.state_dict()}, {"hidden": 8, "step": 0})
     proc = _start(tmp_path, "agent", "evaluate-catch", str(checkpoint), "--episodes", "100000", "--max-actions", "500")
