@@ -136,7 +136,7 @@ def test_fidelity_and_simulate_run_from_an_empty_directory(installed, tmp_path):
     fidelity = _run([physlearn, "fidelity"], tmp_path, env)
     summary = json.loads(fidelity.stdout.strip().splitlines()[-1])
     # By default the 15 public cases and the 60 development cases with the reference's own limit.
-    assert summary["all"]["median_horizon"] >= 150 and len(summary["horizons"]) == 75
+    assert summary["all"]["median_horizon"] >= 250 and len(summary["horizons"]) == 75
     assert summary["all"]["cases_with_limit"] == 60
 
     (tmp_path / "spec.json").write_text(json.dumps(SPEC))

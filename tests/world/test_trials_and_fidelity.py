@@ -19,13 +19,14 @@ SPEC = {
     "actions": [1, 1, 3, 5, 0],
 }
 
-#: The port's median agreement with the 15 public cases is 221 frames (52 with Chipmunk's contact solve).
-MEDIAN_HORIZON_FLOOR = 150
-#: On the 60 development cases (first 300 frames) the port agrees for a median of 237 frames overall and 146 on
-#: passive cases, where the reference agrees with itself (1e-4 m perturbation) for 116; issue 24 asked for 70 and
-#: 60, and the port with Chipmunk's contact solve gave 49 and 44. The floors leave room for platform rounding.
-DEV_MEDIAN_FLOOR = 150
-DEV_PASSIVE_FLOOR = 100
+#: The port's median agreement with the 15 public cases is all their 605 frames (52 with Chipmunk's contact solve).
+MEDIAN_HORIZON_FLOOR = 400
+#: On the 60 development cases (their first 300 frames) the port agrees over all 300 frames in 59 cases, every
+#: kind's median 300, where the reference agrees with itself (1e-4 m perturbation) for a median of 116; issue 24
+#: asked for 70 overall and 60 passive, and the port with Chipmunk's contact solve gave 49 and 44. The floors
+#: leave room for platform rounding (the port and Box2DWeb part only by rounding, which chaos grows).
+DEV_MEDIAN_FLOOR = 250
+DEV_PASSIVE_FLOOR = 250
 
 
 def test_replay_length_and_batched_specs_match_single_replays():
@@ -66,11 +67,11 @@ def test_port_agrees_with_box2d_for_longer_than_box2d_with_itself_on_the_develop
     assert summary["all"]["cases"] == 60 and summary["all"]["cases_with_limit"] == 60
     assert summary["all"]["median_horizon"] >= DEV_MEDIAN_FLOOR
     assert summary["passive"]["median_horizon"] >= DEV_PASSIVE_FLOOR
-    assert summary["all"]["ratio"] > 1.0  # beyond the reference's own chaos limit
+    assert summary["all"]["ratio"] > 2.0  # over twice the reference's own chaos limit
     assert summary["same_holds"] == len(results)
     # Every grab the reference makes within the horizon is ours too, on the same frame.
-    assert summary["grabs_within_horizon"] >= 15
-    assert summary["grabs_within_horizon_same"] == summary["grabs_within_horizon"]
+    assert summary["grabs_within_horizon"] == summary["grab_cases"] >= 15
+    assert summary["grab_cases_same_first_grab"] == summary["grab_cases"]
 
 
 def test_the_limit_is_the_reference_against_its_perturbed_twin(tmp_path):
