@@ -21,7 +21,8 @@ from pathlib import Path
 
 import torch
 
-from physlearn.models.predictor import ModelConfig, WorldPredictor, weighted_loss
+from physlearn.models.factory import ModelConfig
+from physlearn.models.predictor import WorldPredictor, weighted_loss
 from physlearn.models.relational import RelationalConfig, RelationalPredictor
 
 BATCH = 256

@@ -25,7 +25,8 @@ def make_predictor_checkpoint(directory, hidden: int = 8) -> str:
     import torch
 
     from physlearn.config import config_to_dict
-    from physlearn.models.predictor import CHECKPOINT_FORMAT, ModelConfig, WorldPredictor, checkpoint_tensors
+    from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, checkpoint_tensors
+    from physlearn.models.predictor import WorldPredictor
     from physlearn.runs import save_checkpoint
 
     torch.manual_seed(0)

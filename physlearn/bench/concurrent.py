@@ -60,7 +60,7 @@ from physlearn.envs.rewards import extrinsic_reward
 from physlearn.errors import InputError
 from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.units import unit_configs
-from physlearn.models.predictor import (
+from physlearn.models.factory import (
     CHECKPOINT_FORMAT,
     KINDS,
     ModelConfig,

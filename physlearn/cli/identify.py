@@ -66,9 +66,10 @@ def _identify(args) -> int:
     from physlearn.data.shards import load_trials
     from physlearn.errors import InputError
     from physlearn.evaluation.identification import identify, plot_judgements
-    from physlearn.evaluation.oracle import trial_setups
     from physlearn.evaluation.predictor import load_predictor
-    from physlearn.inference.config import InferenceConfig, build_inference
+    from physlearn.inference.config import InferenceConfig
+    from physlearn.inference.factory import build_inference
+    from physlearn.models.oracle import trial_setups
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     unknown = [m for m in methods if m not in METHOD_CHOICES]

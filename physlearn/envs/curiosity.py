@@ -93,7 +93,7 @@ class PredictorReward:
         """The reward of a pre-trained predictor (``physlearn predictor pretrain``, or ``physlearn run``'s
         ``runs/main/pretrain/predictor/checkpoints/latest.pt``), continued with Adam at ``lr``, one update per
         action on its 5 frames."""
-        from physlearn.models.predictor import model_from_checkpoint
+        from physlearn.models.factory import model_from_checkpoint
         from physlearn.runs import load_checkpoint
 
         tensors, meta = load_checkpoint(path)

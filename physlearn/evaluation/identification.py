@@ -29,9 +29,10 @@ from matplotlib.figure import Figure
 
 from physlearn.data.shards import TrialSet
 from physlearn.data.windows import INPUT_FRAMES
-from physlearn.evaluation.oracle import trial_setups
 from physlearn.inference.base import WorldInference
-from physlearn.models.predictor import Predictor, weighted_loss
+from physlearn.models.factory import Predictor
+from physlearn.models.oracle import trial_setups
+from physlearn.models.predictor import weighted_loss
 from physlearn.models.world_latent import setup_latent
 from physlearn.observer.hypotheses import full_space
 from physlearn.observer.replay import HypothesisWorlds

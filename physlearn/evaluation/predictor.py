@@ -12,7 +12,7 @@ constant velocity moves them on with free damping, random takes a random other t
 the same time.
 
 *Oracle*: our own simulator with each trial's true setup, started from the window's last input
-frame (:mod:`physlearn.evaluation.oracle`), scored the same way in both: how far a model is from
+frame (:mod:`physlearn.models.oracle`), scored the same way in both: how far a model is from
 the physics. It needs the set's manifest to list every trial's setup (``data generate`` writes it).
 """
 
@@ -26,7 +26,6 @@ import torch
 
 from physlearn.data.shards import TrialSet
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
-from physlearn.evaluation.oracle import oracle_rollouts, trial_setups
 from physlearn.evaluation.statistics import mean_interval
 from physlearn.models.baselines import (
     constant_velocity,
@@ -35,7 +34,9 @@ from physlearn.models.baselines import (
     other_trials,
     random_frames,
 )
-from physlearn.models.predictor import Predictor, model_from_checkpoint, weighted_loss
+from physlearn.models.factory import Predictor, model_from_checkpoint
+from physlearn.models.oracle import oracle_rollouts, trial_setups
+from physlearn.models.predictor import weighted_loss
 from physlearn.models.rollout import open_loop, rollout_starts, rollout_windows, start_position_errors
 from physlearn.runs import load_checkpoint
 from physlearn.world.layout import puck_view

@@ -28,7 +28,8 @@ import physlearn  # noqa: F401  registers the env ids
 from physlearn.envs.curiosity import CuriosityReward, PredictorReward
 from physlearn.envs.wrappers import FlatObservation
 from physlearn.experiments.config import CompareConfig
-from physlearn.models.predictor import ModelConfig, WorldPredictor
+from physlearn.models.factory import ModelConfig
+from physlearn.models.predictor import WorldPredictor
 from physlearn.training.active_config import ActiveConfig
 
 #: The world the agent is curious about by default: the one ``physlearn train`` learns.

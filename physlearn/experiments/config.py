@@ -10,7 +10,7 @@ from physlearn.config import option
 from physlearn.data.generate import MAX_FRAMES_PER_TRIAL, MAX_TRIALS
 from physlearn.errors import InputError
 from physlearn.methods import METHODS
-from physlearn.models.predictor import KINDS
+from physlearn.models.factory import KINDS
 from physlearn.models.relational import FREE_MOTION
 from physlearn.training.active import ActiveConfig
 from physlearn.training.intrinsic import IntrinsicConfig

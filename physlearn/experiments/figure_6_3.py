@@ -49,7 +49,7 @@ from physlearn.evaluation.report import write_report
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
 from physlearn.experiments.pretraining import held_out_worlds, pretrain_agent, pretrain_predictor
 from physlearn.experiments.stages import JobStopped, check_stop, mark_stage_done, stage_done
-from physlearn.models.predictor import CHECKPOINT_FORMAT, checkpoint_tensors, model_from_checkpoint
+from physlearn.models.factory import CHECKPOINT_FORMAT, checkpoint_tensors, model_from_checkpoint
 from physlearn.runs import Run, load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig

@@ -10,6 +10,6 @@ Every way of inferring a world is a :class:`~physlearn.inference.base.WorldInfer
 * :class:`~physlearn.inference.ideal.IdealObserverInference`: the ideal observer (the simulator as the
   likelihood, :mod:`physlearn.observer`) behind the same interface, for scoring beside them.
 
-:func:`~physlearn.inference.config.build_inference` makes the one an :class:`~physlearn.inference.config.
+:func:`~physlearn.inference.factory.build_inference` makes the one an :class:`~physlearn.inference.config.
 InferenceConfig` names.
 """

@@ -4,11 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import torch
-
 from physlearn.config import option
-from physlearn.errors import InputError
-from physlearn.models.predictor import Predictor
 from physlearn.observer.config import ObserverConfig
 
 METHODS = ("gradient", "observer", "ideal")
@@ -73,23 +69,3 @@ class InferenceConfig:
     gradient: GradientConfig = option(GradientConfig(), "gradient inference")
     observer: LearnedObserverConfig = option(LearnedObserverConfig(), "the learned observer")
     ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer")
-
-
-def build_inference(config: InferenceConfig, model: Predictor | None, weights: torch.Tensor | None):
-    """The :class:`~physlearn.inference.base.WorldInference` ``config.method`` names, for a conditioned ``model``
-    with its loss ``weights`` (the ideal observer needs neither)."""
-    from physlearn.inference.gradient import GradientInference
-    from physlearn.inference.ideal import IdealObserverInference
-    from physlearn.inference.learned_observer import LearnedObserver
-
-    if config.method == "ideal":
-        return IdealObserverInference(config.ideal)
-    if model is None or not getattr(model, "conditioned", False):
-        raise InputError(
-            "inference.method", f"{config.method} needs a conditioned model (model.relational.conditioned)"
-        )
-    if config.adapt != "world" and config.method != "gradient":
-        raise InputError("inference.adapt", f"{config.adapt} is for the gradient method only")
-    if config.method == "gradient":
-        return GradientInference(model, weights, config.gradient, adapt_network=config.adapt == "world+network")
-    return LearnedObserver(model, weights, config.observer)

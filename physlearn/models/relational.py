@@ -85,7 +85,7 @@ from physlearn.world.layout import CURSOR, HELD, POS, PUCK_FIELDS, VEL, puck_vie
 from physlearn.world.setups import PAIRS
 
 if TYPE_CHECKING:
-    from physlearn.models.predictor import ModelConfig
+    from physlearn.models.config import ModelConfig
 
 #: Wall distances beyond this (m) are clipped: a far wall has no effect on the next frame.
 WALL_REACH = 0.5

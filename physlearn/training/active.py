@@ -46,7 +46,7 @@ from physlearn.devices import resolve_device, set_learner_threads
 from physlearn.distributed.rollout import Chunk
 from physlearn.envs.behaviour import BehaviourCounts, chunk_behaviour
 from physlearn.errors import InputError
-from physlearn.models.predictor import model_from_checkpoint
+from physlearn.models.factory import model_from_checkpoint
 from physlearn.runs import load_checkpoint
 from physlearn.training.active_config import (
     ActiveConfig,

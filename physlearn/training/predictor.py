@@ -33,16 +33,16 @@ from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples, loss_weights
 from physlearn.devices import DEVICES, resolve_device, set_learner_threads
 from physlearn.errors import InputError
-from physlearn.evaluation.oracle import trial_setups
-from physlearn.models.predictor import (
+from physlearn.models.factory import (
     CHECKPOINT_FORMAT,
     ModelConfig,
     Predictor,
     build_predictor,
     checkpoint_tensors,
     model_from_checkpoint,
-    weighted_loss,
 )
+from physlearn.models.oracle import trial_setups
+from physlearn.models.predictor import weighted_loss
 from physlearn.models.world_latent import prior_mean, setup_latents
 from physlearn.progress import ProgressBar
 from physlearn.runs import graceful_stop, load_checkpoint, prepare_run

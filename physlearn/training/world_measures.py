@@ -28,8 +28,9 @@ import numpy as np
 import torch
 
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
-from physlearn.evaluation.oracle import ORACLE_WORLDS
-from physlearn.models.predictor import Predictor, weighted_loss
+from physlearn.models.factory import Predictor
+from physlearn.models.oracle import ORACLE_WORLDS
+from physlearn.models.predictor import weighted_loss
 from physlearn.models.rollout import StepFn, open_loop, position_errors, rollout_starts, rollout_windows
 from physlearn.world.constants import N_PUCKS, PUCK_RADIUS
 from physlearn.world.layout import POS, PUCK_FIELDS, PUCKS, VEL, puck_view

@@ -15,7 +15,8 @@ from physlearn.cli.main import main
 from physlearn.config import config_to_dict
 from physlearn.config_files import CONFIG_DIR
 from physlearn.data.shards import shard_bytes
-from physlearn.models.predictor import CHECKPOINT_FORMAT, ModelConfig, WorldPredictor, checkpoint_tensors
+from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, checkpoint_tensors
+from physlearn.models.predictor import WorldPredictor
 from physlearn.runs import save_checkpoint
 
 SPEC = {

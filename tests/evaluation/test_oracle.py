@@ -6,8 +6,8 @@ import numpy as np
 from _contact_windows import contact_trials
 
 from physlearn.data.windows import INPUT_FRAMES
-from physlearn.evaluation import oracle
-from physlearn.evaluation.oracle import oracle_rollouts
+from physlearn.models import oracle
+from physlearn.models.oracle import oracle_rollouts
 
 HORIZON = 3
 #: 4 windows of interest, then 4 others, scored in 4 slots.

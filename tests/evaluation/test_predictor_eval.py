@@ -6,7 +6,8 @@ import torch
 
 from physlearn.data.shards import TrialSet
 from physlearn.evaluation.predictor import LoadedPredictor, compute_test_losses, rollout_errors, table_6_1
-from physlearn.models.predictor import ModelConfig, WorldPredictor
+from physlearn.models.factory import ModelConfig
+from physlearn.models.predictor import WorldPredictor
 from physlearn.world.constants import DT, FREE_DAMPING
 from physlearn.world.layout import POS, VEL, puck_view
 
@@ -128,7 +129,7 @@ def test_world_gain_worlds_and_summary():
 
 def test_table_rows_name_what_sets_a_run_apart():
     """Rows of one kind are told apart: the relational model with its free-motion rule, the lr schedule."""
-    from physlearn.models.predictor import build_predictor
+    from physlearn.models.factory import build_predictor
     from physlearn.models.relational import RelationalConfig
 
     def label(free_motion, schedule):

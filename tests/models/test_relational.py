@@ -10,15 +10,14 @@ from physlearn.config import config_to_dict
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
 from physlearn.errors import InputError
 from physlearn.models.baselines import constant_velocity
-from physlearn.models.predictor import (
+from physlearn.models.factory import (
     CHECKPOINT_FORMAT,
     ModelConfig,
-    WorldPredictor,
     build_predictor,
     checkpoint_tensors,
     model_from_checkpoint,
-    weighted_loss,
 )
+from physlearn.models.predictor import WorldPredictor, weighted_loss
 from physlearn.models.relational import (
     EDGE_FEATURES,
     EDGES,

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from physlearn.models.predictor import ModelConfig, WorldPredictor
+from physlearn.models.factory import ModelConfig
+from physlearn.models.predictor import WorldPredictor
 from physlearn.training.intrinsic import (
     IntrinsicConfig,
     OnlinePredictor,
