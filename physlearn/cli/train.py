@@ -13,7 +13,7 @@ import sys
 import textwrap
 
 from physlearn.cli.options import add_config_options, add_print_config
-from physlearn.training.methods import METHOD_SPECS, METHODS
+from physlearn.methods import METHOD_SPECS, METHODS
 
 
 def register(subparsers) -> None:

@@ -16,7 +16,7 @@ import numpy as np
 from physlearn.errors import InputError
 from physlearn.evaluation.curves import Curve, world_key
 from physlearn.evaluation.statistics import common_grid, mean_band, world_band
-from physlearn.methods import BASELINE, method_order
+from physlearn.methods import BASELINE, METHOD_SPECS, method_order
 from physlearn.viz.plots import FRAMES_LABEL, MethodCurves, plot_methods, plot_panels
 
 TEST_LOSS_LABEL = "test loss (weighted MSE)"
@@ -73,15 +73,24 @@ def plot_learning_curves(
     return plot_methods(groups, path, title=title, ylabel=TEST_LOSS_LABEL, xlabel=xlabel)
 
 
-def plot_concurrent(
-    curves: Iterable[Curve],
-    path: str | Path,
-    title: str = "Concurrent training: curious agent vs random agent",
+def plot_versus_baseline(
+    curves: Iterable[Curve], method: str, path: str | Path, xlabel: str = FRAMES_LABEL, title: str | None = None
 ) -> Path:
+    """The figure ``method``'s row asks for (:class:`~physlearn.methods.BaselineFigure`): it against the baseline,
+    mean and 95% band over worlds, of the test loss or the training loss as the row says; returns ``path``."""
+    figure = METHOD_SPECS[method].figure
+    if figure is None:
+        raise InputError("methods", f"{method} has no figure against {BASELINE}")
+    chosen = select(curves, (method, BASELINE))
+    ylabel = TRAINING_LOSS_LABEL if figure.loss == "training" else TEST_LOSS_LABEL
+    groups = method_curves(chosen, common_grid(chosen))
+    return plot_methods(groups, path, title=title or figure.title, ylabel=ylabel, xlabel=xlabel)
+
+
+def plot_concurrent(curves: Iterable[Curve], path: str | Path, title: str | None = None) -> Path:
     """Figure 6.4's counterpart: the predictor's loss while trained concurrently with the curious agent
-    ("concurrent") and alongside a random agent ("random"), as curves: mean and 95% band over worlds."""
-    chosen = select(curves, ("concurrent", BASELINE))
-    return plot_methods(method_curves(chosen, common_grid(chosen)), path, title=title, ylabel=TRAINING_LOSS_LABEL)
+    ("concurrent") and alongside the baseline, as curves: mean and 95% band over worlds."""
+    return plot_versus_baseline(curves, "concurrent", path, title=title)
 
 
 def plot_per_world(

@@ -25,12 +25,12 @@ import yaml
 
 from physlearn.atomic import write_text
 from physlearn.evaluation.curves import MEASURES, Curve, world_key
-from physlearn.evaluation.figures import plot_concurrent, plot_learning_curves, plot_per_world
+from physlearn.evaluation.figures import plot_learning_curves, plot_per_world, plot_versus_baseline
 from physlearn.evaluation.html import write_html
 from physlearn.evaluation.knowledge import knowledge_sections, knowledge_statistics, knowledge_summary
 from physlearn.evaluation.statistics import GENERAL, apply_holm, summarise
 from physlearn.evaluation.verdicts import fmt, fmt_stats, too_few_note, verdict_lines
-from physlearn.methods import BASELINE
+from physlearn.methods import BASELINE, METHOD_SPECS
 from physlearn.viz.plots import X_UNITS
 
 
@@ -223,22 +223,11 @@ def _make_plots(
             plot_learning_curves(curves, out_dir / "curves.png", title=title, xlabel=xlabel),
         )
     ]
-    if "separate" in methods and BASELINE in methods:
-        path = plot_learning_curves(
-            curves,
-            out_dir / "separate_vs_random.png",
-            title="Separate framework vs random agent",
-            methods=("separate", BASELINE),
-            xlabel=xlabel,
-        )
-        figures.append(("Separate framework vs random agent (Figure 6.3's counterpart; band over worlds)", path))
-    if "concurrent" in methods and BASELINE in methods:
-        figures.append(
-            (
-                "Concurrent framework vs random agent (Figure 6.4's counterpart; band over worlds)",
-                plot_concurrent(curves, out_dir / "concurrent.png"),
-            )
-        )
+    for method in methods:
+        figure = METHOD_SPECS[method].figure if method in METHOD_SPECS else None
+        if figure is not None and BASELINE in methods:
+            path = plot_versus_baseline(curves, method, out_dir / figure.file, xlabel=xlabel)
+            figures.append((figure.caption, path))
     figures.append(("Per world", plot_per_world(curves, out_dir / "per_world.png")))
     return [(caption, path.name) for caption, path in figures]
 

@@ -49,7 +49,7 @@ import numpy as np
 
 from physlearn.errors import InputError
 from physlearn.evaluation.curves import Curve, world_key
-from physlearn.methods import BASELINE, method_order
+from physlearn.methods import BASELINE, GENERAL, method_order
 
 # --------------------------------------------------------------------------------------------
 # Per-curve measures
@@ -270,9 +270,6 @@ def apply_holm(summaries: Sequence[Mapping[str, Any]], family: str) -> int:
 # Summary
 # --------------------------------------------------------------------------------------------
 
-#: The control arm that continues the predictor on other, random worlds: gains minus its gain cancel generic
-#: learning.
-GENERAL = "general"
 #: The per-curve measures compared in pairs.
 PAIRED_MEASURES = ("final_loss", "auc")
 #: Where between the common start and the best final loss the frames-to-reach target sits.

@@ -29,6 +29,7 @@ from physlearn.distributed.session import bounded_map
 from physlearn.evaluation.curves import Curve, curve_json, parse_curve, world_key
 from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.stages import check_made_by
+from physlearn.methods import METHOD_SPECS
 from physlearn.runs import CHECKPOINT_DIR, CONFIG_FILE, Run, prepare_run
 from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer
 from physlearn.userfiles import read_bytes, read_text, read_yaml
@@ -115,12 +116,9 @@ def unit_configs(config: CompareConfig, worlds: Sequence[list[Any]], predictor: 
                     agent_checkpoint=agent,
                     predictor=dataclasses.replace(config.active.predictor, checkpoint=predictor),
                 )
-                if method == "separate":
-                    unit.intrinsic = dataclasses.replace(config.separate_intrinsic)
-                elif method == "concurrent":
-                    unit.intrinsic = dataclasses.replace(config.concurrent_intrinsic)
-                elif method == "infogain":
-                    unit.intrinsic = dataclasses.replace(config.infogain_intrinsic)
+                field = METHOD_SPECS[method].intrinsic_field
+                if field is not None:
+                    unit.intrinsic = dataclasses.replace(getattr(config, field))
                 units.append(unit)
     return units
 

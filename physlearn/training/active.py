@@ -13,7 +13,7 @@ the one actor-learner loop (:mod:`physlearn.training.loop`), with the RQN traine
   (separate, 5.1) on top of catch and approach;
 * the phase cycle (:mod:`physlearn.training.phases`): the separate framework's loops of (a) training
   the RQN against the frozen predictor, (b) playing ``separate.frames_per_loop`` frames with it;
-* the learning curve: the loss on the world's held-out test set (:mod:`physlearn.training.world_test`)
+* the learning curve: the loss on the world's held-out test set (:mod:`physlearn.training.world_test_set`)
   every ``eval_every`` frames of experience, with the loss on its *free-flight* and *contact* windows and the
   open-loop rollout errors (:mod:`physlearn.training.world_measures`), and once the oracle's numbers (our
   simulator with the true setup), written to ``curve.json`` (what :mod:`physlearn.experiments.units` gathers);
@@ -46,6 +46,7 @@ from physlearn.devices import resolve_device, set_learner_threads
 from physlearn.distributed.rollout import Chunk
 from physlearn.envs.behaviour import BehaviourCounts, chunk_behaviour
 from physlearn.errors import InputError
+from physlearn.methods import METHOD_SPECS, METHODS
 from physlearn.models.factory import model_from_checkpoint
 from physlearn.runs import load_checkpoint
 from physlearn.training.active_config import (
@@ -59,11 +60,10 @@ from physlearn.training.intrinsic import OnlinePredictor, action_windows, intrin
 from physlearn.training.intrinsic_return import Probe, intrinsic_return
 from physlearn.training.knowledge import KNOWLEDGE_COLUMNS, KnowledgeTracker
 from physlearn.training.loop import ActorLearnerLoop, LogWindow, LoopParts, Periodic
-from physlearn.training.methods import METHOD_SPECS, METHODS
 from physlearn.training.phases import ActiveCounters, PhaseCycle, PhaseIntrinsic
 from physlearn.training.predictor import evaluate_loss
 from physlearn.training.world_measures import WorldMeasures
-from physlearn.training.world_test import free_flight, world_test_set
+from physlearn.training.world_test_set import free_flight, world_test_set
 from physlearn.world.setups import WorldSetup
 
 CURVE_FILE = "curve.json"

@@ -8,10 +8,10 @@ from typing import Any
 from physlearn.agents.config import MAX_REPLAY_CAPACITY, AgentConfig, EpsilonConfig, RQNTrainingConfig
 from physlearn.config import option
 from physlearn.distributed.runner import WorkerPoolConfig
+from physlearn.methods import METHODS
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.knowledge import KnowledgeConfig
 from physlearn.training.loop import LoopConfig
-from physlearn.training.methods import METHODS
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES, TRIAL_FRAMES
 
 

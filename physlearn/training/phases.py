@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from physlearn.methods import MethodSpec, Phase
 from physlearn.training.loop import CounterRecord
-from physlearn.training.methods import MethodSpec, Phase
 
 
 @dataclass

@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 
 from physlearn.atomic import atomic_output
 from physlearn.errors import InputError
+from physlearn.methods import METHOD_SPECS
 
 DPI = 110
 FRAMES_LABEL = "frames of experience"
@@ -29,8 +30,7 @@ FRAMES_LABEL = "frames of experience"
 EPOCHS_LABEL = "epochs of continued training (all loops)"
 #: What a report's x axis counts (``write_report``'s ``x_unit``) -> its axis label and phrase.
 X_UNITS = {"frames": FRAMES_LABEL, "epochs": EPOCHS_LABEL}
-#: Fixed colours, so a method looks the same in every figure of a report.
-METHOD_COLOURS = {"separate": "tab:blue", "concurrent": "tab:green", "random": "tab:orange", "passive": "tab:gray"}
+#: Colours for methods whose row names none (a method's own colour is in its row, the same in every figure).
 _OTHER_COLOURS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:red")
 
 
@@ -58,10 +58,12 @@ class MethodCurves:
 
 
 def method_colour(method: str, methods: Sequence[str]) -> str:
-    """The method's fixed colour, or one from a spare cycle for methods the project does not know."""
-    if method in METHOD_COLOURS:
-        return METHOD_COLOURS[method]
-    others = [m for m in methods if m not in METHOD_COLOURS]
+    """The colour of the method's row (:data:`physlearn.methods.METHOD_SPECS`), or one from a spare cycle for
+    methods without one (read at call time, so a row added to the table brings its colour)."""
+    colours = {name: spec.colour for name, spec in METHOD_SPECS.items() if spec.colour is not None}
+    if method in colours:
+        return colours[method]
+    others = [m for m in methods if m not in colours]
     return _OTHER_COLOURS[others.index(method) % len(_OTHER_COLOURS)]
 
 
