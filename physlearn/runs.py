@@ -1,7 +1,7 @@
 """Run directories, metrics, TensorBoard, checkpoints and clean interruption: shared by every job.
 
 ``runs/<name>/`` holds ``config.yaml``, TensorBoard events, ``metrics.jsonl``, ``checkpoints/``
-and whatever plots, videos and reports the job writes (DESIGN section 4).
+and whatever plots, videos and reports the job writes (docs/architecture.md, the comparison's stages).
 
 A run directory is a job's record, so :func:`prepare_run` guards it:
 

@@ -1,4 +1,4 @@
-"""The recurrent Q-network of DESIGN section 2 (LSTM -> hidden, then Dense(hidden -> 6)) and its actor.
+"""The recurrent Q-network (LSTM -> hidden, then Dense(hidden -> 6); see docs/agent.md) and its actor.
 
 The state is the last 5 frames (5, 22), the frames of the last action. Before the LSTM each
 column is scaled to about [-1, 1] by a fixed affine map built from the layout's named slices

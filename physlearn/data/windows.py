@@ -54,6 +54,6 @@ def element_stds(frames: np.ndarray) -> np.ndarray:
 
 
 def loss_weights(frames: np.ndarray) -> np.ndarray:
-    """The weighted loss's weights (DESIGN section 2, Table 3.1): element stds over their sum."""
+    """The weighted loss's weights (docs/predictor.md; dissertation Table 3.1): element stds over their sum."""
     stds = element_stds(frames)
     return stds / stds.sum()

@@ -1,4 +1,4 @@
-"""The agent's extrinsic rewards for one action (DESIGN section 2), over many worlds at once.
+"""The agent's extrinsic rewards for one action (docs/agent.md), over many worlds at once.
 
 * **catch**: +5 on the action that grabs a puck;
 * **approach**, while nothing is held: ``clip(max((x0-xt)/x0, 0) + max((y0-yt)/y0, 0), 0, 2)``

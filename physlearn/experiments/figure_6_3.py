@@ -55,7 +55,7 @@ from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.predictor import evaluate_loss, train_epoch
 from physlearn.training.world_measures import WorldMeasures
-from physlearn.training.world_test import world_test_set
+from physlearn.training.world_test_set import world_test_set
 from physlearn.viz.plots import EPOCHS_LABEL
 from physlearn.world.start_states import sample_start
 

@@ -1,6 +1,6 @@
 """The predictor's side of active learning: windows from played actions, online updates, intrinsic rewards.
 
-Play arrives as chunks of T actions of M worlds, each action 5 frames (DESIGN section 3). Every
+Play arrives as chunks of T actions of M worlds, each action 5 frames (docs/architecture.md, the data flow). Every
 new frame is one training sample for the predictor: its input is the 5 frames before it (which
 reach back into the previous action), its target the frame itself. :class:`OnlinePredictor`
 trains on minibatches of these samples and measures each sample's loss right before and right

@@ -15,7 +15,7 @@ and once per world the **oracle** (:class:`SimulatorOracle`): our simulator with
 from each window's last input state, scored on the same windows and rollouts. The gap between a predictor and the
 oracle is what is left to learn.
 
-The free-flight windows (:func:`physlearn.training.world_test.free_flight`) exclude every window with a
+The free-flight windows (:func:`physlearn.training.world_test_set.free_flight`) exclude every window with a
 frame-to-frame velocity jump above :data:`VELOCITY_JUMP` (a bounce inside a frame that the distance margin misses).
 """
 

@@ -21,7 +21,7 @@ from physlearn.training.world_measures import (
     step_loss,
     velocity_jumps,
 )
-from physlearn.training.world_test import free_flight, world_test_set
+from physlearn.training.world_test_set import free_flight, world_test_set
 from physlearn.world.layout import FRAME_SIZE, puck_view
 from physlearn.world.setups import WorldSetup
 
