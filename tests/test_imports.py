@@ -13,6 +13,7 @@ package's ``__init__`` is its own node, so re-exporting names from submodules is
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import physlearn
@@ -74,7 +75,9 @@ def is_type_checking_block(node: ast.AST) -> bool:
     )
 
 
+@functools.cache
 def import_graph() -> dict[str, set[str]]:
+    """Module -> the package's modules it imports (built once a session; callers must not change it)."""
     modules = module_names()
     return {name: imported_modules(name, path, modules) for name, path in modules.items()}
 
@@ -167,7 +170,7 @@ UPWARD_IMPORTS = {("envs", "training"), ("distributed", "observer"), ("data", "d
 
 def package_graph() -> dict[str, set[str]]:
     graph: dict[str, set[str]] = {}
-    for module, targets in import_graph().items():
+    for module, targets in import_graph().items():  # read only: the graph is cached
         layer = package_of(module)
         graph.setdefault(layer, set()).update(package_of(t) for t in targets if package_of(t) != layer)
     return graph
