@@ -49,13 +49,13 @@ from physlearn.evaluation.report import write_report
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
 from physlearn.experiments.pretraining import held_out_worlds, pretrain_agent, pretrain_predictor
 from physlearn.experiments.stages import JobStopped, check_stop, mark_stage_done, stage_done
-from physlearn.models.predictor import CHECKPOINT_FORMAT, checkpoint_tensors, model_from_checkpoint
+from physlearn.models.factory import CHECKPOINT_FORMAT, checkpoint_tensors, model_from_checkpoint
 from physlearn.runs import Run, load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.predictor import evaluate_loss, train_epoch
 from physlearn.training.world_measures import WorldMeasures
-from physlearn.training.world_test import world_test_set
+from physlearn.training.world_test_set import world_test_set
 from physlearn.viz.plots import EPOCHS_LABEL
 from physlearn.world.start_states import sample_start
 

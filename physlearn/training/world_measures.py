@@ -15,7 +15,7 @@ and once per world the **oracle** (:class:`SimulatorOracle`): our simulator with
 from each window's last input state, scored on the same windows and rollouts. The gap between a predictor and the
 oracle is what is left to learn.
 
-The free-flight windows (:func:`physlearn.training.world_test.free_flight`) exclude every window with a
+The free-flight windows (:func:`physlearn.training.world_test_set.free_flight`) exclude every window with a
 frame-to-frame velocity jump above :data:`VELOCITY_JUMP` (a bounce inside a frame that the distance margin misses).
 """
 
@@ -28,8 +28,9 @@ import numpy as np
 import torch
 
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
-from physlearn.evaluation.oracle import ORACLE_WORLDS
-from physlearn.models.predictor import Predictor, weighted_loss
+from physlearn.models.factory import Predictor
+from physlearn.models.oracle import ORACLE_WORLDS
+from physlearn.models.predictor import weighted_loss
 from physlearn.models.rollout import StepFn, open_loop, position_errors, rollout_starts, rollout_windows
 from physlearn.world.constants import N_PUCKS, PUCK_RADIUS
 from physlearn.world.layout import POS, PUCK_FIELDS, PUCKS, VEL, puck_view
