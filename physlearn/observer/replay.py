@@ -122,6 +122,8 @@ class HypothesisWorlds(BatchedWorlds):
             self.damped[:] = False  # a new trial: no puck has been held yet
         self.pos[:] = pucks[:, POS]
         self.vel[:] = pucks[:, VEL]
+        if first:
+            self.begin_contacts_at_first_frame()
         self.cursor_pos[:] = frame[CURSOR]
         self.held[:] = held_index(frame)
         self.drag_held_pucks()

@@ -631,6 +631,23 @@ def _solve_impacts(
         _find_new_contacts(fat, created, sequence, m, moved, n_moved)
 
 
+@njit(cache=True)
+def _begin(before, now, fat, created, sequence, fresh, impulses):
+    """Per world: the broad phase of a world made at ``before`` and stepped, in free flight, to ``now``."""
+    moved = np.empty(N_PUCKS, dtype=np.int64)
+    for m in range(before.shape[0]):
+        fresh[m] = True
+        sequence[m] = 0
+        impulses[m] = 0.0
+        _broad_phase_start(before, fat, created, sequence, fresh, m)
+        n_moved = 0
+        for k in range(N_PUCKS - 1, -1, -1):
+            if _synchronize(fat, m, k, before[m, k, 0], before[m, k, 1], now[m, k, 0], now[m, k, 1]):
+                moved[n_moved] = k
+                n_moved += 1
+        _find_new_contacts(fat, created, sequence, m, moved, n_moved)
+
+
 class ContactState:
     """What a world's contacts keep between steps: each contact's impulses (what Box2D warm-starts from), the
     contact objects (their creation order) and the broad phase's fat boxes.
@@ -646,6 +663,20 @@ class ContactState:
         self.fat = np.zeros((n_worlds, N_PUCKS, 4))
         self.sequence = np.zeros(n_worlds, dtype=np.int64)
         self.fresh = np.ones(n_worlds, dtype=np.bool_)
+
+    def begin_after_one_step(self, before: np.ndarray, now: np.ndarray) -> None:
+        """Every world's contact history as if it had been made at ``before`` (M, 4, 2) and had taken one step, in
+        free flight, to ``now``: the state a world has at its first recorded frame, which a replay that starts
+        from that frame needs so that its contacts are born in the world's order."""
+        _begin(
+            np.ascontiguousarray(before, dtype=np.float64),
+            np.ascontiguousarray(now, dtype=np.float64),
+            self.fat,
+            self.created,
+            self.sequence,
+            self.fresh,
+            self.impulses,
+        )
 
     def forget(self, worlds: np.ndarray | slice = slice(None)) -> None:
         """``worlds`` start afresh: no impulses, no contacts, the broad phase rebuilt at their next step."""

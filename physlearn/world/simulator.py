@@ -124,6 +124,13 @@ class BatchedWorlds:
         """
         self._contacts.forget()
 
+    def begin_contacts_at_first_frame(self) -> None:
+        """Every world's contact history as a world has it at its first recorded frame: made one step earlier, at
+        ``pos - dt vel``, and stepped to ``pos`` in free flight (the broad phase's fat boxes and contact order
+        depend on that step). For a replay that starts from a trial's first frame.
+        """
+        self._contacts.begin_after_one_step(self.pos - DT * self.vel, self.pos)
+
     # -- one frame ----------------------------------------------------------------------
 
     def physics_step(self, contact_solve: bool = True) -> None:

@@ -11,8 +11,10 @@ from physlearn.observer.hypotheses import FORCE_NAMES, full_space
 from physlearn.observer.posterior import Posterior, check_frames
 from physlearn.observer.replay import initial_spin
 from physlearn.observer.trials import make_trials
+from physlearn.paths import BOX2D_TRAJECTORIES
 from physlearn.world.constants import CENTRE_X_MIN, PUCK_RADIUS
 from physlearn.world.cursor import Action
+from physlearn.world.fidelity import load_reference_cases
 from physlearn.world.layout import FRAME_SIZE, pack_frames
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import StartState
@@ -165,3 +167,17 @@ def test_moving_pucks_without_the_pair_solve_where_no_contact_is_possible_change
             posterior.observe(trial)
             errors.append(posterior.sq_error)
         np.testing.assert_array_equal(errors[0], errors[1])
+
+
+def test_true_setup_replays_trials_whose_contact_order_depends_on_the_first_step():
+    """Public cases 5007 and 5010: their collisions' constraint order depends on the broad phase's history from
+    before the first frame (the world is made one step earlier); a replay that started its broad phase afresh at
+    the first frame drifted from the world's own frames (squared error 39 and 2), one that takes that step does not."""
+    cases = load_reference_cases(BOX2D_TRAJECTORIES)
+    space = full_space()
+    for case in (cases[7], cases[10]):
+        spec = TrialSpec.parse(case)
+        frames = replay([spec])[0]
+        posterior = Posterior(ObserverConfig(perception_noise=False), space.subset([space.index(spec.setup)]))
+        posterior.observe(frames)
+        assert posterior.sq_error[0] == 0.0
