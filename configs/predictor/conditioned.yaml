@@ -1,7 +1,8 @@
 # The setup-conditioned relational predictor (docs/conditioned.md): the relational model reads a world latent z
 # (a force coefficient per pair, a log2-mass per puck), set from each training trial's true setup except on
 # prior_share of the trials (z at the prior mean: the world unknown). The free-motion rule takes the free pucks
-# when predicting (predict), with the pair forces z gives. Budget: see docs/conditioned.md, "Scaling".
+# when predicting (predict), with the pair forces z gives. The budget (10 x 300,000 windows) is the best measured
+# (docs/conditioned.md, "Scaling": 39 min on a busy 2-core machine, 1,600 trials x 600 frames).
 run_dir: runs/conditioned
 train_data: data/train
 test_data: data/test
@@ -13,9 +14,9 @@ model:
     conditioned: true
 lr: 1.0e-3
 lr_schedule: cosine
-epochs: 5
+epochs: 10
 batch_size: 64
-epoch_samples: 200000
+epoch_samples: 300000
 test_samples: 20000
 checkpoint_every: 1
 prior_share: 0.2
