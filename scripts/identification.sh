@@ -14,6 +14,7 @@ SEEDS=${SEEDS:-3}
 WORLD_SEED=${WORLD_SEED:-19}
 METHODS=${METHODS:-gradient,observer,ideal}
 FRAMES=${FRAMES:-1800}
+HEADROOM=${HEADROOM:-200}
 mkdir -p "$OUT"
 mapfile -t setups < <(python - "$WORLDS" "$WORLD_SEED" "$CKPT" <<'PY'
 import json, sys
@@ -41,7 +42,8 @@ for w in "${!setups[@]}"; do
         --out "$OUT/set_$name" --set trials=1 --set trials_per_shard=1 --set workers=0 --set seed="$((100 * seed + w))" \
         --set frames_per_trial="$FRAMES" --set interactive_fraction="$fraction" --set "setup=${setups[$w]}" --no-progress
       [ -f "$OUT/identify_$name/identification.json" ] || physlearn predictor identify "$CKPT" \
-        --data "$OUT/set_$name" --out "$OUT/identify_$name" --trials 1 --methods "$METHODS" > "$OUT/identify_$name.log"
+        --data "$OUT/set_$name" --out "$OUT/identify_$name" --trials 1 --methods "$METHODS" \
+        --headroom-windows "$HEADROOM" > "$OUT/identify_$name.log"
     done
   done
 done
