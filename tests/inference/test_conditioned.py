@@ -1,4 +1,8 @@
-"""The setup-conditioned predictor and world inference, on a tiny model trained once for the module.
+"""The setup-conditioned predictor and world inference, on a tiny model trained briefly once for the module.
+
+The inference tests use the default likelihood (free-motion windows by the model's free step with z's pair forces),
+which the network does not enter: they test z's pathway and the inference, not what the network learned; a model
+this small does not yet beat the prior mean through its network (docs/conditioned.md measures that at scale).
 
 Margins were measured on this fixture (the free step's loss: 2.3e-14 with z true, 8.9e-5 with the prior mean; the
 gradient signs and the observer's p(true) were all right) and are asserted with room.
@@ -59,12 +63,10 @@ def trained(tmp_path_factory):
         test_data=str(root / "test"),
         model=model,
         lr=3e-3,
-        lr_schedule="cosine",
-        epochs=3,
+        epochs=1,
         batch_size=64,
-        epoch_samples=12000,
+        epoch_samples=3000,
         test_samples=2000,
-        checkpoint_every=2,
     )
     result = pretrain(config, progress=False)
     return root, load_predictor(result["checkpoint"])
