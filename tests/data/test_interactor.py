@@ -28,7 +28,9 @@ def _run(n_actions=200, m=8, active=None, seed=0):
 
 
 def test_grabs_drags_and_releases():
-    interactor, log = _run()
+    # 400 actions: a throw needs a grab, the waypoints and a coin flip, and 200 actions of 8 worlds saw 0-3 of them
+    # (seeds 0-2 give 3-11 throws in 400).
+    interactor, log = _run(n_actions=400)
     assert (interactor.grabs >= 1).all(), interactor.grabs
     assert interactor.releases.sum() >= interactor.grabs.sum() - len(interactor.grabs)
     assert interactor.throws.sum() >= 1
