@@ -1,9 +1,10 @@
 """The conditioned predictor against the oracle at several pre-training budgets (docs/conditioned.md, "Scaling").
 
 For each checkpoint: the one-step weighted loss and the 30-frame open-loop rollout error on held-out trials with z
-true and z at the prior mean, the oracle's (our simulator with the true setup) on the same windows, their ratios,
-and the budget (samples seen: steps x batch size, from the checkpoint). Writes JSON and a plot of the ratios
-against the budget with a power-law fit extrapolated to the targets (3x and 2x the oracle).
+true, with z inferred by the learned observer from the trial's first 240 frames, and with z at the prior mean; the
+oracle's (our simulator with the true setup) on the same windows; their ratios; and the budget (samples seen:
+steps x batch size, from the checkpoint). Writes JSON and a plot of the ratios against the budget with power-law
+fits extrapolated to the targets (3x and 2x the oracle).
 
     python scripts/conditioned_scaling.py --data data/ctest --out docs/images/conditioned_scaling.png \
         --json runs/scaling.json runs/budget/*/checkpoints/latest.pt
@@ -22,6 +23,7 @@ from physlearn.data.shards import load_trials
 from physlearn.data.windows import INPUT_FRAMES
 from physlearn.evaluation.oracle import oracle_rollouts, trial_setups
 from physlearn.evaluation.predictor import load_predictor
+from physlearn.inference.learned_observer import LearnedObserver
 from physlearn.models.predictor import weighted_loss
 from physlearn.models.rollout import open_loop, position_errors, rollout_windows
 from physlearn.models.world_latent import prior_mean, setup_latents
@@ -29,6 +31,8 @@ from physlearn.world.layout import PUCKS
 
 HORIZON = 30
 TARGETS = {"loss_ratio": 3.0, "rollout_ratio": 2.0}
+#: Table 6.1's "z inferred" row: the learned observer's z after this many of the trial's frames.
+INFERENCE_FRAMES = 240
 
 
 def measure(paths: list[str], data: str, starts: int, seed: int) -> dict:
@@ -55,7 +59,13 @@ def measure(paths: list[str], data: str, starts: int, seed: int) -> dict:
         predictor = load_predictor(path)
         model, meta = predictor.model, predictor.meta
         row = {"samples": int(meta["step"]) * int(meta["batch_size"]), "train_trials": meta["train_data"]["trials"]}
-        for name, z in (("true", torch.from_numpy(latents[trial])), ("prior", torch.from_numpy(prior_mean()))):
+        inferred = torch.from_numpy(inferred_latents(model, predictor.weights, test.frames)[trial])
+        worlds = (
+            ("true", torch.from_numpy(latents[trial])),
+            ("inferred240", inferred),
+            ("prior", torch.from_numpy(prior_mean())),
+        )
+        for name, z in worlds:
             with torch.no_grad():
                 row[f"loss_{name}"] = float(weighted_loss(model(inputs, z), target, weights))
             rollout = open_loop(lambda x, z=z: model(x, z), window, HORIZON)
@@ -64,6 +74,19 @@ def measure(paths: list[str], data: str, starts: int, seed: int) -> dict:
         row["rollout_ratio"] = row["rollout30_true"] / out["oracle"]["rollout30"]
         out["models"][path] = row
     return out
+
+
+def inferred_latents(model, weights: torch.Tensor, frames: np.ndarray) -> np.ndarray:
+    """Each trial's z (trials, 10) as the learned observer infers it from the trial's first
+    :data:`INFERENCE_FRAMES` frames."""
+    observer = LearnedObserver(model, weights)
+    out = []
+    for trial_frames in frames:
+        observer.reset()
+        observer.observe(trial_frames[:INFERENCE_FRAMES])
+        out.append(observer.z)
+    model.set_world(None)
+    return np.stack(out)
 
 
 def extrapolate(samples: np.ndarray, ratio: np.ndarray, target: float) -> tuple[float, float, float]:
