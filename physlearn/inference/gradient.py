@@ -96,7 +96,8 @@ class GradientInference:
     def _loss(self, targets: np.ndarray) -> torch.Tensor:
         x, y = self.history.windows(targets)
         free = torch.from_numpy(self.history.free[targets])
-        pred = predict(self.model, torch.from_numpy(x), self._z, free, self.config.windows)
+        damped = torch.from_numpy(self.history.damped(targets))
+        pred = predict(self.model, torch.from_numpy(x), self._z, free, self.config.windows, damped)
         return weighted_loss(pred, torch.from_numpy(y), self.weights)
 
     def _fit(self, recent: np.ndarray, steps: int) -> None:

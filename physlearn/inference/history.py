@@ -8,7 +8,8 @@ import torch
 from physlearn.data.windows import INPUT_FRAMES
 from physlearn.models.relational import contact_gate
 from physlearn.observer.posterior import check_frames
-from physlearn.world.layout import PUCKS
+from physlearn.world.constants import N_PUCKS
+from physlearn.world.layout import PUCKS, held_so_far
 
 
 class FrameHistory:
@@ -18,6 +19,8 @@ class FrameHistory:
         self.frames = np.zeros((0, 0), dtype=np.float32)
         #: Per frame index: whether the window ending there is free motion (every puck free and unheld).
         self.free = np.zeros(0, dtype=bool)
+        #: Per frame (T, 4): the pucks held in it or before, which move with the held damping from then on.
+        self.held_so_far = np.zeros((0, N_PUCKS), dtype=bool)
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -34,6 +37,7 @@ class FrameHistory:
             inputs, _ = self.windows(targets)
             free[targets] = (contact_gate(torch.from_numpy(inputs)) == 0).all(dim=1)[:, 0].numpy()
         self.free = free
+        self.held_so_far = held_so_far(self.frames)
         return targets
 
     def windows(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -41,6 +45,11 @@ class FrameHistory:
         targets = np.asarray(targets, dtype=np.int64)
         inputs = self.frames[targets[:, None] - INPUT_FRAMES + np.arange(INPUT_FRAMES)]
         return inputs, self.frames[targets][:, PUCKS]
+
+    def damped(self, targets: np.ndarray) -> np.ndarray:
+        """(k, 4) bool: the pucks that move with the held damping in the steps to frames ``targets`` (those held at
+        or before the window's last input frame)."""
+        return self.held_so_far[np.asarray(targets, dtype=np.int64) - 1]
 
     def recent_targets(self, frames: int, free_only: bool = False) -> np.ndarray:
         """The targets of the windows within the last ``frames`` frames (0: all); ``free_only``: of those in free

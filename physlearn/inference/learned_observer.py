@@ -65,7 +65,8 @@ class LearnedObserver:
         inputs = torch.from_numpy(x).repeat_interleave(h, dim=0)  # window-major: (window k, setup m) at k h + m
         target = torch.from_numpy(y).repeat_interleave(h, dim=0)
         free = torch.from_numpy(self.history.free[targets]).repeat_interleave(h)
-        pred = predict(self.model, inputs, self.latents.repeat(n, 1), free, self.config.windows)
+        damped = torch.from_numpy(self.history.damped(targets)).repeat_interleave(h, dim=0)
+        pred = predict(self.model, inputs, self.latents.repeat(n, 1), free, self.config.windows, damped)
         losses = weighted_loss(pred, target, self.weights, reduce=False).reshape(n, h)
         self.loss_sum += losses.sum(dim=0).double().numpy()
         self.windows_scored += n

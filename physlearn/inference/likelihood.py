@@ -26,10 +26,18 @@ def scored_targets(history: FrameHistory, targets: np.ndarray, windows: str) -> 
     return targets[history.free[targets]] if windows == "free" else targets
 
 
-def predict(model: RelationalPredictor, inputs: torch.Tensor, z: torch.Tensor, free: torch.Tensor, windows: str):
-    """Predicted pucks (B, 16) of windows ``inputs`` (B, 5, 22) under z ((10,) or (B, 10)); ``free`` (B,) bool."""
+def predict(
+    model: RelationalPredictor,
+    inputs: torch.Tensor,
+    z: torch.Tensor,
+    free: torch.Tensor,
+    windows: str,
+    damped: torch.Tensor | None = None,
+):
+    """Predicted pucks (B, 16) of windows ``inputs`` (B, 5, 22) under z ((10,) or (B, 10)); ``free`` (B,) bool;
+    ``damped`` (B, 4) bool the pucks with the held damping (:meth:`FrameHistory.damped`), for the free step."""
     if windows == "free":
-        return model.free_step(inputs, z)
+        return model.free_step(inputs, z, damped)
     was_training = model.training
     model.train()  # the network alone (module doc)
     try:
@@ -37,5 +45,5 @@ def predict(model: RelationalPredictor, inputs: torch.Tensor, z: torch.Tensor, f
     finally:
         model.train(was_training)
     if windows == "both":
-        pred = torch.where(free[:, None], model.free_step(inputs, z), pred)
+        pred = torch.where(free[:, None], model.free_step(inputs, z, damped), pred)
     return pred

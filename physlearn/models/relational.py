@@ -78,6 +78,7 @@ from physlearn.world.constants import (
     CENTRE_Y_MIN,
     DT,
     FREE_DAMPING,
+    HELD_DAMPING,
     N_PUCKS,
     PUCK_RADIUS,
 )
@@ -103,6 +104,8 @@ FREE_FROM = 0.02
 FREE_MOTION = ("none", "predict", "always")
 #: A free puck's velocity is multiplied by this each step (DESIGN: ``v *= 1 - dt c``).
 FREE_DAMPING_FACTOR = 1.0 - DT * FREE_DAMPING
+#: A puck held now or at any time before (the reference never resets it: docs/world.md) is damped by this instead.
+HELD_DAMPING_FACTOR = 1.0 - DT * HELD_DAMPING
 #: Ordered pairs (receiver, sender), grouped by receiver so the sum over senders is a reshape.
 EDGES: tuple[tuple[int, int], ...] = tuple((i, j) for i in range(N_PUCKS) for j in range(N_PUCKS) if i != j)
 SENDERS_PER_PUCK = N_PUCKS - 1
@@ -406,14 +409,19 @@ class RelationalPredictor(nn.Module):
         before = self._inverse_square(*pair_geometry(previous_pos), coefficients)
         return free_step_velocity(frames, self._inverse_square(*geometry, coefficients), before)
 
-    def free_step(self, frames: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+    def free_step(self, frames: torch.Tensor, z: torch.Tensor, damped: torch.Tensor | None = None) -> torch.Tensor:
         """Next pucks (B, 16) by the world's free step with z's pair forces, ``v' = (v + K_z(x))(1 - dt c)``,
         ``x' = x + dt v'``: exact for pucks in free motion under the true z (no network). World inference scores
-        z on free-motion windows with it (:mod:`physlearn.inference.gradient`)."""
+        z on free-motion windows with it (:mod:`physlearn.inference.gradient`). ``damped`` (B, 4) bool: the pucks
+        held at or before the last input frame, which keep the held damping ``c``
+        (:func:`physlearn.world.layout.held_so_far`); None: none was."""
         last = puck_view(frames[:, -1])
         geometry = pair_geometry(last[..., POS])
         force = self._inverse_square(*geometry, pair_coefficients(self._latent(z, len(frames)), EDGES, PAIR_OF_EDGE))
-        vel = (last[..., VEL] + force) * FREE_DAMPING_FACTOR
+        factor = FREE_DAMPING_FACTOR
+        if damped is not None:
+            factor = torch.where(damped, HELD_DAMPING_FACTOR, FREE_DAMPING_FACTOR).to(force.dtype)[..., None]
+        vel = (last[..., VEL] + force) * factor
         pos = last[..., POS] + DT * vel
         return torch.cat([pos, vel], dim=-1).reshape(len(frames), -1)
 

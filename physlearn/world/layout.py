@@ -34,6 +34,13 @@ def puck_view(frames: np.ndarray) -> np.ndarray:
     return frames[..., PUCKS].reshape(*frames.shape[:-1], N_PUCKS, len(PUCK_FIELDS))
 
 
+def held_so_far(frames: np.ndarray) -> np.ndarray:
+    """Per frame (T, 4) bool: whether each puck has been held in this or any earlier frame of ``frames`` (T, 22), a
+    world's frames from its start. The reference never gives a released puck back its free damping
+    (docs/world.md), so these pucks move with the held damping; a frame alone does not show it, its history does."""
+    return np.maximum.accumulate(np.asarray(frames)[:, HELD] > 0.5, axis=0)
+
+
 def pack_frames(
     cursor: np.ndarray, held: np.ndarray, pos: np.ndarray, vel: np.ndarray, out: np.ndarray | None = None
 ) -> np.ndarray:

@@ -17,7 +17,7 @@ import torch
 from physlearn.cli.main import main
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import load_trials
-from physlearn.data.windows import WindowedSamples
+from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
 from physlearn.evaluation.identification import headroom, identify_trial
 from physlearn.evaluation.predictor import load_predictor
 from physlearn.inference.config import InferenceConfig
@@ -30,6 +30,7 @@ from physlearn.models.relational import RelationalConfig, contact_gate
 from physlearn.models.world_latent import FORCES, all_latents, prior_mean, setup_latent, setup_latents
 from physlearn.observer.hypotheses import full_space
 from physlearn.training.predictor import PretrainConfig, pretrain
+from physlearn.world.layout import held_so_far
 from physlearn.world.setups import WorldSetup
 
 #: A held-out world where every puck feels a force, so the forces' ratios show every mass.
@@ -91,12 +92,14 @@ def test_z_true_beats_the_prior_mean_on_held_out_worlds(trained):
     inputs, targets = samples.batch(np.arange(len(samples)))
     inputs, targets = torch.from_numpy(inputs), torch.from_numpy(targets)
     free = (contact_gate(inputs) == 0).all(dim=1)[:, 0]
-    trial, _ = samples.locate(np.arange(len(samples)))
+    trial, start = samples.locate(np.arange(len(samples)))
+    # a puck once held keeps the held damping (docs/world.md): the trial's history says which, at the last input
+    damped = torch.from_numpy(np.stack([held_so_far(f) for f in test.frames])[trial, start + INPUT_FRAMES - 1])
     true = torch.from_numpy(setup_latents(trial_setups(test))[trial])
     losses = {}
     for name, z in (("true", true), ("prior", torch.from_numpy(prior_mean()))):
         with torch.no_grad():
-            pred = predictor.model.free_step(inputs[free], z[free] if z.dim() == 2 else z)
+            pred = predictor.model.free_step(inputs[free], z[free] if z.dim() == 2 else z, damped[free])
         losses[name] = float(weighted_loss(pred, targets[free], predictor.weights))
     print(f"free windows {int(free.sum())}: free step with z true {losses['true']:.3g}, prior {losses['prior']:.3g}")
     assert int(free.sum()) > 300 and losses["true"] < 0.1 * losses["prior"]
