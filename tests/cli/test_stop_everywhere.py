@@ -128,7 +128,9 @@ def test_two_sigints_20_ms_apart_keep_the_checkpoint_and_end_without_a_traceback
         _, err = proc.communicate(timeout=120)
     finally:
         proc.kill()
-    assert proc.returncode in (0, 130), err[-2000:]
+    # 0: the second signal came before the save ended and waited for it; 130: after, while main still ran; -SIGINT
+    # (a shell's 130 too): after main returned, once CPython's finalisation had put the default handler back
+    assert proc.returncode in (0, 130, -signal.SIGINT), err[-2000:]
     assert "Traceback" not in err and "Exception ignored" not in err, err[-2000:]
     last = err.strip().splitlines()[-1]
     assert last == "physlearn predictor: interrupted" or last.startswith("physlearn predictor: stopped: ")
