@@ -69,7 +69,13 @@ def submit(address: str, entrypoint: list[str], env: dict[str, str]):
 @pytest.mark.ray_cluster
 @needs_checkout  # uploads the checkout as the working dir
 def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(local_cluster, tmp_path):
-    local_cluster.start_head(num_cpus=2)
+    # The job is the first on a fresh two-node cluster, as the recipes' clusters are: a head with no CPUs for tasks
+    # (the driver runs there) and a node that joins it. Ray unpacks the working dir again when that node's first
+    # worker starts, under the running driver, whose current directory then vanishes (issue 23, item 17: torch
+    # asked for it when the first optimiser was built and the job failed on every fresh cluster).
+    local_cluster.start_head(num_cpus=0)
+    (tmp_path / "node").mkdir()
+    local_cluster.add_node(num_cpus=2, cwd=tmp_path / "node")
     run_dir = tmp_path / "storage" / "runs" / "main"  # STORAGE: the recipes' mounted volume
     entrypoint = ["physlearn", "run", "--no-progress"]
     entrypoint += [a for t in [*TINY, f"run_dir={run_dir}"] for a in ("--set", t)]
