@@ -117,7 +117,8 @@ def test_two_sigints_20_ms_apart_keep_the_checkpoint_and_end_without_a_traceback
         generate(DataConfig(trials=2, seed=seed, frames_per_trial=300, workers=0), tmp_path / name, progress=False)
     run = tmp_path / "run"
     settings = [f"train_data={tmp_path / 'train'}", f"test_data={tmp_path / 'test'}", f"run_dir={run}"]
-    settings += ["batch_size=1", "epochs=1", "test_samples=50", "checkpoint_steps=0", "model.hidden=8"]
+    # 200 epochs, so the signals come while it trains: on an idle machine one epoch here ends within the 1 s wait
+    settings += ["batch_size=1", "epochs=200", "test_samples=50", "checkpoint_steps=0", "model.hidden=8"]
     proc = _start(tmp_path, "predictor", "pretrain", "--no-progress", *[w for s in settings for w in ("--set", s)])
     try:
         _wait_for(lambda: (run / "config.yaml").exists(), proc)  # written when training begins
