@@ -36,6 +36,13 @@ SEED_RANGE = (0, 2**32 - 1)
 #: A field named ``threads`` or ``*_threads`` sets a thread count (torch's); more than this is a typo, not a
 #: machine (100000 crashed the process), so it is the maximum unless the option states its own.
 MAX_THREADS = 1024
+#: Upper bounds on the budgets, where time grows with the value: far beyond any run this machine or a cluster makes
+#: (the comparison's units are 24,000-200,000 frames, catch pre-training 800,000-5,000,000 actions), so an
+#: accidental 2^70 or an extra digit run together is refused in one line instead of running for ever.
+BUDGET_MAX_FRAMES = 10**10
+BUDGET_MAX_ACTIONS = 10**11
+BUDGET_MAX_EPOCHS = 100_000
+BUDGET_MAX_SAMPLES = 10**9
 
 
 def option(

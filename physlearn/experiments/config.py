@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from physlearn.config import option
+from physlearn.config import BUDGET_MAX_ACTIONS, BUDGET_MAX_EPOCHS, BUDGET_MAX_SAMPLES, option
 from physlearn.data.generate import MAX_FRAMES_PER_TRIAL, MAX_TRIALS
 from physlearn.errors import InputError
 from physlearn.methods import METHODS
@@ -31,8 +31,8 @@ class PretrainStageConfig:
     )
     test_trials: int = option(40, "general test trials", min=1, max=MAX_TRIALS)
     frames_per_trial: int = option(1800, "frames per pre-training trial", min=10, max=MAX_FRAMES_PER_TRIAL)
-    epochs: int = option(4, "predictor pre-training epochs", min=1)
-    epoch_samples: int = option(100_000, "windows per epoch (0: all)", min=0)
+    epochs: int = option(4, "predictor pre-training epochs", min=1, max=BUDGET_MAX_EPOCHS)
+    epoch_samples: int = option(100_000, "windows per epoch (0: all)", min=0, max=BUDGET_MAX_SAMPLES)
     batch_size: int = option(64, "predictor pre-training batch", min=1, max=65536)
     lr: float = option(1e-3, "predictor pre-training learning rate", min=0.0)
     kind: str = option("additive", "predictor kind to pre-train (relational learns more)", choices=KINDS)
@@ -44,7 +44,10 @@ class PretrainStageConfig:
         choices=FREE_MOTION,
     )
     catch_actions: int = option(
-        1_000_000, "budget: environment actions (all worlds) of catch pre-training (a resumed stage continues)", min=1
+        1_000_000,
+        "budget: environment actions (all worlds) of catch pre-training (a resumed stage continues)",
+        min=1,
+        max=BUDGET_MAX_ACTIONS,
     )
     catch_minutes: float = option(
         0.0,

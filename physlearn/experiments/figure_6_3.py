@@ -40,7 +40,7 @@ import torch
 from physlearn.agents.random_agent import RandomAgent
 from physlearn.agents.rqn import RQNActor
 from physlearn.atomic import write_text
-from physlearn.config import config_to_dict, option, save_config
+from physlearn.config import BUDGET_MAX_EPOCHS, config_to_dict, option, save_config
 from physlearn.data.windows import WindowedSamples
 from physlearn.envs.episodes import record_frames
 from physlearn.evaluation.curves import Curve, world_key, write_curves
@@ -86,7 +86,9 @@ class Figure63Config:
     )
     world_seed: int = option(2024, "random seed choosing the held-out worlds (the comparison's default)")
     seeds: int = option(2, "random seeds per world", min=1)
-    loops: int = option(3, "loops of (agent training, recording, continued training); the dissertation ran 1", min=1)
+    loops: int = option(
+        3, "loops of (agent training, recording, continued training); the dissertation ran 1", min=1, max=1000
+    )
     agent_actions: int = option(
         2000,
         "actions (all worlds) the RQN trains against the frozen predictor per loop (dissertation: 2000 episodes)",
@@ -101,7 +103,7 @@ class Figure63Config:
     episodes: int = option(4, "episodes recorded per agent and loop (dissertation: 500)", min=1)
     episode_actions: int = option(100, "actions per recorded episode (5 frames each; a trial is 359)", min=2)
     record_epsilon: float = option(0.05, "epsilon of the trained agent while recording", min=0.0, max=1.0)
-    epochs: int = option(10, "epochs of continued training per loop (dissertation: 50)", min=1)
+    epochs: int = option(10, "epochs of continued training per loop (dissertation: 50)", min=1, max=BUDGET_MAX_EPOCHS)
     test_every: int = option(2, "epochs between test-loss evaluations (dissertation: 5)", min=1)
     lr: float = option(1e-4, "Adam learning rate of the continued training (dissertation: 1e-4)", min=0.0)
     batch_size: int = option(20, "minibatch of the continued training (dissertation: 20)", min=1)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from physlearn.agents.config import MAX_REPLAY_CAPACITY, AgentConfig, EpsilonConfig, RQNTrainingConfig
-from physlearn.config import option
+from physlearn.config import BUDGET_MAX_FRAMES, option
 from physlearn.distributed.runner import WorkerPoolConfig
 from physlearn.methods import METHODS
 from physlearn.training.intrinsic import IntrinsicConfig
@@ -64,7 +64,7 @@ class ActiveConfig(RQNTrainingConfig, LoopConfig):
         [0, 3, 0, 3, -3, 0, "B"],
         "the new world [AB, AC, AD, BC, BD, CD, heavy] (the dissertation's first experiment world)",
     )
-    frames: int = option(200_000, "budget: fresh frames of experience for the predictor", min=1)
+    frames: int = option(200_000, "budget: fresh frames of experience for the predictor", min=1, max=BUDGET_MAX_FRAMES)
     eval_every: int = option(20_000, "frames of experience between test-loss evaluations", min=1)
     test_trials: int = option(
         20, "held-out test trials of this world (half passive, half with the random interactor)", min=1

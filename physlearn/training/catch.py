@@ -20,7 +20,7 @@ import numpy as np
 
 from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.trainer import RQNTrainer
-from physlearn.config import load_config, option
+from physlearn.config import BUDGET_MAX_ACTIONS, load_config, option
 from physlearn.devices import set_learner_threads
 from physlearn.distributed.rollout import Chunk
 from physlearn.distributed.runner import WorkerPoolConfig
@@ -40,7 +40,10 @@ class RolloutConfig(WorkerPoolConfig):
 class CatchConfig(RQNTrainingConfig, LoopConfig):
     run_dir: str = option("runs/catch", "run directory")
     total_actions: int = option(
-        5_000_000, "budget: environment actions (all worlds); one seed then gives the same agent on any machine", min=1
+        5_000_000,
+        "budget: environment actions (all worlds); one seed then gives the same agent on any machine",
+        min=1,
+        max=BUDGET_MAX_ACTIONS,
     )
     max_minutes: float = option(
         0.0,

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from physlearn.config import config_from_dict, config_to_dict, option
+from physlearn.config import BUDGET_MAX_EPOCHS, BUDGET_MAX_SAMPLES, config_from_dict, config_to_dict, option
 from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples, loss_weights
 from physlearn.devices import DEVICES, resolve_device, set_learner_threads
@@ -62,9 +62,11 @@ class PretrainConfig:
         "constant: lr throughout; cosine: lr decays along a half cosine to 0 at the last epoch",
         choices=("constant", "cosine"),
     )
-    epochs: int = option(50, "epochs to train (in total, counting those before a resume)", min=1)
+    epochs: int = option(50, "epochs to train (in total, counting those before a resume)", min=1, max=BUDGET_MAX_EPOCHS)
     batch_size: int = option(20, "minibatch size (the dissertation's 20)", min=1, max=65536)
-    epoch_samples: int = option(0, "training windows per epoch, drawn without replacement; 0: all of them", min=0)
+    epoch_samples: int = option(
+        0, "training windows per epoch, drawn without replacement; 0: all of them", min=0, max=BUDGET_MAX_SAMPLES
+    )
     test_samples: int = option(20000, "test windows (a fixed random sample) scored after each epoch; 0: all", min=0)
     checkpoint_every: int = option(10, "write a checkpoint every this many epochs (and after the last)", min=1)
     checkpoint_steps: int = option(

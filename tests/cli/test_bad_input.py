@@ -580,6 +580,14 @@ def test_an_os_error_naming_no_file_is_an_internal_error_with_its_traceback(tmp_
         (["predictor", "pretrain", "--set", "model.hidden=100000"], "model.hidden"),
         (["predictor", "pretrain", "--set", "batch_size=10000000"], "batch_size"),
         (["experiment", "compare", "--set", "active.knowledge.hypotheses=5000"], "active.knowledge.hypotheses"),
+        # budgets, whose time grows with them
+        (["experiment", "compare", "--set", "active.frames=1000000000000"], "active.frames"),
+        (["experiment", "compare", "--set", "pretrain.catch_actions=1000000000000"], "pretrain.catch_actions"),
+        (["experiment", "compare", "--set", "pretrain.epochs=1000000"], "pretrain.epochs"),
+        (["agent", "pretrain-catch", "--set", "total_actions=1000000000000"], "total_actions"),
+        (["predictor", "pretrain", "--set", "epochs=1000000"], "epochs"),
+        (["predictor", "pretrain", "--set", "epoch_samples=10000000000"], "epoch_samples"),
+        (["experiment", "figure-6-3", "--set", "loops=100000"], "loops"),
     ],
 )
 def test_keys_whose_memory_or_time_grows_are_bounded(tmp_path, capsys, argv, key):
