@@ -41,16 +41,21 @@ def _wait_for(condition, proc: subprocess.Popen, timeout: float = 120.0) -> None
         time.sleep(0.05)
 
 
-def test_a_second_data_generate_on_a_set_being_written_is_refused_and_the_first_set_verifies(tmp_path, capsys):
-    out = tmp_path / "set"
-    first = subprocess.Popen(
-        [sys.executable, "-m", "physlearn", *_generate_args(out, "--set", "trials=8")],
+def _physlearn(args: list[str], cwd: Path) -> subprocess.Popen:
+    """A real ``python -m physlearn ARGS`` process, its output captured (the other writer is this process)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "physlearn", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         env=ENV,
-        cwd=tmp_path,
+        cwd=cwd,
     )
+
+
+def test_a_second_data_generate_on_a_set_being_written_is_refused_and_the_first_set_verifies(tmp_path, capsys):
+    out = tmp_path / "set"
+    first = _physlearn(_generate_args(out, "--set", "trials=8"), tmp_path)
     try:
         _wait_for(lambda: (out / PARTIAL).exists() and (out / LOCK_FILE).exists(), first)
         for extra in ([], ["--overwrite"]):  # the same command, and a replacement with another config
@@ -122,14 +127,7 @@ def test_a_comparison_is_locked_refuses_a_stale_stage_and_overwrite_redoes_every
     run_dir = tmp_path / "cmp"
     done = run_dir / "pretrain" / "predictor" / "done.json"
     # A real process pre-trains for 1 epoch, then runs a unit far too long to finish before its SIGTERM.
-    first = subprocess.Popen(
-        [sys.executable, "-m", "physlearn", *_compare_args(run_dir, "pretrain.epochs=1", "active.frames=1000000")],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-        cwd=tmp_path,
-    )
+    first = _physlearn(_compare_args(run_dir, "pretrain.epochs=1", "active.frames=1000000"), tmp_path)
     try:
         _wait_for(done.exists, first, timeout=240)
         assert main(_compare_args(run_dir, "pretrain.epochs=1", "active.frames=600")) == 2
