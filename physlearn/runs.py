@@ -570,9 +570,41 @@ def _stop_now(signum, frame):
     raise Stopped(f"by {signal.Signals(signum).name}; every file written so far is kept whole")
 
 
+#: The signal the process's first handlers (:func:`stop_on_signals`) received, if any. Raising from a signal handler
+#: reaches whatever code the main thread is in, and during start-up's imports that is often a library's
+#: ``try: ... except Exception`` or a metadata lookup, which swallowed the Stopped or turned it into another error
+#: (seen on a fresh clone: a SIGTERM during start-up then ran ``simulate`` to its end, another ended in a traceback,
+#: and a wait for a Ray cluster ran its whole timeout). So until the command begins (:func:`begin_command`) a
+#: signal is only recorded, and from then on it raises as well; the record also stops a job loop or a Ray wait that
+#: starts after an exception was swallowed (:func:`raise_if_stopped_at_start`).
+_signal_at_start: int | None = None
+_command_begun = False
+
+
+def _stop_at_start(signum, frame):
+    global _signal_at_start
+    _signal_at_start = signum
+    if _command_begun:
+        _stop_now(signum, frame)
+
+
 def stop_on_signals() -> None:
-    """Install :func:`_stop_now` for SIGINT and SIGTERM: the command's first handlers, from the process's start."""
-    _install(_stop_now)
+    """Install the process's first handlers for SIGINT and SIGTERM: record the signal during start-up, and stop
+    the command where it is (:func:`_stop_now`) once it has begun."""
+    _install(_stop_at_start)
+
+
+def raise_if_stopped_at_start() -> None:
+    """:class:`Stopped` if a signal reached the process's first handlers (even where its exception was swallowed)."""
+    if _signal_at_start is not None:
+        raise Stopped(f"by {signal.Signals(_signal_at_start).name}; every file written so far is kept whole")
+
+
+def begin_command() -> None:
+    """Start-up is over: a signal recorded during it stops the command here, and a later one where it is."""
+    global _command_begun
+    _command_begun = True
+    raise_if_stopped_at_start()
 
 
 @contextmanager
@@ -597,6 +629,9 @@ def graceful_stop() -> Iterator[StopRequested]:
     re-installs it (see :class:`StopRequested`).
     """
     stop = StopRequested()
+    if _signal_at_start is not None:  # received (and perhaps swallowed) before this job listened
+        stop.requested = True
+        stop.signal_name = signal.Signals(_signal_at_start).name
 
     def handler(signum, frame):
         if stop.requested:

@@ -20,7 +20,7 @@ import sys
 from physlearn.cli.helptext import plain
 from physlearn.cli.options import print_config
 from physlearn.errors import InputError
-from physlearn.runs import Stopped
+from physlearn.runs import Stopped, begin_command
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMAND_MODULES = (
@@ -114,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     handler = print_config if getattr(args, "print_config", False) else args.handler
     try:
+        begin_command()
         return int(handler(args) or 0)
     except InputError as exc:
         print(f"physlearn {args.command}: error: {_one_line(str(exc))}", file=sys.stderr)
@@ -156,8 +157,8 @@ def entry() -> int:
     from physlearn.runs import stop_on_signals
 
     stop_on_signals()
-    survive_a_vanishing_working_dir()
     try:
+        survive_a_vanishing_working_dir()
         status = main()
     except Stopped as exc:  # a signal before main's own handling began (argument parsing, imports)
         print(f"physlearn: stopped: {_one_line(str(exc))}", file=sys.stderr)

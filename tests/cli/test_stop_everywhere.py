@@ -135,4 +135,8 @@ def test_two_sigints_20_ms_apart_keep_the_checkpoint_and_end_without_a_traceback
     assert "Traceback" not in err and "Exception ignored" not in err, err[-2000:]
     last = err.strip().splitlines()[-1]
     assert last == "physlearn predictor: interrupted" or last.startswith("physlearn predictor: stopped: ")
-    load_checkpoint(run / "checkpoints" / "latest.pt")  # the stop's checkpoint, whole
+    latest = run / "checkpoints" / "latest.pt"
+    if last.startswith("physlearn predictor: stopped: ") or latest.exists():
+        load_checkpoint(latest)  # the stop's checkpoint, whole (a second signal during the save waited for it)
+    # else the second signal came before the stop's save began: Ctrl-C twice aborts then, leaving no partial file
+    assert not list((run / "checkpoints").glob(".*")), "a temporary checkpoint file was left behind"
