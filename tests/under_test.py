@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import os
 import site
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -65,3 +67,16 @@ def subprocess_env(base: dict[str, str] | None = None) -> dict[str, str]:
     if not _is_site_dir(PACKAGE_PARENT):
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(PACKAGE_PARENT), env.get("PYTHONPATH")]))
     return env
+
+
+def start_physlearn(cwd, *args: str, env_extra: dict[str, str] | None = None) -> subprocess.Popen:
+    """A real ``python -m physlearn ARGS`` process in ``cwd``, its output captured as text: for the tests that
+    signal it, race it against another writer, or watch it wait."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "physlearn", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**subprocess_env(), **(env_extra or {})},
+        cwd=cwd,
+    )

@@ -10,12 +10,11 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
-from under_test import subprocess_env
+from under_test import start_physlearn, subprocess_env
 
 from physlearn.agents.rqn import RQNActor
 from physlearn.data.generate import DataConfig, generate
@@ -25,14 +24,7 @@ ENV = subprocess_env()
 
 
 def _start(tmp_path: Path, *args: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "physlearn", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-        cwd=tmp_path,
-    )
+    return start_physlearn(tmp_path, *args)
 
 
 def _catches(pid: int, sig: signal.Signals) -> bool:

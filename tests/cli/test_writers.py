@@ -11,11 +11,10 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-from under_test import subprocess_env
+from under_test import start_physlearn, subprocess_env
 
 from physlearn.cli.main import main
 from physlearn.config_files import resolve_config_path
@@ -43,14 +42,7 @@ def _wait_for(condition, proc: subprocess.Popen, timeout: float = 120.0) -> None
 
 def _physlearn(args: list[str], cwd: Path) -> subprocess.Popen:
     """A real ``python -m physlearn ARGS`` process, its output captured (the other writer is this process)."""
-    return subprocess.Popen(
-        [sys.executable, "-m", "physlearn", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-        cwd=cwd,
-    )
+    return start_physlearn(cwd, *args)
 
 
 def test_a_second_data_generate_on_a_set_being_written_is_refused_and_the_first_set_verifies(tmp_path, capsys):

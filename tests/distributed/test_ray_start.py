@@ -15,7 +15,7 @@ import sys
 import time
 
 import ray
-from under_test import subprocess_env
+from under_test import start_physlearn, subprocess_env
 
 from physlearn.config_files import resolve_config_path
 from physlearn.distributed import session
@@ -29,15 +29,7 @@ def _unused_port() -> int:
 
 
 def _physlearn(tmp_path, *args, env_extra=None) -> subprocess.Popen:
-    env = {**subprocess_env(), **(env_extra or {})}
-    return subprocess.Popen(
-        [sys.executable, "-m", "physlearn", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        cwd=tmp_path,
-    )
+    return start_physlearn(tmp_path, *args, env_extra=env_extra)
 
 
 def test_an_unreachable_address_is_refused_after_a_bounded_wait_leaving_nothing(tmp_path):
