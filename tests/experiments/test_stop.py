@@ -75,6 +75,12 @@ def epochs_logged(predictor_dir: Path) -> list[int]:
     return [int(m["predictor/epoch"]) for m in lines if "predictor/epoch" in m]
 
 
+def unit_frames(unit_dir: Path) -> list[int]:
+    """The evaluated frames of the one unit under ``unit_dir`` (empty before its first curve is filed)."""
+    curves = sorted(unit_dir.glob("*/curve.json"))
+    return json.loads(curves[0].read_text())["frames"] if curves else []
+
+
 def test_a_signal_in_pre_training_stops_the_job_and_a_rerun_resumes_that_stage(tmp_path):
     run_dir = tmp_path / "cmp"
     predictor = run_dir / "pretrain" / "predictor"
@@ -120,9 +126,13 @@ def test_sigterm_in_ray_mode_stops_the_units_stage_and_a_rerun_finishes_the_job(
     assert "SIGTERM received" not in stderr.read_text()  # Ray's own handler would have aborted the driver
     assert not (run_dir / "report.md").exists()
 
+    # How far the stopped unit got depends on the machine's speed; the re-run asks for a budget just past it (as
+    # the pre-training test does), so it resumes the unit rather than finding it finished under another config.
+    stopped_frames = unit_frames(unit)
+    budget = max(stopped_frames) + 600 if stopped_frames else 600
     finished = subprocess.run(
         [sys.executable, "-m", "physlearn", "experiment", "compare", "--no-progress"]
-        + [a for o in [f"run_dir={run_dir}", *TINY, *ray_mode] for a in ("--set", o)],
+        + set_args([f"run_dir={run_dir}", *TINY, *ray_mode, f"active.frames={budget}"]),
         capture_output=True,
         text=True,
         env=subprocess_env(),
@@ -130,4 +140,7 @@ def test_sigterm_in_ray_mode_stops_the_units_stage_and_a_rerun_finishes_the_job(
         timeout=600,
     )
     assert finished.returncode == 0, finished.stderr[-2000:]
-    assert (run_dir / "report.md").exists() and any(unit.glob("*/curve.json"))
+    assert (run_dir / "report.md").exists()
+    resumed_frames = unit_frames(unit)
+    assert resumed_frames[-1] >= budget
+    assert resumed_frames[: len(stopped_frames)] == stopped_frames, "the unit restarted instead of resuming"
