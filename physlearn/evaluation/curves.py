@@ -33,6 +33,7 @@ _OPTIONAL_KEYS = (
     "meta",
     *KNOWLEDGE_KEYS,
     "strategies",
+    "identification",
 )
 #: The open-loop rollout horizons (frames) of the ``rollout_error_m`` column, as its keys.
 ROLLOUT_HORIZONS = ("30", "60", "120")
@@ -110,6 +111,8 @@ class Curve:
     force_accuracy: list[float] | None = None
     mass_accuracy: list[float] | None = None
     strategies: dict[str, Any] | None = None
+    #: A conditioned predictor's world inferred online (:mod:`physlearn.training.world_identification`).
+    identification: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.method, str) or not self.method:
@@ -128,8 +131,10 @@ class Curve:
             raise InputError("meta", f"must be a JSON object, got {type(self.meta).__name__}")
         for key in KNOWLEDGE_KEYS:
             setattr(self, key, _optional_loss_list(getattr(self, key), len(self.frames), key))
-        if self.strategies is not None and not isinstance(self.strategies, dict):
-            raise InputError("strategies", f"must be a JSON object, got {type(self.strategies).__name__}")
+        for key in ("strategies", "identification"):
+            value = getattr(self, key)
+            if value is not None and not isinstance(value, dict):
+                raise InputError(key, f"must be a JSON object, got {type(value).__name__}")
 
     @property
     def unit(self) -> tuple[str, int]:
@@ -187,7 +192,7 @@ class Curve:
                 data[key] = getattr(self, key)
         if self.meta:
             data["meta"] = self.meta
-        for key in (*KNOWLEDGE_KEYS, "strategies"):
+        for key in (*KNOWLEDGE_KEYS, "strategies", "identification"):
             if getattr(self, key) is not None:
                 data[key] = getattr(self, key)
         return data

@@ -75,30 +75,37 @@ def model_loss(model: Predictor, weights: torch.Tensor, windows: TrialWindows, z
 
 
 def headroom(frames: np.ndarray, setup: WorldSetup, windows: int, weights: torch.Tensor, seed: int) -> dict[str, float]:
-    """Prior-mixture and oracle one-step losses on ``windows`` sampled windows of a trial, and their difference.
+    """Prior-mixture and oracle one-step losses on ``windows`` sampled windows of a trial, and their difference
+    (:func:`headroom_of_states`)."""
+    starts = np.arange(INPUT_FRAMES - 1, len(frames) - 1)
+    if windows and windows < len(starts):
+        starts = np.sort(np.random.default_rng(seed).choice(starts, windows, replace=False))
+    return headroom_of_states(frames[starts], frames[starts + 1][:, PUCKS], setup, weights)
 
-    Each window's last input frame is replayed one frame under all 3,645 setups
-    (:class:`~physlearn.observer.replay.HypothesisWorlds`); the mixture predicts the mean of their next pucks, the
-    oracle the true setup's.
+
+def headroom_of_states(
+    states: np.ndarray, targets: np.ndarray, setup: WorldSetup, weights: torch.Tensor
+) -> dict[str, float]:
+    """Prior-mixture and oracle one-step losses from ``states`` (W, 22), each window's last input frame, to
+    ``targets`` (W, 16), the next frame's pucks; and their difference, the world-specific headroom.
+
+    Each state is replayed one frame under all 3,645 setups (:class:`~physlearn.observer.replay.HypothesisWorlds`);
+    the mixture predicts the mean of their next pucks, the oracle the true setup's.
     """
     space = full_space()
     worlds = HypothesisWorlds(space)
     truth = space.index(setup)
-    starts = np.arange(INPUT_FRAMES - 1, len(frames) - 1)
-    if windows and windows < len(starts):
-        starts = np.sort(np.random.default_rng(seed).choice(starts, windows, replace=False))
-    mixture, oracle, target = [], [], []
-    for t in starts:
-        worlds.restart(frames[t].astype(np.float64), first=True)  # the state, and the held puck's drag after it
+    mixture, oracle = [], []
+    for state in states:
+        worlds.restart(np.asarray(state, dtype=np.float64), first=True)  # the state, and the held puck's drag after it
         worlds.forget_contacts()
         worlds.physics_step()
         pucks = np.concatenate([worlds.pos, worlds.vel], axis=-1).reshape(len(space), -1)  # (H, 16): x, y, vx, vy
         mixture.append(pucks.mean(axis=0))
         oracle.append(pucks[truth])
-        target.append(frames[t + 1, PUCKS])
-    as_tensor = [torch.tensor(np.array(v), dtype=torch.float32) for v in (mixture, oracle, target)]
-    mixture_loss = float(weighted_loss(as_tensor[0], as_tensor[2], weights))
-    oracle_loss = float(weighted_loss(as_tensor[1], as_tensor[2], weights))
+    target = torch.tensor(np.asarray(targets), dtype=torch.float32)
+    mixture_loss = float(weighted_loss(torch.tensor(np.array(mixture), dtype=torch.float32), target, weights))
+    oracle_loss = float(weighted_loss(torch.tensor(np.array(oracle), dtype=torch.float32), target, weights))
     return {"prior_mixture": mixture_loss, "oracle": oracle_loss, "headroom": mixture_loss - oracle_loss}
 
 

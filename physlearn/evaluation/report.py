@@ -27,6 +27,7 @@ from physlearn.atomic import write_text
 from physlearn.evaluation.curves import MEASURES, Curve, world_key
 from physlearn.evaluation.figures import plot_learning_curves, plot_per_world, plot_versus_baseline
 from physlearn.evaluation.html import write_html
+from physlearn.evaluation.identification_report import identification_summary
 from physlearn.evaluation.knowledge import knowledge_sections, knowledge_statistics, knowledge_summary
 from physlearn.evaluation.statistics import GENERAL, apply_holm, summarise
 from physlearn.evaluation.verdicts import fmt, fmt_stats, too_few_note, verdict_lines
@@ -541,9 +542,13 @@ def agent_training_section(units: Mapping[str, Sequence[Mapping[str, Any]]]) -> 
 
 
 def add_unit_records(out_dir: str | Path, units: Mapping[str, Sequence[Mapping[str, Any]]]) -> None:
-    """Add each method's per-unit RQN counts, intrinsic reward per loop and behaviour to ``summary.json``."""
+    """Add each method's per-unit RQN counts, intrinsic reward per loop and behaviour to ``summary.json``, and per
+    method the world identification where the units measured it."""
     path = Path(out_dir) / "summary.json"
     summary = json.loads(path.read_text())
     keys = ("unit", "rqn_updates", "target_copies", "agent_actions", "behaviour", "intrinsic_by_loop")
     summary["units"] = {method: [{k: s.get(k) for k in keys} for s in rows] for method, rows in units.items()}
+    identification = identification_summary(units)  # conditioned predictors only
+    if identification:
+        summary["identification"] = identification
     write_text(path, json.dumps(summary, indent=2) + "\n")

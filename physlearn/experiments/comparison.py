@@ -26,6 +26,7 @@ from physlearn.atomic import write_text
 from physlearn.config import config_to_dict, save_config
 from physlearn.distributed.session import init_ray
 from physlearn.evaluation.curves import Curve, world_key, write_curves
+from physlearn.evaluation.identification_report import identification_section
 from physlearn.evaluation.report import (
     add_unit_records,
     agent_training_section,
@@ -89,6 +90,7 @@ def compare(config: CompareConfig, progress: bool = True, stop: Any = None, log:
     for heading, section in (
         ("How much the agents trained", agent_training_section(summaries)),
         ("Behaviour", behaviour_section(summaries)),
+        ("World identification", identification_section(summaries)),
     ):
         if section is not None:
             extra.append((heading, section))

@@ -43,6 +43,14 @@ class PretrainStageConfig:
         "network learns less of a world's own part)",
         choices=FREE_MOTION,
     )
+    conditioned: bool = option(
+        False,
+        "relational kind: the setup-conditioned predictor reading a world latent z (docs/conditioned.md); each unit "
+        "then infers its world online (active.identification)",
+    )
+    prior_share: float = option(
+        0.2, "conditioned: share of pre-training trials whose z is the prior mean (the world unknown)", min=0.0, max=1.0
+    )
     catch_actions: int = option(
         1_000_000,
         "budget: environment actions (all worlds) of catch pre-training (a resumed stage continues)",
@@ -119,5 +127,7 @@ def validate(config: CompareConfig) -> None:
             raise InputError(f"methods[{k}]", f"{method!r} is not one of {', '.join(METHODS)}")
     if len(set(config.methods)) != len(config.methods):
         raise InputError("methods", "lists a method twice")
+    if config.pretrain.conditioned and config.pretrain.kind != "relational":
+        raise InputError("pretrain.conditioned", f"needs pretrain.kind relational, got {config.pretrain.kind!r}")
     if config.serial and config.parallel_units != 1:
         raise InputError("parallel_units", "must be 1 with serial: true (units in parallel are Ray tasks)")

@@ -43,14 +43,17 @@ _PREDICTOR_KEYS = (
     "hidden",
     "free_motion",
 )
+#: Keys recorded only for a conditioned predictor, so the markers of stages made before they existed still match.
+_CONDITIONED_KEYS = ("conditioned", "prior_share")
 _CATCH_KEYS = ("catch_actions", "catch_minutes", "catch_worlds")
 
 
 def predictor_stage_config(config: CompareConfig, excluded: list[list[Any]]) -> dict[str, Any]:
     """What the pre-trained predictor depends on: its ``pretrain`` keys, the seed and the held-out worlds."""
     p = config.pretrain
+    keys = _PREDICTOR_KEYS + (_CONDITIONED_KEYS if p.conditioned else ())
     return {
-        "pretrain": {k: getattr(p, k) for k in _PREDICTOR_KEYS},
+        "pretrain": {k: getattr(p, k) for k in keys},
         "world_seed": config.world_seed,
         "held_out_worlds": excluded,
     }
@@ -122,6 +125,8 @@ def pretrain_predictor(config: CompareConfig, excluded: list[list[Any]], progres
     pre.model.kind = p.kind
     pre.model.hidden = p.hidden
     pre.model.relational.free_motion = p.free_motion
+    pre.model.relational.conditioned = p.conditioned
+    pre.prior_share = p.prior_share
     resume = Run(run_dir, tensorboard=False).latest_checkpoint() is not None
     # pretrain() handles SIGINT/SIGTERM itself (it writes a last checkpoint and returns "stopped"), so a signal here
     # may reach only its flag: both are checked.

@@ -42,7 +42,14 @@ _LOCAL_ONLY = ("world_test",)
 _DRIVER_WRITTEN = (CONFIG_FILE, SUMMARY_FILE, CURVE_FILE)
 _LATEST = f"{CHECKPOINT_DIR}/latest.pt"
 #: The trainer's records that go into a unit's summary beside its scalars (counts, reason, losses).
-_SUMMARY_RECORDS = ("behaviour", "intrinsic_by_loop")
+_SUMMARY_RECORDS = (
+    "behaviour",
+    "intrinsic_by_loop",
+    "identification_regret",
+    "judgement_accuracy",
+    "identification_uncertainty",
+    "headroom_world_specific",
+)
 
 
 @dataclass

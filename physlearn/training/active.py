@@ -62,6 +62,7 @@ from physlearn.training.knowledge import KNOWLEDGE_COLUMNS, KnowledgeTracker
 from physlearn.training.loop import ActorLearnerLoop, LogWindow, LoopParts, Periodic
 from physlearn.training.phases import ActiveCounters, PhaseCycle, PhaseIntrinsic
 from physlearn.training.predictor import evaluate_loss
+from physlearn.training.world_identification import for_unit
 from physlearn.training.world_measures import WorldMeasures
 from physlearn.training.world_test_set import free_flight, world_test_set
 from physlearn.world.setups import WorldSetup
@@ -141,6 +142,8 @@ class ActiveTrainer(LoopParts):
             config.test_rollouts,
             config.seed,
         )
+        #: A conditioned predictor's world inferred online from one followed world, and its measures.
+        self.identification = for_unit(config, self.predictor, self.test_samples, self.test_index, self.curve)
         if config.oracle and "oracle" not in self.curve:
             self.curve["oracle"] = self.measures.oracle()
         r = config.rollout
@@ -300,6 +303,7 @@ class ActiveTrainer(LoopParts):
         n_frames = len(inputs)
         if phase.predictor_learns:
             self.knowledge.watch(chunk)
+            self.identification.watch(chunk)
             measure = phase.intrinsic_reward and self.intrinsic.kind == "loss_drop"
             before, after = self.predictor.train(inputs, targets, measure=measure)
             self.progress.frames += n_frames
@@ -449,6 +453,7 @@ class ActiveTrainer(LoopParts):
             **self.agent_counts(),
             "behaviour": self.behaviour.rates(),
             "intrinsic_by_loop": self.intrinsic_by_loop,
+            **self.identification.summary(),
         }
 
     def agent_counts(self) -> dict[str, float]:

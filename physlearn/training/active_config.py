@@ -12,6 +12,7 @@ from physlearn.methods import METHODS
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.knowledge import KnowledgeConfig
 from physlearn.training.loop import LoopConfig
+from physlearn.training.world_identification import IdentificationConfig
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES, TRIAL_FRAMES
 
 
@@ -116,4 +117,8 @@ class ActiveConfig(RQNTrainingConfig, LoopConfig):
     )
     knowledge: KnowledgeConfig = option(
         KnowledgeConfig(), "the ideal observer's knowledge curve from a sample of the played frames"
+    )
+    identification: IdentificationConfig = option(
+        IdentificationConfig(),
+        "conditioned predictors: the world inferred online and identification measured (training/world_identification)",
     )

@@ -1,0 +1,212 @@
+"""A unit's world inferred online (training/world_identification.py): the measures each unit's summary gains, and
+the comparison that takes a conditioned predictor end to end."""
+
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import torch
+
+from physlearn.config import config_to_dict, load_config
+from physlearn.data.generate import DataConfig, generate
+from physlearn.data.shards import load_trials
+from physlearn.data.windows import WindowedSamples
+from physlearn.evaluation.identification_report import identification_section, identification_summary
+from physlearn.experiments.comparison import compare
+from physlearn.experiments.config import CompareConfig
+from physlearn.inference.base import WorldJudgement
+from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, build_predictor, checkpoint_tensors
+from physlearn.models.relational import RelationalConfig
+from physlearn.models.world_latent import prior_mean, setup_latent
+from physlearn.observer.hypotheses import setup_codes
+from physlearn.runs import save_checkpoint
+from physlearn.training.world_identification import IdentificationConfig, UnitIdentification
+from physlearn.world.setups import WorldSetup
+
+WORLD = [0, 3, 0, 3, -3, 0, "B"]
+CHECKPOINTS = [30, 60, 120, 240]
+
+
+def conditioned_model() -> torch.nn.Module:
+    torch.manual_seed(0)
+    config = ModelConfig(
+        kind="relational", relational=RelationalConfig(width=8, free_motion="predict", conditioned=True)
+    )
+    return build_predictor(config), config
+
+
+@pytest.fixture(scope="module")
+def world_trial(tmp_path_factory):
+    """One 400-frame trial of WORLD with the random interactor, its windows as the unit's test set."""
+    root = tmp_path_factory.mktemp("world")
+    config = DataConfig(name="w", trials=1, frames_per_trial=400, setup=WORLD, interactive_fraction=1.0, seed=5)
+    config.workers, config.trials_per_shard = 0, 1
+    generate(config, root, progress=False)
+    frames = load_trials(root).frames[0]
+    windows = WindowedSamples(frames[None])
+    return frames, windows.batch(np.arange(len(windows)))
+
+
+class FixedWorld:
+    """A WorldInference that always answers one z, recording the frames seen at each judgement."""
+
+    def __init__(self, z: np.ndarray):
+        self._z = np.asarray(z, dtype=np.float32)
+        self.judged_at: list[int] = []
+        self.frames_seen = 0
+
+    def reset(self) -> None:
+        self.frames_seen = 0
+
+    def observe(self, frames: np.ndarray) -> None:
+        self.frames_seen += len(frames)
+
+    @property
+    def z(self) -> np.ndarray:
+        return self._z
+
+    def uncertainty(self) -> float:
+        return 0.0
+
+    def judgement(self) -> WorldJudgement:
+        self.judged_at.append(self.frames_seen)
+        return WorldJudgement.from_latent(self._z)
+
+
+def chunks(frames: np.ndarray, actions: int = 16, restart_at: int | None = None):
+    """The trial as a rollout stream of one world: 5 opening frames, then chunks of ``actions`` actions of 5."""
+    body = frames[5:]
+    steps = body[: len(body) // 5 * 5].reshape(-1, 5, frames.shape[1])
+    for k in range(0, len(steps), actions):
+        part = steps[k : k + actions]
+        transition = np.ones((len(part), 1), dtype=bool)
+        if restart_at is not None and k <= restart_at < k + len(part):
+            transition[restart_at - k, 0] = False
+        yield SimpleNamespace(
+            stream=(0, 0),
+            n_steps=len(part),
+            frames=part[:, None],
+            transition=transition,
+            initial_obs=frames[None, :5] if k == 0 else None,
+        )
+
+
+def follow(world_trial, z, headroom_windows=0, **kwargs):
+    frames, windows = world_trial
+    model, _ = conditioned_model()
+    inference = FixedWorld(z)
+    config = IdentificationConfig(checkpoints=CHECKPOINTS, regret_windows=200, headroom_windows=headroom_windows)
+    tracker = UnitIdentification(
+        config, model, torch.full((4,), 0.25), WorldSetup.parse(WORLD), windows, inference=inference
+    )
+    for chunk in chunks(frames, **kwargs):
+        tracker.watch(chunk)
+    return tracker, inference
+
+
+def test_true_z_answers_everything_and_leaves_no_regret(world_trial):
+    tracker, inference = follow(world_trial, setup_latent(WorldSetup.parse(WORLD)), headroom_windows=20)
+    summary = tracker.summary()
+    keys = [str(c) for c in CHECKPOINTS]
+    assert inference.judged_at == CHECKPOINTS  # observed in pieces that end on the checkpoints
+    assert list(summary["identification_regret"]) == keys
+    assert summary["judgement_accuracy"] == {"force": dict.fromkeys(keys, 1.0), "mass": dict.fromkeys(keys, 1.0)}
+    assert all(r == 0.0 for r in summary["identification_regret"].values())
+    # the prior mixture predicts worse than the true setup in a world with forces
+    assert summary["headroom_world_specific"] > 0
+    assert tracker.record["z"] == pytest.approx(list(setup_latent(WorldSetup.parse(WORLD))))
+
+
+def test_prior_mean_scores_the_priors_answers(world_trial):
+    """z at the prior mean answers "no force" and "same mass": right on WORLD's three pairs without force only."""
+    tracker, _ = follow(world_trial, prior_mean())
+    summary = tracker.summary()
+    force_codes, heavy = setup_codes(WorldSetup.parse(WORLD))
+    prior = WorldJudgement.from_latent(prior_mean())
+    expected_force = float(np.mean(prior.force_codes == force_codes))
+    assert expected_force == 0.5 and prior.heavy_code != heavy
+    assert set(summary["judgement_accuracy"]["force"].values()) == {expected_force}
+    assert set(summary["judgement_accuracy"]["mass"].values()) == {0.0}
+    assert all(r != 0.0 for r in summary["identification_regret"].values())
+
+
+def test_a_restart_ends_the_followed_world(world_trial):
+    tracker, inference = follow(world_trial, prior_mean(), restart_at=20)  # frames 5 + 20 x 5 = 105: before 120
+    assert inference.judged_at == [30, 60] and tracker.done
+
+
+def test_unconditioned_predictors_record_nothing(world_trial):
+    _, windows = world_trial
+    model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=8)))
+    tracker = UnitIdentification(IdentificationConfig(), model, torch.ones(4), WorldSetup.parse(WORLD), windows)
+    assert not tracker.enabled and tracker.summary() == {}
+
+
+def test_report_means_per_method():
+    units = {
+        "random": [
+            {
+                "identification_regret": {"30": 0.2, "60": 0.1},
+                "headroom_world_specific": 0.5,
+                "judgement_accuracy": {"force": {"30": 0.5, "60": 1.0}, "mass": {"30": 0.0, "60": 1.0}},
+            },
+            {
+                "identification_regret": {"30": 0.4},
+                "headroom_world_specific": 0.3,
+                "judgement_accuracy": {"force": {"30": 1.0}, "mass": {"30": 1.0}},
+            },
+        ],
+        "passive": [{"behaviour": {}}],  # an unconditioned unit: no identification
+    }
+    summary = identification_summary(units)
+    assert set(summary) == {"random"}
+    random = summary["random"]
+    assert random["identification_regret"] == pytest.approx({"30": 0.3, "60": 0.1})
+    assert random["judgement_accuracy"]["force"] == pytest.approx({"30": 0.75, "60": 1.0})
+    assert random["headroom_world_specific"] == pytest.approx(0.4) and random["units"] == 2
+    assert "| random | 2 | 0.75 / 0.5 | 1 / 1 |" in identification_section(units)
+
+
+def test_comparison_with_a_conditioned_predictor(tmp_path):
+    """Serial, one world, random and passive: every unit infers its world and its summary.json has the measures;
+    the report shows them per method."""
+    model, config = conditioned_model()
+    meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(config), "step": 0}
+    checkpoint = save_checkpoint(tmp_path / "predictor", checkpoint_tensors(model, torch.full((4,), 0.25)), meta)
+    overrides = [
+        f"run_dir={tmp_path / 'cmp'}",
+        "worlds=1",
+        "seeds=1",
+        "serial=true",
+        "parallel_units=1",
+        "video_actions=0",
+        "methods=[random, passive]",
+        f"pretrain.predictor_checkpoint={checkpoint}",
+        "active.frames=1200",
+        "active.eval_every=600",
+        "active.test_trials=1",
+        "active.test_samples=300",
+        "active.test_rollouts=4",
+        "active.predictor.batch_size=128",
+        "active.rollout.worlds_per_worker=2",
+        "active.rollout.chunk_actions=8",
+        "active.knowledge.worlds=0",
+        "active.identification.checkpoints=[30, 60, 120, 240]",
+        "active.identification.headroom_windows=20",
+        "active.identification.regret_windows=200",
+    ]
+    report = compare(load_config(CompareConfig, None, overrides), progress=False, log=lambda line: None)
+    for method in ("random", "passive"):
+        unit = json.loads((tmp_path / "cmp" / "units" / method / "world00_seed0" / "summary.json").read_text())
+        assert list(unit["judgement_accuracy"]["force"]) == ["30", "60", "120", "240"]
+        assert set(unit["identification_regret"]) == {"30", "60", "120", "240"}
+        assert unit["headroom_world_specific"] > 0
+        print(method, unit["judgement_accuracy"], unit["identification_regret"])
+        # gradient inference on the free step: the pair forces of the dissertation's world from 240 frames
+        assert unit["judgement_accuracy"]["force"]["240"] >= 5 / 6
+    summary = json.loads((tmp_path / "cmp" / "summary.json").read_text())
+    assert set(summary["identification"]) == {"random", "passive"}
+    assert "## World identification" in report.read_text()
