@@ -26,6 +26,7 @@ import torch
 
 from physlearn.data.shards import TrialSet
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
+from physlearn.evaluation.conditioned_rows import ROWS, is_conditioned, row_key, trial_latents
 from physlearn.evaluation.statistics import mean_interval
 from physlearn.models.baselines import (
     constant_velocity,
@@ -62,6 +63,8 @@ class LoadedPredictor:
         """The table row's name: the kind, and what sets it apart from the same kind's other rows."""
         config = self.model.config
         notes = []
+        if config.kind == "relational" and config.relational.conditioned:
+            notes.append("setup-conditioned")
         if config.kind == "relational" and config.relational.free_motion != "none":
             notes.append(f"free-motion rule: {config.relational.free_motion}")
         schedule = self.meta.get("config", {}).get("lr_schedule", "constant")
@@ -97,7 +100,11 @@ def compute_test_losses(
     fns["infinite_inertia"] = (infinite_inertia, base_weights)
     fns["constant_velocity"] = (constant_velocity, base_weights)
     setups = trial_setups(trials)
-    totals = {key: 0.0 for key in list(fns) + ["random"] + (["oracle"] if setups else [])}
+    # conditioned models: a row per z (true, inferred from 240 frames, prior mean), each trial's z on its windows
+    latents = {p.path: trial_latents(p, trials, setups) for p in predictors if is_conditioned(p.model) and setups}
+    rows = {row_key(path, row): (path, z) for path, by_row in latents.items() for row, z in by_row.items()}
+    by_path = {p.path: p for p in predictors}
+    totals = {key: 0.0 for key in list(fns) + list(rows) + ["random"] + (["oracle"] if setups else [])}
     random_rng = np.random.default_rng(seed + 1)
     for k in range(0, len(index), batch):
         part = index[k : k + batch]
@@ -106,6 +113,10 @@ def compute_test_losses(
         for key, (fn, w) in fns.items():
             totals[key] += float(weighted_loss(fn(x_t), y_t, w, reduce=False).sum())
         trial, start = windows.locate(part)
+        for key, (path, z) in rows.items():
+            with torch.no_grad():
+                pred = by_path[path].model(x_t, torch.from_numpy(z[trial]))
+            totals[key] += float(weighted_loss(pred, y_t, by_path[path].weights, reduce=False).sum())
         guess = torch.from_numpy(random_frames(trials.frames, trial, start + INPUT_FRAMES, random_rng))
         totals["random"] += float(weighted_loss(guess, y_t, base_weights, reduce=False).sum())
         if setups:
@@ -204,9 +215,11 @@ def table_6_1(predictors: list[LoadedPredictor], losses: dict) -> list[str]:
     epochs = sorted({int(p.meta.get("epoch", 0)) for p in predictors})
     groups: dict[tuple[str, float], dict[int, float]] = {}
     for p in predictors:
-        groups.setdefault((p.label, float(p.meta.get("lr", float("nan")))), {})[int(p.meta.get("epoch", 0))] = losses[
-            p.path
-        ]
+        lr, epoch = float(p.meta.get("lr", float("nan"))), int(p.meta.get("epoch", 0))
+        groups.setdefault((p.label, lr), {})[epoch] = losses[p.path]
+        for row in ROWS:  # a conditioned model's rows by z (conditioned_rows)
+            if row_key(p.path, row) in losses:
+                groups.setdefault((f"{p.label}, {row}", lr), {})[epoch] = losses[row_key(p.path, row)]
     header = "| Model & baseline | Learning rate | " + " | ".join(f"{e} epochs" for e in epochs) + " |"
     lines = [header, "|" + " --- |" * (2 + len(epochs))]
     for (label, lr), by_epoch in sorted(groups.items(), key=lambda kv: (kv[0][0], -kv[0][1])):

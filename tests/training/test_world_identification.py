@@ -14,7 +14,9 @@ from physlearn.config import config_to_dict, load_config
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples
+from physlearn.evaluation.conditioned_rows import Z_INFERRED, Z_PRIOR, Z_TRUE, row_key
 from physlearn.evaluation.identification_report import identification_section, identification_summary
+from physlearn.evaluation.predictor import LoadedPredictor, compute_test_losses, table_6_1
 from physlearn.experiments.comparison import compare
 from physlearn.experiments.config import CompareConfig
 from physlearn.inference.base import WorldJudgement
@@ -30,10 +32,13 @@ WORLD = [0, 3, 0, 3, -3, 0, "B"]
 CHECKPOINTS = [30, 60, 120, 240]
 
 
-def conditioned_model() -> torch.nn.Module:
+def conditioned_model(zero_init_output: bool = False):
+    """A small untrained conditioned model and its config (the inference's free step needs no training)."""
     torch.manual_seed(0)
     config = ModelConfig(
-        kind="relational", relational=RelationalConfig(width=8, free_motion="predict", conditioned=True)
+        kind="relational",
+        zero_init_output=zero_init_output,
+        relational=RelationalConfig(width=8, free_motion="predict", conditioned=True),
     )
     return build_predictor(config), config
 
@@ -47,7 +52,7 @@ def world_trial(tmp_path_factory):
     generate(config, root, progress=False)
     frames = load_trials(root).frames[0]
     windows = WindowedSamples(frames[None])
-    return frames, windows.batch(np.arange(len(windows)))
+    return frames, windows.batch(np.arange(len(windows))), root
 
 
 class FixedWorld:
@@ -95,7 +100,7 @@ def chunks(frames: np.ndarray, actions: int = 16, restart_at: int | None = None)
 
 
 def follow(world_trial, z, headroom_windows=0, **kwargs):
-    frames, windows = world_trial
+    frames, windows, _ = world_trial
     model, _ = conditioned_model()
     inference = FixedWorld(z)
     config = IdentificationConfig(checkpoints=CHECKPOINTS, regret_windows=200, headroom_windows=headroom_windows)
@@ -139,7 +144,7 @@ def test_a_restart_ends_the_followed_world(world_trial):
 
 
 def test_unconditioned_predictors_record_nothing(world_trial):
-    _, windows = world_trial
+    _, windows, _ = world_trial
     model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=8)))
     tracker = UnitIdentification(IdentificationConfig(), model, torch.ones(4), WorldSetup.parse(WORLD), windows)
     assert not tracker.enabled and tracker.summary() == {}
@@ -210,3 +215,21 @@ def test_comparison_with_a_conditioned_predictor(tmp_path):
     summary = json.loads((tmp_path / "cmp" / "summary.json").read_text())
     assert set(summary["identification"]) == {"random", "passive"}
     assert "## World identification" in report.read_text()
+
+
+def test_table_6_1_rows_by_z(world_trial):
+    """A conditioned model gets Table 6.1 rows with z true, inferred from 240 frames and at the prior mean. With a
+    zero output layer the network adds nothing, so the rows differ by the free step's pair forces alone: z true
+    beats the prior mean, and the learned observer's z from 240 noise-free frames recovers (almost) all of it."""
+    _, _, root = world_trial
+    model, _ = conditioned_model(zero_init_output=True)
+    predictor = LoadedPredictor("cond.pt", model.eval(), torch.full((4,), 0.25), {"lr": 1e-3, "epoch": 1})
+    losses = compute_test_losses([predictor], load_trials(root))
+    true, inferred, prior = (losses[row_key("cond.pt", row)] for row in (Z_TRUE, Z_INFERRED, Z_PRIOR))
+    print(f"z true {true:.6g}, inferred {inferred:.6g}, prior {prior:.6g}")
+    assert true < prior and abs(inferred - true) < 0.1 * (prior - true)
+    lines = table_6_1([predictor], losses)
+    assert any(
+        line.startswith("| Relational model (setup-conditioned, free-motion rule: predict), z true |") for line in lines
+    )
+    assert sum(", z " in line for line in lines) == 3
