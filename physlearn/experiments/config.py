@@ -127,7 +127,5 @@ def validate(config: CompareConfig) -> None:
             raise InputError(f"methods[{k}]", f"{method!r} is not one of {', '.join(METHODS)}")
     if len(set(config.methods)) != len(config.methods):
         raise InputError("methods", "lists a method twice")
-    if config.pretrain.conditioned and config.pretrain.kind != "relational":
-        raise InputError("pretrain.conditioned", f"needs pretrain.kind relational, got {config.pretrain.kind!r}")
     if config.serial and config.parallel_units != 1:
         raise InputError("parallel_units", "must be 1 with serial: true (units in parallel are Ray tasks)")

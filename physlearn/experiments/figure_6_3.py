@@ -45,6 +45,7 @@ from physlearn.data.windows import WindowedSamples
 from physlearn.envs.episodes import record_frames
 from physlearn.evaluation.curves import Curve, world_key, write_curves
 from physlearn.evaluation.figures import plot_learning_curves
+from physlearn.evaluation.identification_report import identification_section
 from physlearn.evaluation.report import write_report
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
 from physlearn.experiments.pretraining import held_out_worlds, pretrain_agent, pretrain_predictor
@@ -54,9 +55,11 @@ from physlearn.runs import Run, load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.predictor import evaluate_loss, train_epoch
+from physlearn.training.world_identification import IdentificationConfig, UnitIdentification
 from physlearn.training.world_measures import WorldMeasures
 from physlearn.training.world_test_set import world_test_set
 from physlearn.viz.plots import EPOCHS_LABEL
+from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
 
 #: The two chains: the curious agent's recordings (named as the comparison's separate framework) and random's.
@@ -122,6 +125,11 @@ class Figure63Config:
         "pre-training of the predictor and catch agent (the comparison's stage, smaller)",
     )
     agent_hidden: int = option(64, "the RQN's hidden size (as the catch agent's)", min=1)
+    identification: IdentificationConfig = option(
+        IdentificationConfig(),
+        "conditioned predictors (pretrain.conditioned): each chain's z inferred from its recording's first episode, "
+        "the continued training and its tests with that z, and identification measured on it",
+    )
 
     @property
     def root(self) -> Path:
@@ -193,6 +201,7 @@ def train_agent(
         learn_start=max(config.agent_batch, min(2000, config.agent_actions // 4)),
         intrinsic=dataclasses.replace(config.intrinsic),
     )
+    active.identification.enabled = False  # the agent phase trains no predictor (chains infer z when they continue)
     active.agent.hidden = config.agent_hidden
     active.agent.batch_size = config.agent_batch
     active.agent.target_update_every = config.target_update_every
@@ -247,9 +256,24 @@ class TestSet:
     """The world's held-out test set and its measures, scored for a model."""
 
     def __init__(self, config: Figure63Config, world: list, seed: int, directory: Path, weights: torch.Tensor):
+        self.world = list(world)
+        self.headroom: dict[str, float] | None = None
         self.samples, self.index, free = world_test_set(world, config.test_trials, config.test_samples, seed, directory)
         self.weights = weights
         self.measures = WorldMeasures(world, self.samples, self.index, free, weights, config.test_rollouts, seed)
+
+    def identify(self, config: IdentificationConfig, model, weights: torch.Tensor, trial: np.ndarray) -> dict:
+        """A conditioned ``model``'s world inferred from one recorded ``trial`` (its world then set to that z), and
+        the unit summary's identification keys; empty (nothing set) for an unconditioned model."""
+        if not (config.enabled and getattr(model, "conditioned", False)):
+            return {}
+        windows = self.samples.batch(self.index)
+        tracker = UnitIdentification(
+            config, model, weights, WorldSetup.parse(self.world), windows, headroom=self.headroom
+        )
+        self.headroom = tracker.record["headroom"]  # the same test windows for every chain and loop
+        tracker.observe_trial(trial)
+        return tracker.summary()
 
     def score(self, model) -> dict[str, Any]:
         return {
@@ -268,6 +292,7 @@ def continue_training(
     torch.manual_seed(seed)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     samples = WindowedSamples(recorded)
+    identified = test.identify(config.identification, model, weights, recorded[0])  # conditioned models: z set
     tests = [{"epoch": 0, **test.score(model)}]
     for epoch in range(1, config.epochs + 1):
         order = samples.epoch_order(np.random.default_rng(np.random.SeedSequence([seed, epoch])))
@@ -278,6 +303,8 @@ def continue_training(
             tests.append({"epoch": epoch, **test.score(model)})
     saved = {**meta, "format": meta.get("format", CHECKPOINT_FORMAT), "step": int(meta.get("step", 0)) + 1}
     path = save_checkpoint(out, checkpoint_tensors(model, weights, optimizer), saved)
+    if identified:
+        tests[0]["identification"] = identified
     return str(path), tests
 
 
@@ -405,12 +432,17 @@ def figure_6_3(
     check_stop(stop, "catch pre-training")
     curves: list[Curve] = []
     intrinsic_rows = []
+    identified: dict[str, list[dict[str, Any]]] = {}
     for k, world in enumerate(worlds):
         for seed in range(config.seeds):
             log(f"unit: world {k} {world_key(world)} seed {seed}")
             loops = unit_loops(config, k, world, seed, predictor, agent, stop)
             curves.extend(curves_of(config, world, seed, loops))
             intrinsic_rows.extend((world_key(world), seed, loop) for loop in loops)
+            for loop in loops:
+                for chain, record in loop["chains"].items():
+                    if record["tests"][0].get("identification"):
+                        identified.setdefault(chain, []).append(record["tests"][0]["identification"])
     write_curves(root / "curves.jsonl", curves)
     notes = [
         f"Pre-trained predictor: {predictor}; catch agent: {agent or 'none (the RQN starts from scratch)'}.",
@@ -430,6 +462,12 @@ def figure_6_3(
         f"![Figure 6.3's counterpart]({FIGURE})\n\nTest loss on the world's held-out trials against epochs of "
         "continued training, mean and 95% band over worlds (each world's seeds averaged first, as in the tables)."
     )
+    sections = [
+        ("Figure 6.3's counterpart", figure),
+        ("Agent training per loop", _intrinsic_section(intrinsic_rows)),
+    ]
+    if identified:  # a conditioned predictor: each chain's z from its recording (units: world x seed x loop)
+        sections.append(("World identification", identification_section(identified)))
     return write_report(
         root,
         curves,
@@ -437,8 +475,5 @@ def figure_6_3(
         x_unit="epochs",
         config=config_to_dict(config),
         notes=notes,
-        extra_sections=[
-            ("Figure 6.3's counterpart", figure),
-            ("Agent training per loop", _intrinsic_section(intrinsic_rows)),
-        ],
+        extra_sections=sections,
     )

@@ -15,6 +15,7 @@ import numpy as np
 
 from physlearn.data.generate import DataConfig, generate, set_identity
 from physlearn.data.shards import MANIFEST
+from physlearn.errors import InputError
 from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.stages import JobStopped, check_made_by, check_stop, mark_stage_done, stage_done
 from physlearn.progress import ProgressBar
@@ -84,6 +85,8 @@ def pretrain_predictor(config: CompareConfig, excluded: list[list[Any]], progres
     p = config.pretrain
     if p.predictor_checkpoint:
         return p.predictor_checkpoint
+    if p.conditioned and p.kind != "relational":
+        raise InputError("pretrain.conditioned", f"needs pretrain.kind relational, got {p.kind!r}")
     root = config.root / "pretrain"
     run_dir = root / "predictor"
     identity = predictor_stage_config(config, excluded)

@@ -89,9 +89,11 @@ class UnitIdentification:
         test_windows: tuple[np.ndarray, np.ndarray],
         record: dict[str, Any] | None = None,
         inference: WorldInference | None = None,
+        headroom: dict[str, float] | None = None,
     ):
         """``test_windows``: the unit's test inputs (W, 5, 22) and targets (W, 16); ``record``: a resumed unit's
-        (its curve's); ``inference``: one to use instead of the config's (tests hand in a fixed z)."""
+        (its curve's); ``inference``: one to use instead of the config's (tests hand in a fixed z); ``headroom``: the
+        test windows' headroom measured before (it depends only on them and the setup)."""
         self.enabled = config.enabled and bool(getattr(model, "conditioned", False))
         self.config = config
         self.model = model
@@ -118,7 +120,9 @@ class UnitIdentification:
         inputs, targets = test_windows
         chosen = _first(len(inputs), config.regret_windows)
         self.sample = TrialWindows(torch.from_numpy(inputs[chosen].copy()), torch.from_numpy(targets[chosen].copy()))
-        if config.headroom_windows:
+        if headroom is not None:
+            self.record["headroom"] = headroom
+        elif config.headroom_windows:
             chosen = _first(len(inputs), config.headroom_windows)
             self.record["headroom"] = headroom_of_states(inputs[chosen, -1], targets[chosen], setup, weights)
 
@@ -141,6 +145,12 @@ class UnitIdentification:
                 self.done = True
                 return
             self._feed(chunk.frames[t, 0])
+
+    def observe_trial(self, frames: np.ndarray) -> None:
+        """Follow one recorded trial (T, 22) of the world from its first frame (Figure 6.3's recordings)."""
+        if not self.done:
+            self._feed(frames)
+            self.done = True
 
     def _feed(self, frames: np.ndarray) -> None:
         """Observe ``frames`` in pieces that end on the checkpoints, measuring at each."""

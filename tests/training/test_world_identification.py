@@ -19,6 +19,8 @@ from physlearn.evaluation.identification_report import identification_section, i
 from physlearn.evaluation.predictor import LoadedPredictor, compute_test_losses, table_6_1
 from physlearn.experiments.comparison import compare
 from physlearn.experiments.config import CompareConfig
+from physlearn.experiments.figure_6_3 import ACTIVE, RANDOM, Figure63Config, figure_6_3
+from physlearn.experiments.stages import DONE_FILE
 from physlearn.inference.base import WorldJudgement
 from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, build_predictor, checkpoint_tensors
 from physlearn.models.relational import RelationalConfig
@@ -175,12 +177,18 @@ def test_report_means_per_method():
     assert "| random | 2 | 0.75 / 0.5 | 1 / 1 |" in identification_section(units)
 
 
-def test_comparison_with_a_conditioned_predictor(tmp_path):
-    """Serial, one world, random and passive: every unit infers its world and its summary.json has the measures;
-    the report shows them per method."""
+@pytest.fixture(scope="module")
+def conditioned_checkpoint(tmp_path_factory) -> str:
     model, config = conditioned_model()
     meta = {"format": CHECKPOINT_FORMAT, "model": config_to_dict(config), "step": 0}
-    checkpoint = save_checkpoint(tmp_path / "predictor", checkpoint_tensors(model, torch.full((4,), 0.25)), meta)
+    root = tmp_path_factory.mktemp("conditioned")
+    return str(save_checkpoint(root / "predictor", checkpoint_tensors(model, torch.full((4,), 0.25)), meta))
+
+
+def test_comparison_with_a_conditioned_predictor(tmp_path, conditioned_checkpoint):
+    """Serial, one world, random and passive: every unit infers its world and its summary.json has the measures;
+    the report shows them per method."""
+    checkpoint = conditioned_checkpoint
     overrides = [
         f"run_dir={tmp_path / 'cmp'}",
         "worlds=1",
@@ -190,8 +198,8 @@ def test_comparison_with_a_conditioned_predictor(tmp_path):
         "video_actions=0",
         "methods=[random, passive]",
         f"pretrain.predictor_checkpoint={checkpoint}",
-        "active.frames=1200",
-        "active.eval_every=600",
+        "active.frames=600",
+        "active.eval_every=300",
         "active.test_trials=1",
         "active.test_samples=300",
         "active.test_rollouts=4",
@@ -233,3 +241,34 @@ def test_table_6_1_rows_by_z(world_trial):
         line.startswith("| Relational model (setup-conditioned, free-motion rule: predict), z true |") for line in lines
     )
     assert sum(", z " in line for line in lines) == 3
+
+
+def test_figure_6_3_chains_infer_their_world(tmp_path, conditioned_checkpoint):
+    """Each chain's z comes from its own recording's first episode (155 frames: the 30, 60 and 120 checkpoints),
+    its continued training and tests use it, and the report shows the chains' identification."""
+    overrides = [
+        f"run_dir={tmp_path / 'fig'}",
+        f"pretrain.predictor_checkpoint={conditioned_checkpoint}",
+        "catch_agent=false",
+        "held_out_worlds=0",
+        "seeds=1",
+        "loops=1",
+        "agent_actions=100",
+        "agent_worlds=2",
+        "agent_batch=16",
+        "agent_hidden=8",
+        "episodes=1",
+        "episode_actions=30",
+        "epochs=1",
+        "test_trials=1",
+        "test_samples=100",
+        "test_rollouts=0",
+        "identification.headroom_windows=5",
+    ]
+    report = figure_6_3(load_config(Figure63Config, None, overrides), progress=False, log=lambda line: None)
+    loop = json.loads((tmp_path / "fig" / "units" / "world00_seed0" / "loop1" / DONE_FILE).read_text())
+    for chain in (ACTIVE, RANDOM):
+        identified = loop["chains"][chain]["tests"][0]["identification"]
+        assert list(identified["judgement_accuracy"]["force"]) == ["30", "60", "120"]
+    text = report.read_text()
+    assert "## World identification" in text and f"| {ACTIVE} | 2 |" in text  # 2 worlds x 1 seed x 1 loop
