@@ -9,6 +9,8 @@ parallel_units: 1
 video_actions: 240
 pretrain:
   kind: relational            # its loss still moves on a new world's frames; the LSTM's hardly does (README, "The relational predictor")
+  conditioned: true           # setup-conditioned (docs/conditioned.md): each unit infers its world z online and reports identification
+  free_motion: predict        # free pucks by the free step with z's pair forces
   train_trials: 100
   test_trials: 20
   lr: 1.0e-3

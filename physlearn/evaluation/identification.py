@@ -207,14 +207,29 @@ def identify(
 
 def plot_judgements(result: Mapping[str, Any], path: str | Path) -> Path:
     """Force and mass accuracy against frames per method (mean over trials), people's conditions as lines."""
+    curves = {
+        name: {
+            question: {f: v["mean"] for f, v in per_method[measure].items()}
+            for question, measure in (("force", "force_accuracy"), ("mass", "mass_accuracy"))
+        }
+        for name, per_method in result["summary"].items()
+    }
+    title = f"Judgement accuracy read from z, mean over {len(result['trials'])} held-out trials"
+    return plot_accuracy(curves, result["people"], path, title)
+
+
+def plot_accuracy(
+    curves: Mapping[str, Mapping[str, Mapping[str, float]]], reference: Mapping[str, Any], path: str | Path, title: str
+) -> Path:
+    """Force and mass accuracy against frames seen: ``curves[name]["force" | "mass"][frames as text]``, with people's
+    conditions from ``reference`` (``people()["judgement_accuracy_experiment_1"]``) as lines."""
     fig = Figure(figsize=(10, 4), layout="constrained")
     axes = fig.subplots(1, 2)
-    reference = result["people"]
     styles = dict(zip(PEOPLE_CONDITIONS, ("--", ":", "-."), strict=True))
-    for ax, (measure, question) in zip(axes, (("force_accuracy", "force"), ("mass_accuracy", "mass")), strict=True):
-        for name, per_method in result["summary"].items():
-            frames = sorted(per_method[measure], key=int)
-            ax.plot([int(f) for f in frames], [per_method[measure][f]["mean"] for f in frames], marker="o", label=name)
+    for ax, question in zip(axes, ("force", "mass"), strict=True):
+        for name, by_question in curves.items():
+            frames = sorted(by_question[question], key=int)
+            ax.plot([int(f) for f in frames], [by_question[question][f] for f in frames], marker="o", label=name)
         for condition in PEOPLE_CONDITIONS:
             ax.axhline(
                 reference[question][condition],
@@ -229,7 +244,7 @@ def plot_judgements(result: Mapping[str, Any], path: str | Path) -> Path:
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    fig.suptitle(f"Judgement accuracy read from z, mean over {len(result['trials'])} held-out trials")
+    fig.suptitle(title)
     path = Path(path)
     fig.savefig(path, dpi=80)
     return path

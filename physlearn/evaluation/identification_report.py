@@ -12,14 +12,18 @@ one 1,800-frame trial (Bramley et al. 2018, experiment 1) beside them.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from physlearn.evaluation.identification import plot_accuracy
 from physlearn.evaluation.verdicts import fmt
 from physlearn.methods import method_order
 from physlearn.observer.strategies import people
 
+#: The judgement curve's file in the report's directory.
+FIGURE = "identification.png"
 #: The questions of ``judgement_accuracy``.
 QUESTIONS = ("force", "mass")
 
@@ -53,11 +57,20 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join([*lines, *("| " + " | ".join(row) + " |" for row in rows)])
 
 
-def identification_section(units: Mapping[str, Sequence[Mapping[str, Any]]]) -> str | None:
-    """The report's section (markdown) from the units' summaries; None when no unit measured identification."""
+def identification_section(
+    units: Mapping[str, Sequence[Mapping[str, Any]]], out_dir: str | Path | None = None
+) -> str | None:
+    """The report's section (markdown) from the units' summaries, with the judgement curve drawn into
+    ``out_dir``/:data:`FIGURE` where given; None when no unit measured identification."""
     summary = identification_summary(units)
     if not summary:
         return None
+    reference = people()["judgement_accuracy_experiment_1"]
+    figure = []
+    if out_dir is not None:
+        curves = {method: s["judgement_accuracy"] for method, s in summary.items()}
+        plot_accuracy(curves, reference, Path(out_dir) / FIGURE, "Judgement accuracy read from each unit's z")
+        figure = ["", f"![judgement accuracy against frames of the followed world]({FIGURE})"]
     frames = sorted({f for s in summary.values() for f in s["identification_regret"]}, key=int)
     accuracy_rows, regret_rows = [], []
     for method, s in summary.items():
@@ -69,7 +82,6 @@ def identification_section(units: Mapping[str, Sequence[Mapping[str, Any]]]) -> 
         accuracy_rows.append([method, str(s["units"]), *cells])
         regret = [fmt(s["identification_regret"].get(f)) if f in s["identification_regret"] else "-" for f in frames]
         regret_rows.append([method, str(s["units"]), fmt(s["headroom_world_specific"]), *regret])
-    reference = people()["judgement_accuracy_experiment_1"]
     people_line = "; ".join(
         f"{condition} {fmt(reference['force'][condition])} / {fmt(reference['mass'][condition])}"
         for condition in ("passive", "active", "yoked")
@@ -85,6 +97,7 @@ def identification_section(units: Mapping[str, Sequence[Mapping[str, Any]]]) -> 
             "Judgement accuracy read from z, force / mass (share of the six pairs; heavy puck or none), by frames:",
             "",
             _table(["method", "units", *(f"{f} frames" for f in frames)], accuracy_rows),
+            *figure,
             "",
             f"People after one 1,800-frame trial, force / mass (Bramley et al. 2018, experiment 1): {people_line}. "
             "The learned methods read noise-free frames; people do not.",

@@ -210,6 +210,14 @@ def _fmt(value: float) -> str:
     return f"{value:.4f}"
 
 
+def _label_order(label: str) -> tuple[str, int]:
+    """A row's place: by model label, a conditioned model's rows by z after it in :data:`ROWS`' order."""
+    for k, row in enumerate(ROWS, 1):
+        if label.endswith(f", {row}"):
+            return label[: -len(row) - 2], k
+    return label, 0
+
+
 def table_6_1(predictors: list[LoadedPredictor], losses: dict) -> list[str]:
     """Markdown lines: rows model x learning rate, columns epochs; then the baselines."""
     epochs = sorted({int(p.meta.get("epoch", 0)) for p in predictors})
@@ -222,7 +230,7 @@ def table_6_1(predictors: list[LoadedPredictor], losses: dict) -> list[str]:
                 groups.setdefault((f"{p.label}, {row}", lr), {})[epoch] = losses[row_key(p.path, row)]
     header = "| Model & baseline | Learning rate | " + " | ".join(f"{e} epochs" for e in epochs) + " |"
     lines = [header, "|" + " --- |" * (2 + len(epochs))]
-    for (label, lr), by_epoch in sorted(groups.items(), key=lambda kv: (kv[0][0], -kv[0][1])):
+    for (label, lr), by_epoch in sorted(groups.items(), key=lambda kv: (*_label_order(kv[0][0]), -kv[0][1])):
         cells = [_fmt(by_epoch[e]) if e in by_epoch else "" for e in epochs]
         lines.append(f"| {label} | {lr:g} | " + " | ".join(cells) + " |")
     for key, label in BASELINE_LABELS.items():

@@ -90,7 +90,7 @@ def compare(config: CompareConfig, progress: bool = True, stop: Any = None, log:
     for heading, section in (
         ("How much the agents trained", agent_training_section(summaries)),
         ("Behaviour", behaviour_section(summaries)),
-        ("World identification", identification_section(summaries)),
+        ("World identification", identification_section(summaries, root)),
     ):
         if section is not None:
             extra.append((heading, section))

@@ -467,7 +467,7 @@ def figure_6_3(
         ("Agent training per loop", _intrinsic_section(intrinsic_rows)),
     ]
     if identified:  # a conditioned predictor: each chain's z from its recording (units: world x seed x loop)
-        sections.append(("World identification", identification_section(identified)))
+        sections.append(("World identification", identification_section(identified, root)))
     return write_report(
         root,
         curves,

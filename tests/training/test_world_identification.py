@@ -222,7 +222,9 @@ def test_comparison_with_a_conditioned_predictor(tmp_path, conditioned_checkpoin
         assert unit["judgement_accuracy"]["force"]["240"] >= 5 / 6
     summary = json.loads((tmp_path / "cmp" / "summary.json").read_text())
     assert set(summary["identification"]) == {"random", "passive"}
-    assert "## World identification" in report.read_text()
+    text = report.read_text()
+    assert "## World identification" in text and "(identification.png)" in text
+    assert (tmp_path / "cmp" / "identification.png").stat().st_size > 0  # the judgement curve
 
 
 def test_table_6_1_rows_by_z(world_trial):
@@ -240,7 +242,8 @@ def test_table_6_1_rows_by_z(world_trial):
     assert any(
         line.startswith("| Relational model (setup-conditioned, free-motion rule: predict), z true |") for line in lines
     )
-    assert sum(", z " in line for line in lines) == 3
+    rows = [line.split(" | ")[0].split(", ")[-1] for line in lines if ", z " in line]
+    assert rows == [Z_TRUE, Z_INFERRED, Z_PRIOR]  # in the order, after the model's own row
 
 
 def test_figure_6_3_chains_infer_their_world(tmp_path, conditioned_checkpoint):
