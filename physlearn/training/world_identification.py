@@ -161,6 +161,7 @@ class UnitIdentification:
             upcoming = next(c for c in self.checkpoints if c > seen)
             piece, frames = frames[: upcoming - seen], frames[upcoming - seen :]
             self.inference.observe(piece)
+            self.model.set_world(torch.from_numpy(self.inference.z))  # any inference's z, the ideal observer's too
             if self.inference.frames_seen == upcoming:
                 self._measure(upcoming)
         if self.inference.frames_seen >= last:

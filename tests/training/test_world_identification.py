@@ -125,6 +125,8 @@ def test_true_z_answers_everything_and_leaves_no_regret(world_trial):
     # the prior mixture predicts worse than the true setup in a world with forces
     assert summary["headroom_world_specific"] > 0
     assert tracker.record["z"] == pytest.approx(list(setup_latent(WorldSetup.parse(WORLD))))
+    # the unit's predictor predicts with the inferred z (any inference's, set after every observe)
+    np.testing.assert_allclose(tracker.model.world.numpy(), setup_latent(WorldSetup.parse(WORLD)))
 
 
 def test_prior_mean_scores_the_priors_answers(world_trial):
