@@ -29,3 +29,5 @@ active:
     batch_size: 256
   knowledge:
     hypotheses: 512           # the observer weighs a uniform sample of 512 setups with the true one (all 3,645: about a minute a unit)
+  identification:
+    ideal_hypotheses: 512     # the ideal observer scores the followed world beside the learner's z (512 setups with the true one)

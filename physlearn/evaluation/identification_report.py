@@ -49,7 +49,19 @@ def identification_summary(units: Mapping[str, Sequence[Mapping[str, Any]]]) -> 
             "judgement_accuracy": {q: _mean_by_frames([s["judgement_accuracy"][q] for s in rows]) for q in QUESTIONS},
             "headroom_world_specific": float(np.mean(headroom)) if headroom else None,
         }
+        ideal = [s["ideal_judgement_accuracy"] for s in rows if s.get("ideal_judgement_accuracy")]
+        if ideal:  # the ideal observer on the same frames
+            out[method]["ideal_judgement_accuracy"] = {q: _mean_by_frames([i[q] for i in ideal]) for q in QUESTIONS}
+            out[method]["ideal_units"] = len(ideal)
     return out
+
+
+def _accuracies(method: str, summary: Mapping[str, Any]) -> list[tuple[str, Mapping[str, Any], int]]:
+    """(row name, accuracy by question, units) of a method: its learner's, and the ideal observer's on its frames."""
+    rows = [(method, summary["judgement_accuracy"], summary["units"])]
+    if "ideal_judgement_accuracy" in summary:
+        rows.append((f"{method}: ideal observer", summary["ideal_judgement_accuracy"], summary["ideal_units"]))
+    return rows
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -68,18 +80,18 @@ def identification_section(
     reference = people()["judgement_accuracy_experiment_1"]
     figure = []
     if out_dir is not None:
-        curves = {method: s["judgement_accuracy"] for method, s in summary.items()}
+        curves = {name: a for method, s in summary.items() for name, a, _ in _accuracies(method, s)}
         plot_accuracy(curves, reference, Path(out_dir) / FIGURE, "Judgement accuracy read from each unit's z")
         figure = ["", f"![judgement accuracy against frames of the followed world]({FIGURE})"]
     frames = sorted({f for s in summary.values() for f in s["identification_regret"]}, key=int)
     accuracy_rows, regret_rows = [], []
     for method, s in summary.items():
-        accuracy = s["judgement_accuracy"]
-        cells = [
-            f"{fmt(accuracy['force'].get(f))} / {fmt(accuracy['mass'].get(f))}" if f in accuracy["force"] else "-"
-            for f in frames
-        ]
-        accuracy_rows.append([method, str(s["units"]), *cells])
+        for name, accuracy, n in _accuracies(method, s):
+            cells = [
+                f"{fmt(accuracy['force'].get(f))} / {fmt(accuracy['mass'].get(f))}" if f in accuracy["force"] else "-"
+                for f in frames
+            ]
+            accuracy_rows.append([name, str(n), *cells])
         regret = [fmt(s["identification_regret"].get(f)) if f in s["identification_regret"] else "-" for f in frames]
         regret_rows.append([method, str(s["units"]), fmt(s["headroom_world_specific"]), *regret])
     people_line = "; ".join(
@@ -100,7 +112,8 @@ def identification_section(
             *figure,
             "",
             f"People after one 1,800-frame trial, force / mass (Bramley et al. 2018, experiment 1): {people_line}. "
-            "The learned methods read noise-free frames; people do not.",
+            "The learned methods read noise-free frames; people and the ideal observer (rows `: ideal observer`, on "
+            "the same frames, where `active.identification.ideal_hypotheses` runs it) see them through noise.",
             "",
             "Identification regret (the unit's test loss with z as inferred minus with z true, the network as it was "
             "then) by frames, beside the world-specific headroom (the prior-mixture simulator's loss minus the "

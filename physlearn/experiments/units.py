@@ -47,6 +47,7 @@ _SUMMARY_RECORDS = (
     "intrinsic_by_loop",
     "identification_regret",
     "judgement_accuracy",
+    "ideal_judgement_accuracy",
     "identification_uncertainty",
     "headroom_world_specific",
 )

@@ -13,7 +13,9 @@ where identification is still incomplete) it measures:
   inferred minus with z true (the network as it is then; the generic error cancels);
 * ``judgement_accuracy``: Bramley's questions read from the inference's answers against the true setup, ``force``
   (the share of the six pairs right) and ``mass`` (1 where the heavy puck, or none, is right);
-* ``uncertainty``: the inference's own (posterior entropy in nats; the gradient fit's loss).
+* ``uncertainty``: the inference's own (posterior entropy in nats; the gradient fit's loss);
+* with ``ideal_hypotheses``, the ideal observer's judgement accuracy on the same frames (perceptual noise calibrated
+  to people), beside the learner's.
 
 Once per unit it also measures ``headroom_world_specific``: the prior mixture's one-step loss minus the oracle's on
 the unit's test windows (:func:`~physlearn.evaluation.identification.headroom_of_states`): what knowing this world
@@ -41,12 +43,17 @@ from physlearn.inference.base import WorldInference
 from physlearn.inference.config import InferenceConfig
 from physlearn.inference.factory import build_inference
 from physlearn.models.world_latent import setup_latent
+from physlearn.observer.config import ObserverConfig
+from physlearn.observer.play import hypothesis_sample
+from physlearn.observer.posterior import Posterior
 from physlearn.world.setups import WorldSetup
 
 #: The curve's key for the record.
 CURVE_KEY = "identification"
 #: The per-checkpoint columns of the record, beside ``frames``.
 COLUMNS = ("force_accuracy", "mass_accuracy", "identification_regret", "uncertainty")
+#: The ideal observer's columns beside them, where ``ideal_hypotheses`` runs it.
+IDEAL_COLUMNS = ("ideal_force_accuracy", "ideal_mass_accuracy")
 
 
 @dataclass
@@ -65,6 +72,14 @@ class IdentificationConfig:
         list(FRAME_CHECKPOINTS), "frames of the followed world at which identification is measured (ascending)"
     )
     regret_windows: int = option(1000, "test windows the identification regret is scored on", min=1, max=1_000_000)
+    ideal_hypotheses: int = option(
+        0,
+        "the ideal observer scores the same frames beside the inference, over the true setup and this many others - 1 "
+        "(a uniform sample; 3645: all); 0: not run",
+        min=0,
+        max=3645,
+    )
+    ideal: ObserverConfig = option(ObserverConfig(), "that ideal observer (perceptual noise calibrated to people)")
     headroom_windows: int = option(
         200,
         "test windows of the world-specific headroom (each replays all 3,645 setups one frame; 0: none)",
@@ -74,7 +89,7 @@ class IdentificationConfig:
 
 
 def empty_record() -> dict[str, Any]:
-    return {"frames": [], **{c: [] for c in COLUMNS}, "z": None, "headroom": None}
+    return {"frames": [], **{c: [] for c in COLUMNS + IDEAL_COLUMNS}, "z": None, "headroom": None}
 
 
 class UnitIdentification:
@@ -117,6 +132,11 @@ class UnitIdentification:
             raise InputError("identification.inference.adapt", "must be world in a unit (the unit trains the network)")
         self.inference = inference if inference is not None else build_inference(config.inference, model, weights)
         self.inference.reset()
+        self.ideal = (
+            Posterior(config.ideal, hypothesis_sample(setup, config.ideal_hypotheses, config.ideal.seed))
+            if config.ideal_hypotheses
+            else None
+        )
         inputs, targets = test_windows
         chosen = _first(len(inputs), config.regret_windows)
         self.sample = TrialWindows(torch.from_numpy(inputs[chosen].copy()), torch.from_numpy(targets[chosen].copy()))
@@ -161,6 +181,8 @@ class UnitIdentification:
             upcoming = next(c for c in self.checkpoints if c > seen)
             piece, frames = frames[: upcoming - seen], frames[upcoming - seen :]
             self.inference.observe(piece)
+            if self.ideal is not None:
+                self.ideal.observe(piece.astype(np.float64))
             self.model.set_world(torch.from_numpy(self.inference.z))  # any inference's z, the ideal observer's too
             if self.inference.frames_seen == upcoming:
                 self._measure(upcoming)
@@ -183,8 +205,12 @@ class UnitIdentification:
             "identification_regret": regret,
             "uncertainty": float(self.inference.uncertainty()),
         }
+        if self.ideal is not None:
+            judged = self.ideal.judge(self.truth)
+            row["ideal_force_accuracy"] = float(np.mean(judged.force_correct))
+            row["ideal_mass_accuracy"] = float(judged.mass_correct)
         for key, value in row.items():
-            self.record[key].append(value)
+            self.record.setdefault(key, []).append(value)
         self.record["z"] = [float(v) for v in z]
 
     # -- what the unit reports ------------------------------------------------------------
@@ -208,6 +234,16 @@ def unit_summary(record: dict[str, Any]) -> dict[str, Any]:
             "mass": dict(zip(frames, record["mass_accuracy"], strict=True)),
         },
         "identification_uncertainty": dict(zip(frames, record["uncertainty"], strict=True)),
+        **(
+            {
+                "ideal_judgement_accuracy": {
+                    "force": dict(zip(frames, record["ideal_force_accuracy"], strict=True)),
+                    "mass": dict(zip(frames, record["ideal_mass_accuracy"], strict=True)),
+                }
+            }
+            if record.get("ideal_force_accuracy")
+            else {}
+        ),
         "headroom_world_specific": headroom["headroom"] if headroom else None,
         "identification_frames": int(record["frames"][-1]) if record["frames"] else 0,
     }

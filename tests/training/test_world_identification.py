@@ -25,6 +25,7 @@ from physlearn.inference.base import WorldJudgement
 from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, build_predictor, checkpoint_tensors
 from physlearn.models.relational import RelationalConfig
 from physlearn.models.world_latent import prior_mean, setup_latent
+from physlearn.observer.config import ObserverConfig
 from physlearn.observer.hypotheses import setup_codes
 from physlearn.runs import save_checkpoint
 from physlearn.training.world_identification import IdentificationConfig, UnitIdentification
@@ -101,11 +102,17 @@ def chunks(frames: np.ndarray, actions: int = 16, restart_at: int | None = None)
         )
 
 
-def follow(world_trial, z, headroom_windows=0, **kwargs):
+def follow(world_trial, z, headroom_windows=0, ideal_hypotheses=0, **kwargs):
     frames, windows, _ = world_trial
     model, _ = conditioned_model()
     inference = FixedWorld(z)
-    config = IdentificationConfig(checkpoints=CHECKPOINTS, regret_windows=200, headroom_windows=headroom_windows)
+    config = IdentificationConfig(
+        checkpoints=CHECKPOINTS,
+        regret_windows=200,
+        headroom_windows=headroom_windows,
+        ideal_hypotheses=ideal_hypotheses,
+        ideal=ObserverConfig(sigma=0.01),
+    )
     tracker = UnitIdentification(
         config, model, torch.full((4,), 0.25), WorldSetup.parse(WORLD), windows, inference=inference
     )
@@ -130,8 +137,9 @@ def test_true_z_answers_everything_and_leaves_no_regret(world_trial):
 
 
 def test_prior_mean_scores_the_priors_answers(world_trial):
-    """z at the prior mean answers "no force" and "same mass": right on WORLD's three pairs without force only."""
-    tracker, _ = follow(world_trial, prior_mean())
+    """z at the prior mean answers "no force" and "same mass": right on WORLD's three pairs without force only;
+    the ideal observer beside it (little noise, 16 setups with the true one) on the same frames knows the world."""
+    tracker, _ = follow(world_trial, prior_mean(), ideal_hypotheses=16)
     summary = tracker.summary()
     force_codes, heavy = setup_codes(WorldSetup.parse(WORLD))
     prior = WorldJudgement.from_latent(prior_mean())
@@ -140,6 +148,9 @@ def test_prior_mean_scores_the_priors_answers(world_trial):
     assert set(summary["judgement_accuracy"]["force"].values()) == {expected_force}
     assert set(summary["judgement_accuracy"]["mass"].values()) == {0.0}
     assert all(r != 0.0 for r in summary["identification_regret"].values())
+    ideal = summary["ideal_judgement_accuracy"]
+    assert list(ideal["force"]) == [str(c) for c in CHECKPOINTS]
+    assert ideal["force"]["240"] == 1.0 and ideal["mass"]["240"] == 1.0
 
 
 def test_a_restart_ends_the_followed_world(world_trial):
@@ -166,6 +177,7 @@ def test_report_means_per_method():
                 "identification_regret": {"30": 0.4},
                 "headroom_world_specific": 0.3,
                 "judgement_accuracy": {"force": {"30": 1.0}, "mass": {"30": 1.0}},
+                "ideal_judgement_accuracy": {"force": {"30": 0.5}, "mass": {"30": 0.0}},
             },
         ],
         "passive": [{"behaviour": {}}],  # an unconditioned unit: no identification
@@ -176,7 +188,11 @@ def test_report_means_per_method():
     assert random["identification_regret"] == pytest.approx({"30": 0.3, "60": 0.1})
     assert random["judgement_accuracy"]["force"] == pytest.approx({"30": 0.75, "60": 1.0})
     assert random["headroom_world_specific"] == pytest.approx(0.4) and random["units"] == 2
-    assert "| random | 2 | 0.75 / 0.5 | 1 / 1 |" in identification_section(units)
+    assert random["ideal_judgement_accuracy"] == {"force": {"30": 0.5}, "mass": {"30": 0.0}}
+    section = identification_section(units)
+    assert (
+        "| random | 2 | 0.75 / 0.5 | 1 / 1 |" in section and "| random: ideal observer | 1 | 0.5 / 0 | - |" in section
+    )
 
 
 @pytest.fixture(scope="module")
