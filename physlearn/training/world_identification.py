@@ -23,12 +23,14 @@ is worth to a perfect predictor, the most any method's identification can gain.
 
 The record lives in the unit's curve (``curve["identification"]``), so it is checkpointed and resumed with it; a
 resumed unit sets the model's world to the last z recorded and follows no new world (the inference's frames are not
-checkpointed). The followed world is left when it restarts (its trial ended). An unconditioned predictor, or
-``identification.enabled: false``, records nothing and changes nothing.
+checkpointed). The followed world is left when it restarts (its trial ended). An unconditioned predictor,
+``identification.enabled: false``, or a method that plays other worlds than the unit's (the ``general`` arm: its
+predictor stays at the prior mean, the world unknown) records nothing and changes nothing.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,6 +44,7 @@ from physlearn.evaluation.identification import FRAME_CHECKPOINTS, TrialWindows,
 from physlearn.inference.base import WorldInference
 from physlearn.inference.config import InferenceConfig
 from physlearn.inference.factory import build_inference
+from physlearn.methods import METHOD_SPECS
 from physlearn.models.world_latent import setup_latent
 from physlearn.observer.config import ObserverConfig
 from physlearn.observer.play import hypothesis_sample
@@ -259,8 +262,10 @@ def for_unit(config, predictor, test_samples, test_index: np.ndarray, curve: dic
     :class:`~physlearn.training.intrinsic.OnlinePredictor`), its record kept in (and resumed from) ``curve``."""
     model, settings = predictor.model, config.identification
     setup = WorldSetup.parse(config.setup, "setup")
-    if not (settings.enabled and getattr(model, "conditioned", False)):
-        return UnitIdentification(settings, model, predictor.weights, setup, (np.zeros(0), np.zeros(0)))
+    own_world = METHOD_SPECS[config.method].worlds == "own"  # the general arm plays other worlds: nothing to judge
+    if not (settings.enabled and own_world and getattr(model, "conditioned", False)):
+        off = dataclasses.replace(settings, enabled=False)
+        return UnitIdentification(off, model, predictor.weights, setup, (np.zeros(0), np.zeros(0)))
     windows = test_samples.batch(test_index)
     tracker = UnitIdentification(settings, model, predictor.weights.cpu(), setup, windows, curve.get(CURVE_KEY))
     curve[CURVE_KEY] = tracker.record

@@ -28,7 +28,8 @@ from physlearn.models.world_latent import prior_mean, setup_latent
 from physlearn.observer.config import ObserverConfig
 from physlearn.observer.hypotheses import setup_codes
 from physlearn.runs import save_checkpoint
-from physlearn.training.world_identification import IdentificationConfig, UnitIdentification
+from physlearn.training.active_config import ActiveConfig
+from physlearn.training.world_identification import IdentificationConfig, UnitIdentification, for_unit
 from physlearn.world.setups import WorldSetup
 
 WORLD = [0, 3, 0, 3, -3, 0, "B"]
@@ -158,11 +159,15 @@ def test_a_restart_ends_the_followed_world(world_trial):
     assert inference.judged_at == [30, 60] and tracker.done
 
 
-def test_unconditioned_predictors_record_nothing(world_trial):
+def test_unconditioned_predictors_and_the_general_arm_record_nothing(world_trial):
     _, windows, _ = world_trial
     model = build_predictor(ModelConfig(kind="relational", relational=RelationalConfig(width=8)))
     tracker = UnitIdentification(IdentificationConfig(), model, torch.ones(4), WorldSetup.parse(WORLD), windows)
     assert not tracker.enabled and tracker.summary() == {}
+    conditioned, _ = conditioned_model()
+    predictor = SimpleNamespace(model=conditioned, weights=torch.ones(4))
+    general = load_config(ActiveConfig, None, ["method=general"])  # random worlds: the unit's setup is not theirs
+    assert for_unit(general, predictor, None, np.arange(3), {}).summary() == {}
 
 
 def test_report_means_per_method():
