@@ -30,4 +30,4 @@ active:
   knowledge:
     hypotheses: 512           # the observer weighs a uniform sample of 512 setups with the true one (all 3,645: about a minute a unit)
   identification:
-    ideal_hypotheses: 512     # the ideal observer scores the followed world beside the learner's z (512 setups with the true one)
+    ideal_hypotheses: 128     # the ideal observer scores the followed world beside the learner's z (128 setups with the true one; 512: +50 s a unit)

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import torch
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from physlearn.data.shards import TrialSet
 from physlearn.data.windows import INPUT_FRAMES
@@ -219,17 +220,25 @@ def plot_judgements(result: Mapping[str, Any], path: str | Path) -> Path:
 
 
 def plot_accuracy(
-    curves: Mapping[str, Mapping[str, Mapping[str, float]]], reference: Mapping[str, Any], path: str | Path, title: str
+    curves: Mapping[str, Mapping[str, Mapping[str, float]]],
+    reference: Mapping[str, Any],
+    path: str | Path,
+    title: str,
+    dashed: Sequence[str] = (),
 ) -> Path:
     """Force and mass accuracy against frames seen: ``curves[name]["force" | "mass"][frames as text]``, with people's
-    conditions from ``reference`` (``people()["judgement_accuracy_experiment_1"]``) as lines."""
+    conditions from ``reference`` (``people()["judgement_accuracy_experiment_1"]``) as lines; the curves named in
+    ``dashed`` are drawn dashed (the ideal observer beside a learner)."""
     fig = Figure(figsize=(10, 4), layout="constrained")
     axes = fig.subplots(1, 2)
     styles = dict(zip(PEOPLE_CONDITIONS, ("--", ":", "-."), strict=True))
     for ax, question in zip(axes, ("force", "mass"), strict=True):
+        ticks: set[int] = set()
         for name, by_question in curves.items():
             frames = sorted(by_question[question], key=int)
-            ax.plot([int(f) for f in frames], [by_question[question][f] for f in frames], marker="o", label=name)
+            style = "--" if name in dashed else "-"
+            ax.plot([int(f) for f in frames], [by_question[question][f] for f in frames], style, marker="o", label=name)
+            ticks.update(int(f) for f in frames)
         for condition in PEOPLE_CONDITIONS:
             ax.axhline(
                 reference[question][condition],
@@ -239,6 +248,8 @@ def plot_accuracy(
                 label=f"people, {condition} (1,800 frames)",
             )
         ax.set_xscale("log")
+        ax.set_xticks(sorted(ticks), [str(t) for t in sorted(ticks)])
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("frames of the world seen")
         ax.set_ylabel(f"{question} judgements right (share)")
         ax.set_ylim(0, 1.02)

@@ -24,6 +24,8 @@ from physlearn.observer.strategies import people
 
 #: The judgement curve's file in the report's directory.
 FIGURE = "identification.png"
+#: What the ideal observer's row of a method adds to its name.
+IDEAL_ROW = ": ideal observer"
 #: The questions of ``judgement_accuracy``.
 QUESTIONS = ("force", "mass")
 
@@ -60,7 +62,7 @@ def _accuracies(method: str, summary: Mapping[str, Any]) -> list[tuple[str, Mapp
     """(row name, accuracy by question, units) of a method: its learner's, and the ideal observer's on its frames."""
     rows = [(method, summary["judgement_accuracy"], summary["units"])]
     if "ideal_judgement_accuracy" in summary:
-        rows.append((f"{method}: ideal observer", summary["ideal_judgement_accuracy"], summary["ideal_units"]))
+        rows.append((f"{method}{IDEAL_ROW}", summary["ideal_judgement_accuracy"], summary["ideal_units"]))
     return rows
 
 
@@ -81,7 +83,9 @@ def identification_section(
     figure = []
     if out_dir is not None:
         curves = {name: a for method, s in summary.items() for name, a, _ in _accuracies(method, s)}
-        plot_accuracy(curves, reference, Path(out_dir) / FIGURE, "Judgement accuracy read from each unit's z")
+        ideal = [name for name in curves if name.endswith(IDEAL_ROW)]
+        title = "Judgement accuracy against frames of the followed world (learner's z; ideal observer dashed)"
+        plot_accuracy(curves, reference, Path(out_dir) / FIGURE, title, dashed=ideal)
         figure = ["", f"![judgement accuracy against frames of the followed world]({FIGURE})"]
     frames = sorted({f for s in summary.values() for f in s["identification_regret"]}, key=int)
     accuracy_rows, regret_rows = [], []
