@@ -18,6 +18,7 @@ METHOD_CHOICES = {
     "gradient": ("gradient", "world"),
     "gradient+network": ("gradient", "world+network"),
     "observer": ("observer", "world"),
+    "segments": ("segments", "world"),
     "ideal": ("ideal", "world"),
 }
 

@@ -7,6 +7,8 @@ Every way of inferring a world is a :class:`~physlearn.inference.base.WorldInfer
   the network frozen (``adapt: world``) or trained on too (``adapt: world+network``);
 * :class:`~physlearn.inference.learned_observer.LearnedObserver`: the posterior over the 3,645 setups with the
   conditioned model as the likelihood;
+* :class:`~physlearn.inference.segments.SegmentObserver`: that posterior through people's perceptual noise, scored on
+  free-step rollouts of 30-frame segments as the ideal observer scores its replays;
 * :class:`~physlearn.inference.ideal.IdealObserverInference`: the ideal observer (the simulator as the
   likelihood, :mod:`physlearn.observer`) behind the same interface, for scoring beside them.
 

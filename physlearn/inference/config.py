@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from physlearn.config import option
-from physlearn.observer.config import ObserverConfig
+from physlearn.observer.config import DEFAULT_SEGMENT_FRAMES, DEFAULT_SIGMA, MAX_SIGMA, MIN_SIGMA, ObserverConfig
 
-METHODS = ("gradient", "observer", "ideal")
+METHODS = ("gradient", "observer", "segments", "ideal")
 ADAPT = ("world", "world+network")
 WINDOWS = ("network", "free", "both")
 
@@ -51,13 +51,33 @@ class LearnedObserverConfig:
 
 
 @dataclass
+class SegmentConfig:
+    """The learned observer through perceptual noise (:class:`~physlearn.inference.segments.SegmentObserver`)."""
+
+    sigma: float = option(
+        DEFAULT_SIGMA,
+        "perceptual noise (m) on each seen puck coordinate, also the likelihood's (the ideal observer's default: "
+        "calibrated to people)",
+        min=MIN_SIGMA,
+        max=MAX_SIGMA,
+    )
+    segment_frames: int = option(
+        DEFAULT_SEGMENT_FRAMES,
+        "frames of each free-step rollout from the observed state (as the ideal observer's)",
+        min=1,
+    )
+    seed: int = option(0, "seed of the perceptual noise", min=0, max=2**32 - 1)
+
+
+@dataclass
 class InferenceConfig:
     """Which inference, how the network takes part, and each method's settings."""
 
     method: str = option(
         "gradient",
         "gradient: steps on z against the recent frames' loss; observer: posterior over the 3,645 setups with the "
-        "model as likelihood; ideal: the ideal observer (the simulator as likelihood)",
+        "model as likelihood; segments: that posterior through perceptual noise, scored on free-step rollouts of "
+        "segments as the ideal observer's; ideal: the ideal observer (the simulator as likelihood)",
         choices=METHODS,
     )
     adapt: str = option(
@@ -68,4 +88,5 @@ class InferenceConfig:
     )
     gradient: GradientConfig = option(GradientConfig(), "gradient inference")
     observer: LearnedObserverConfig = option(LearnedObserverConfig(), "the learned observer")
+    segments: SegmentConfig = option(SegmentConfig(), "the learned observer through perceptual noise")
     ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer")

@@ -13,6 +13,7 @@ from physlearn.inference.config import InferenceConfig
 from physlearn.inference.gradient import GradientInference
 from physlearn.inference.ideal import IdealObserverInference
 from physlearn.inference.learned_observer import LearnedObserver
+from physlearn.inference.segments import SegmentObserver
 from physlearn.models.factory import Predictor
 
 
@@ -29,4 +30,6 @@ def build_inference(config: InferenceConfig, model: Predictor | None, weights: t
         raise InputError("inference.adapt", f"{config.adapt} is for the gradient method only")
     if config.method == "gradient":
         return GradientInference(model, weights, config.gradient, adapt_network=config.adapt == "world+network")
+    if config.method == "segments":
+        return SegmentObserver(model, weights, config.segments)
     return LearnedObserver(model, weights, config.observer)

@@ -22,6 +22,8 @@ from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.figure_6_3 import ACTIVE, RANDOM, Figure63Config, figure_6_3
 from physlearn.experiments.stages import DONE_FILE
 from physlearn.inference.base import WorldJudgement
+from physlearn.inference.config import SegmentConfig
+from physlearn.inference.segments import SegmentObserver
 from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, build_predictor, checkpoint_tensors
 from physlearn.models.relational import RelationalConfig
 from physlearn.models.world_latent import prior_mean, setup_latent
@@ -298,3 +300,24 @@ def test_figure_6_3_chains_infer_their_world(tmp_path, conditioned_checkpoint):
         assert list(identified["judgement_accuracy"]["force"]) == ["30", "60", "120"]
     text = report.read_text()
     assert "## World identification" in text and f"| {ACTIVE} | 2 |" in text  # 2 worlds x 1 seed x 1 loop
+
+
+def test_segment_observer_through_noise(tmp_path):
+    """The learned observer through perceptual noise: its posterior sums to one; on 120 noise-free frames of a world
+    where every puck feels a force, little noise (1 cm) leaves it far more certain than people's noise (1.5 m) does:
+    through that noise identification is still incomplete (measured: 0 against 7.5 nats after 600 frames)."""
+    world = [3, -3, 3, -3, 3, -3, "B"]
+    config = DataConfig(name="s", trials=1, frames_per_trial=120, setup=world, interactive_fraction=0.0, seed=8)
+    config.workers, config.trials_per_shard = 0, 1
+    generate(config, tmp_path, progress=False)
+    frames = load_trials(tmp_path).frames[0]
+    model, _ = conditioned_model()
+    entropy = {}
+    for sigma in (0.01, 1.5):
+        observer = SegmentObserver(model, torch.ones(4), SegmentConfig(sigma=sigma))
+        observer.observe(frames)
+        assert observer.frames_scored > 0
+        assert np.exp(observer.log_probabilities()).sum() == pytest.approx(1.0, abs=1e-9)
+        entropy[sigma] = observer.uncertainty()
+    print(entropy)
+    assert entropy[1.5] > entropy[0.01] + 2.0  # nats
