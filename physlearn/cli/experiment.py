@@ -8,6 +8,8 @@ from physlearn.cli.options import add_config_options, add_print_config
 
 #: The comparison's defaults: the packaged config of that name (configs/compare.yaml), found from any directory.
 COMPARE_CONFIG = "compare"
+#: The judgement run's defaults: the packaged small run (configs/judge.yaml).
+JUDGE_CONFIG = "judge"
 
 
 def register(subparsers) -> None:
@@ -51,6 +53,24 @@ def register(subparsers) -> None:
     )
     add_print_config(fig, _figure_6_3_config)
     fig.set_defaults(handler=_figure_6_3)
+    jdg = sub.add_parser(
+        "judge",
+        help="judgement accuracy at people's budget: agents play held-out worlds, a learner reads z; runs/<name>/",
+        description=(
+            "Each agent plays every held-out world for one trial per seed; the learner (physlearn.inference) and the "
+            "ideal observer read the frames at set seconds of world time; writes report.md, judgements.png and "
+            "summary.json with paired sign tests (Holm) and strategy shares beside people's (docs/judgements.md). "
+            "Re-running resumes; Ctrl-C or SIGTERM stops the job with one 'stopped:' line and exit status 0."
+        ),
+    )
+    add_config_options(
+        jdg,
+        config_help=f"YAML config (default: the packaged {JUDGE_CONFIG!r}, configs/{JUDGE_CONFIG}.yaml)",
+        example="worlds=3",
+        default=JUDGE_CONFIG,
+    )
+    add_print_config(jdg, _judge_config)
+    jdg.set_defaults(handler=_judge)
 
 
 def _compare_config(args):
@@ -75,6 +95,22 @@ def _figure_6_3(args) -> int:
     from physlearn.experiments.figure_6_3 import figure_6_3
 
     return run_stoppable(figure_6_3, _figure_6_3_config(args), args.no_progress, args.overwrite)
+
+
+def _judge_config(args):
+    from physlearn.config import load_config
+    from physlearn.judge.config import JudgeConfig
+
+    return load_config(JudgeConfig, args.config, args.overrides)
+
+
+def _judge(args) -> int:
+    from physlearn.judge.config import validate
+    from physlearn.judge.run import judge
+
+    config = _judge_config(args)
+    validate(config)
+    return run_stoppable(judge, config, args.no_progress, args.overwrite)
 
 
 def run_comparison(config, no_progress: bool, overwrite: bool = False) -> int:

@@ -1,0 +1,14 @@
+# Judgements at people's budget (docs/judgements.md), the small default: a few minutes on 2 cores.
+#   physlearn experiment judge
+# 2 held-out worlds x 1 seed x 3 agents, one 1,800-frame trial each; the learner reads z at 5, 10, 20 and 30 s of
+# world time (45 s lies past a 1,800-frame trial at 60 frames a second), the ideal observer the same frames.
+# The full run: --config judge_full. Every key: physlearn experiment judge --print-config. Re-running resumes.
+name: judge
+worlds: 2
+seeds: 1
+agents:
+  - {name: passive, kind: passive}
+  - {name: random, kind: random}
+  - {name: catch, kind: catch}     # checkpoint '': a catch agent pre-trained in the run dir (catch_actions)
+catch_actions: 20000
+catch_minutes: 2.0

@@ -1,0 +1,13 @@
+# Judgements at people's budget (docs/judgements.md), the full scale: 20 held-out worlds x 3 seeds.
+#   physlearn experiment judge --config judge_full
+# Add agents as {name, kind: rqn|experimenter, checkpoint: PATH}. About 15 s of ideal observer per trial on one core:
+# 3 agents x 60 trials is about 45 minutes on 2 cores (--set ideal_observer=false: minutes).
+name: judge_full
+worlds: 20
+seeds: 3
+agents:
+  - {name: passive, kind: passive}
+  - {name: random, kind: random}
+  - {name: catch, kind: catch}
+catch_actions: 200000
+catch_minutes: 10.0

@@ -1,0 +1,101 @@
+"""The judgement run's numbers: each agent's accuracy per reading time over worlds, paired sign tests between
+agents at each time with Holm's correction, and the strategy shares beside people's.
+
+The world is the unit of independence (as in :mod:`physlearn.evaluation.statistics`): a world's seeds are averaged
+first, intervals are 95% t-intervals over worlds, and two agents are compared on the worlds both played: the mean
+difference, how many worlds each is higher in, the two-sided exact sign test, and Holm's correction over every
+comparison of the run (all pairs of agents x reading times x the force and mass measures) as one family.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from physlearn.evaluation.curves import world_key
+from physlearn.evaluation.statistics import HOLM_LEVEL, holm, mean_interval, sign_test
+from physlearn.observer.strategies import CODES
+
+#: The measures compared between agents (the learner's answers to every force and mass question).
+COMPARED = ("force", "mass")
+#: Who reads a trial's frames.
+READERS = ("learner", "ideal")
+
+
+def world_means(units: Sequence[Mapping[str, Any]], agent: str, reader: str, measure: str, frame: int) -> dict:
+    """world key -> ``reader``'s ``measure`` at ``frame`` averaged over the world's seeds, for ``agent``."""
+    by_world: dict[str, list[float]] = {}
+    for unit in units:
+        if unit["agent"] != agent or reader not in unit["readings"]:
+            continue
+        row = next(r for r in unit["readings"][reader] if r["frame"] == frame)
+        by_world.setdefault(world_key(unit["world"]), []).append(row[measure])
+    return {w: float(np.mean(v)) for w, v in by_world.items()}
+
+
+def accuracy_table(
+    units: Sequence[Mapping[str, Any]], agents: Sequence[str], frames: Sequence[int], measures: Sequence[str]
+) -> dict[str, Any]:
+    """agent -> reader -> measure -> frame -> mean and 95% interval over worlds."""
+    table: dict[str, Any] = {}
+    for agent in agents:
+        table[agent] = {}
+        for reader in READERS:
+            per = {
+                m: {str(f): mean_interval(list(world_means(units, agent, reader, m, f).values())) for f in frames}
+                for m in measures
+            }
+            if any(per[m][str(f)]["n"] for m in measures for f in frames):
+                table[agent][reader] = per
+    return table
+
+
+def paired_accuracy(a: Mapping[str, float], b: Mapping[str, float]) -> dict[str, Any]:
+    """Agent a against b on the worlds both have: means, the difference, worlds a is higher / tied / lower in, and
+    the sign test's p (higher accuracy is better)."""
+    worlds = sorted(set(a) & set(b))
+    diffs = np.array([a[w] - b[w] for w in worlds])
+    higher, lower = int(np.sum(diffs > 0)), int(np.sum(diffs < 0))
+    return {
+        "n": len(worlds),
+        "a": mean_interval([a[w] for w in worlds]),
+        "b": mean_interval([b[w] for w in worlds]),
+        "difference": mean_interval(diffs),
+        "higher": higher,
+        "ties": len(worlds) - higher - lower,
+        "lower": lower,
+        "sign_p": sign_test(higher, lower),
+    }
+
+
+def pairwise_tests(units: Sequence[Mapping[str, Any]], agents: Sequence[str], frames: Sequence[int]) -> dict[str, Any]:
+    """Every pair of agents at every reading time on each compared measure, Holm-corrected as one family."""
+    tests = []
+    for frame in frames:
+        for measure in COMPARED:
+            for a, b in itertools.combinations(agents, 2):
+                record = paired_accuracy(
+                    world_means(units, a, "learner", measure, frame), world_means(units, b, "learner", measure, frame)
+                )
+                tests.append({"frame": int(frame), "measure": measure, "agent_a": a, "agent_b": b, **record})
+    for record, adjusted in zip(tests, holm([t["sign_p"] for t in tests])):
+        record["holm_p"] = adjusted
+    return {"tests": tests, "holm": {"family": len(tests), "level": HOLM_LEVEL}}
+
+
+def strategy_shares(units: Sequence[Mapping[str, Any]], agents: Sequence[str]) -> dict[str, Any]:
+    """Per agent: its control periods' codes (:mod:`physlearn.observer.strategies`) as shares, and periods a trial."""
+    out = {}
+    for agent in agents:
+        mine = [u for u in units if u["agent"] == agent]
+        codes = [c for u in mine for c in u["strategies"]]
+        out[agent] = {
+            "trials": len(mine),
+            "control_periods": len(codes),
+            "per_trial": len(codes) / len(mine) if mine else 0.0,
+            "share": {code: (codes.count(code) / len(codes) if codes else 0.0) for code in CODES},
+        }
+    return out

@@ -1,0 +1,84 @@
+"""The judgement run's config: which agents, which held-out worlds and seeds, when judgements are read, and the
+learner and ideal observer that read them (docs/judgements.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from physlearn.config import option
+from physlearn.errors import InputError
+from physlearn.inference.config import InferenceConfig
+from physlearn.judge.policies import AgentSpec, check_specs
+from physlearn.observer.config import ObserverConfig
+from physlearn.world.constants import FPS, TRIAL_FRAMES
+
+#: People's reading times (s of world time) the issue asks for.
+DEFAULT_TIMES = [5.0, 10.0, 20.0, 30.0, 45.0]
+#: The agents of the default run: the three that need nothing but the run itself.
+DEFAULT_AGENTS = [
+    AgentSpec("passive", "passive"),
+    AgentSpec("random", "random"),
+    AgentSpec("catch", "catch"),
+]
+
+
+@dataclass
+class JudgeConfig:
+    name: str = option("judge", "the run's name: it writes runs/<name>/ (unless run_dir is set)")
+    run_dir: str = option("", "run directory ('' = runs/<name>)")
+    worlds: int = option(
+        20,
+        "held-out worlds (the comparison's: the dissertation's two, then random ones with forces)",
+        min=1,
+        max=3645,
+    )
+    world_seed: int = option(2024, "random seed choosing the held-out worlds (the comparison's default)")
+    seeds: int = option(3, "seeds per world: each a new start state, the same for every agent", min=1, max=1000)
+    trial_frames: int = option(
+        TRIAL_FRAMES, "frames of the one trial each agent plays a world for (Bramley et al.'s: 1,800)", min=10
+    )
+    times: list[float] = option(
+        list(DEFAULT_TIMES),
+        f"seconds of world time ({FPS} frames a second) at which judgements are read; those past the trial's end "
+        "are left out (with a note)",
+    )
+    agents: list[AgentSpec] = option(
+        list(DEFAULT_AGENTS), "the agents: each {name, kind: passive|random|catch|rqn|experimenter, checkpoint}"
+    )
+    predictor: str = option(
+        "",
+        "the learner's conditioned predictor checkpoint; '' a fresh conditioned relational model (with "
+        "learner.gradient.windows free, the default, only its exact free step is used, which has no weights)",
+    )
+    learner: InferenceConfig = option(InferenceConfig(), "the learner that reads z (physlearn.inference)")
+    ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer scoring the same frames")
+    ideal_observer: bool = option(True, "score every trial's frames with the ideal observer too (about 10-20 s each)")
+    catch_actions: int = option(
+        30_000, "catch agents with checkpoint '': catch pre-training's actions in the run dir", min=1
+    )
+    catch_minutes: float = option(3.0, "cap (minutes) of that catch pre-training (0: none)", min=0.0)
+    catch_hidden: int = option(64, "that catch agent's hidden size", min=1, max=4096)
+    threads: int = option(1, "torch threads", min=1, max=64)
+
+    @property
+    def root(self) -> Path:
+        return Path(self.run_dir or f"runs/{self.name}")
+
+    def read_frames(self) -> list[int]:
+        """The frame counts (within the trial) at which judgements are read, in order."""
+        return [f for f in (round(t * FPS) for t in self.times) if f <= self.trial_frames]
+
+
+def validate(config: JudgeConfig) -> None:
+    """Everything that can be checked before a run starts, as one-line errors."""
+    check_specs(config.agents)
+    if not config.times:
+        raise InputError("times", "name at least one time")
+    if any(t <= 0 for t in config.times) or sorted(set(config.times)) != list(config.times):
+        raise InputError("times", f"must be positive seconds in increasing order, got {config.times}")
+    if not config.read_frames():
+        raise InputError("times", f"every time is past the trial's end ({config.trial_frames} frames)")
+    if config.learner.method == "ideal":
+        raise InputError("learner.method", "the ideal observer is scored beside the learner; name a learned method")
+    config.ideal.validate()

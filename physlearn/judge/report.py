@@ -1,0 +1,216 @@
+"""The judgement run's report: ``report.md`` with ``judgements.png``, and ``summary.json``.
+
+Laid out as the comparison's (:mod:`physlearn.evaluation.report`): the figure first, then the tables that decide
+(accuracy at each reading time per agent, learner and ideal observer; the asked and the other question beside
+people's active and yoked lines; the paired sign tests with Holm's correction), the strategies beside people's,
+notes, and the config last. Every file is written atomically and ``report.md`` last, so a report never links a
+plot that was not written.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+from matplotlib.figure import Figure
+
+from physlearn.atomic import write_text
+from physlearn.config import config_to_dict
+from physlearn.evaluation.curves import world_key
+from physlearn.judge.comparisons import accuracy_table, pairwise_tests, strategy_shares
+from physlearn.judge.judging import SCORES
+from physlearn.observer.strategies import CODES, people
+from physlearn.world.constants import FPS, TRIAL_FRAMES
+
+FIGURE = "judgements.png"
+#: People's conditions, and how their lines are drawn.
+PEOPLE_STYLES = {"passive": "--", "active": ":", "yoked": "-."}
+#: The report's measure names -> people's question.
+QUESTIONS = {"force": "force", "mass": "mass"}
+
+
+def _fmt(stats: Mapping[str, Any]) -> str:
+    if not stats.get("n"):
+        return "n/a"
+    ci = stats.get("ci")
+    return f"{stats['mean']:.2f}" + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else "")
+
+
+def _p(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return "\n".join([*lines, *("| " + " | ".join(row) + " |" for row in rows)])
+
+
+def plot_judgements(table: Mapping[str, Any], frames: Sequence[int], reference: Mapping[str, Any], path: Path) -> Path:
+    """Force and mass accuracy against seconds per agent (learner: solid with its 95% band over worlds; ideal
+    observer: dashed), people's passive, active and yoked lines (after one 1,800-frame trial)."""
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2)
+    seconds = [f / FPS for f in frames]
+    colours = [f"C{k % 10}" for k in range(len(table))]
+    for ax, (measure, question) in zip(axes, QUESTIONS.items(), strict=True):
+        for colour, (agent, readers) in zip(colours, table.items()):
+            learner = [readers["learner"][measure][str(f)] for f in frames]
+            ax.plot(seconds, [s["mean"] for s in learner], marker="o", color=colour, label=f"{agent}: learner")
+            if all(s["ci"] for s in learner):
+                ax.fill_between(
+                    seconds, [s["ci"][0] for s in learner], [s["ci"][1] for s in learner], color=colour, alpha=0.12
+                )
+            if "ideal" in readers:
+                ideal = [readers["ideal"][measure][str(f)]["mean"] for f in frames]
+                ax.plot(seconds, ideal, color=colour, ls="--", lw=1, marker="x", label=f"{agent}: ideal observer")
+        for condition, style in PEOPLE_STYLES.items():
+            ax.axhline(reference[question][condition], color="black", ls=style, lw=1, label=f"people, {condition}")
+        ax.axvline(TRIAL_FRAMES / FPS, color="grey", lw=0.6)
+        ax.set_xlabel(f"seconds of world time ({FPS} frames a second; grey: people's 1,800-frame trial)")
+        ax.set_ylabel(f"{question} judgements right (share)")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0].set_title("force: the six pair questions")
+    axes[1].set_title("mass: the heavy puck (or none)")
+    axes[1].legend(fontsize=7, loc="lower right")
+    fig.savefig(path, dpi=80)
+    return path
+
+
+def _accuracy_section(table: Mapping[str, Any], frames: Sequence[int]) -> str:
+    header = ["agent", "reader", "measure", *(f"{f / FPS:g} s" for f in frames)]
+    rows = []
+    for agent, readers in table.items():
+        for reader, measures in readers.items():
+            for measure in QUESTIONS:
+                rows.append([agent, reader, measure, *(_fmt(measures[measure][str(f)]) for f in frames)])
+    return (
+        "Share of judgements right, mean and 95% t-interval over worlds (each world's seeds averaged first). "
+        "force: the six pair questions of the trial; mass: the heavy puck, or none.\n\n" + _table(header, rows)
+    )
+
+
+def _questions_section(table: Mapping[str, Any], frames: Sequence[int], reference: Mapping[str, Any]) -> str:
+    last = str(frames[-1])
+    rows = [
+        [agent, _fmt(readers["learner"]["asked"][last]), _fmt(readers["learner"]["other"][last])]
+        for agent, readers in table.items()
+    ]
+    rows.append(
+        [
+            "people (force / mass)",
+            f"active {reference['force']['active']:.2f} / {reference['mass']['active']:.2f}",
+            f"yoked {reference['force']['yoked']:.2f} / {reference['mass']['yoked']:.2f}",
+        ]
+    )
+    return (
+        f"At {frames[-1] / FPS:g} s, the learner on each trial's own question (asked; a question-directed agent played "
+        "for it) and on the other one (a yoked viewer of the same frames asked what the agent was not). Force and mass "
+        "questions alternate over worlds and seeds, so each column mixes both.\n\n"
+        + _table(["agent", "asked question", "other question (yoked)"], rows)
+    )
+
+
+def _tests_section(tests: Mapping[str, Any]) -> str:
+    header = ["time", "measure", "a vs b", "a - b", "worlds a higher / tied / lower", "sign p", "Holm p"]
+    rows = [
+        [
+            f"{t['frame'] / FPS:g} s",
+            t["measure"],
+            f"{t['agent_a']} vs {t['agent_b']}",
+            _fmt(t["difference"]),
+            f"{t['higher']} / {t['ties']} / {t['lower']}",
+            _p(t["sign_p"]),
+            _p(t["holm_p"]) + (" *" if t["holm_p"] <= tests["holm"]["level"] else ""),
+        ]
+        for t in tests["tests"]
+    ]
+    return (
+        f"The learner's accuracy, agent a minus agent b on the worlds both played (seeds averaged per world), the "
+        f"two-sided exact sign test over worlds, and Holm's correction over all {tests['holm']['family']} comparisons "
+        f"(* at family-wise {tests['holm']['level']}).\n\n" + _table(header, rows)
+    )
+
+
+def _strategies_section(shares: Mapping[str, Any]) -> str:
+    theirs = people()["control_periods"]
+    rows = [
+        [agent, str(s["control_periods"]), f"{s['per_trial']:.2f}", *(f"{s['share'][c]:.0%}" for c in CODES)]
+        for agent, s in shares.items()
+    ]
+    for question, key in (("force", "force_question"), ("mass", "mass_question")):
+        p = theirs[key]
+        rows.append(
+            [f"people, {question} question", str(p["total"]), f"{p['per_trial']:.2f}"]
+            + [f"{p['share'][c]:.0%}" for c in CODES]
+        )
+    return (
+        "Each agent's control periods (grab to release) coded into Bramley et al.'s categories "
+        "(physlearn.observer.strategies), beside people's (Experiment 2, coded by hand).\n\n"
+        + _table(["who", "control periods", "per trial", *CODES], rows)
+    )
+
+
+def _notes(config, frames: Sequence[int], worlds: list) -> list[str]:
+    notes = [
+        f"{len(worlds)} held-out worlds ({', '.join(f'`{world_key(w)}`' for w in worlds[:4])}"
+        + (", ..." if len(worlds) > 4 else "")
+        + f") x {config.seeds} seeds; one {config.trial_frames}-frame trial per agent, world and seed, from the same "
+        "start state for every agent.",
+        f"Learner: physlearn.inference method {config.learner.method} ({config.learner.adapt}), predictor "
+        + (f"`{config.predictor}`" if config.predictor else "a fresh conditioned model (its free step only)")
+        + f"; ideal observer: sigma {config.ideal.sigma} m, segments of {config.ideal.segment_frames} frames"
+        + ("" if config.ideal_observer else " (off in this run)")
+        + ".",
+        f"People's lines (Bramley et al. 2018, Experiment 1) are after one 1,800-frame trial ({TRIAL_FRAMES / FPS:g} s "
+        f"at {FPS} frames a second).",
+    ]
+    dropped = [t for t in config.times if round(t * FPS) > config.trial_frames]
+    if dropped:
+        notes.append(
+            f"Times past the trial's end ({config.trial_frames} frames) are left out: "
+            + ", ".join(f"{t:g} s" for t in dropped)
+            + f" (set trial_frames to {round(max(dropped) * FPS)} to reach them)."
+        )
+    return notes
+
+
+def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Path:
+    """summary.json, judgements.png, then report.md in the run directory; returns report.md's path."""
+    root = config.root
+    agents = [spec.name for spec in config.agents]
+    frames = config.read_frames()
+    reference = people()["judgement_accuracy_experiment_1"]
+    table = accuracy_table(units, agents, frames, SCORES)
+    tests = pairwise_tests(units, agents, frames)
+    shares = strategy_shares(units, agents)
+    summary = {
+        "agents": agents,
+        "worlds": worlds,
+        "seeds": config.seeds,
+        "frames": frames,
+        "seconds": [f / FPS for f in frames],
+        "accuracy": table,
+        "pairwise": tests,
+        "strategies": shares,
+        "people": {"judgements": reference, "strategies": people()["control_periods"]},
+        "units": list(units),
+    }
+    write_text(root / "summary.json", json.dumps(summary, indent=1) + "\n")
+    plot_judgements(table, frames, reference, root / FIGURE)
+    sections = [
+        f"# Judgements at people's budget: {config.name}",
+        f"![accuracy against time]({FIGURE})\n\nForce and mass accuracy read from the learner's z against seconds of "
+        "world time, per agent (solid: the learner, band: 95% over worlds; dashed: the ideal observer on the same "
+        "frames), people's passive, active and yoked lines.",
+        "## Accuracy at each time\n\n" + _accuracy_section(table, frames),
+        "## The asked and the other question\n\n" + _questions_section(table, frames, reference),
+        "## Paired sign tests between agents\n\n" + _tests_section(tests),
+        "## Strategies\n\n" + _strategies_section(shares),
+        "## Notes\n\n" + "\n".join(f"- {n}" for n in _notes(config, frames, worlds)),
+        "## Config\n\n```yaml\n" + yaml.safe_dump(config_to_dict(config), sort_keys=False) + "```",
+    ]
+    return write_text(root / "report.md", "\n\n".join(sections) + "\n")
