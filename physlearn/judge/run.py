@@ -109,7 +109,7 @@ def play_stage(
         setups = [WorldSetup.parse(w) for w in worlds]
         starts = [world_start(config, k, seed) for k in range(len(worlds))]
         questions = [trial_question(k, seed) for k in range(len(worlds))]
-        policy = build_policy(spec, seed, "agents", checkpoint)
+        policy = build_policy(spec, seed, f"agents.{spec.name}", checkpoint)
         frames = play_trial(policy, setups, starts, questions, config.trial_frames)
         directory.mkdir(parents=True, exist_ok=True)
         _save_frames(directory / FRAMES_FILE, frames)
@@ -184,6 +184,8 @@ def judge(config: JudgeConfig, progress: bool = True, stop: Any = None, log: Cal
         log("stage: catch pre-training (skipped when done)")
         trained = catch_checkpoint(config, progress, stop)
         checkpoints.update({s.name: trained for s in config.agents if s.kind == "catch" and not s.checkpoint})
+    for k, spec in enumerate(config.agents):  # a bad checkpoint is refused before any trial is played
+        build_policy(spec, 0, f"agents[{k}]", checkpoints[spec.name])
     units = []
     for spec in config.agents:
         for seed in range(config.seeds):

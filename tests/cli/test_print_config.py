@@ -15,6 +15,7 @@ from physlearn.config_files import resolve_config_path
 from physlearn.data.generate import DataConfig
 from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.figure_6_3 import Figure63Config
+from physlearn.judge.config import JudgeConfig
 from physlearn.training.active_config import ActiveConfig
 from physlearn.training.catch import CatchConfig
 from physlearn.training.predictor import PretrainConfig
@@ -27,6 +28,7 @@ COMMANDS = [
     (["train", "separate"], ActiveConfig, None),
     (["experiment", "compare"], CompareConfig, "compare"),
     (["experiment", "figure-6-3"], Figure63Config, None),
+    (["experiment", "judge"], JudgeConfig, "judge"),
     (["run"], CompareConfig, "run"),
     (["bench", "concurrent"], CompareConfig, "compare"),
 ]

@@ -1,0 +1,249 @@
+"""The judgement run (physlearn.judge): agents' policies, the readings of a trial, the paired tests with Holm's
+correction, the ideal observer beside a learner, and the command's run directory and one-line errors."""
+
+from __future__ import annotations
+
+import json
+import sys
+import types
+
+import numpy as np
+import pytest
+import torch
+
+from physlearn.agents.rqn import RQNetwork
+from physlearn.cli.main import main
+from physlearn.config import load_config
+from physlearn.errors import InputError
+from physlearn.evaluation.statistics import holm
+from physlearn.inference.base import WorldJudgement
+from physlearn.inference.ideal import IdealObserverInference
+from physlearn.judge import run as judge_run
+from physlearn.judge.comparisons import pairwise_tests
+from physlearn.judge.config import JudgeConfig
+from physlearn.judge.judging import read_trial, trial_question
+from physlearn.judge.play import play_trial
+from physlearn.judge.policies import AgentSpec, TrialPolicy, build_policy
+from physlearn.models.world_latent import setup_latent
+from physlearn.observer.config import ObserverConfig
+from physlearn.runs import save_checkpoint
+from physlearn.world.cursor import Action
+from physlearn.world.layout import HELD
+from physlearn.world.setups import WorldSetup
+from physlearn.world.start_states import sample_start
+
+WORLDS = [WorldSetup.parse([0, 3, 0, 3, -3, 0, "B"]), WorldSetup.parse([-3, 0, 3, 0, 0, -3, "D"])]
+
+
+def _starts(seed: int = 0):
+    rng = np.random.default_rng(seed)
+    return [sample_start(rng) for _ in WORLDS]
+
+
+class TrueZReader:
+    """A reader that knows each world: its z is the true latent from its first frame on."""
+
+    def __init__(self, truth: WorldSetup):
+        self.truth = truth
+        self.frames_seen = 0
+
+    def reset(self) -> None:
+        self.frames_seen = 0
+
+    def observe(self, frames: np.ndarray) -> None:
+        self.frames_seen += len(frames)
+
+    @property
+    def z(self) -> np.ndarray:
+        return setup_latent(self.truth)
+
+    def uncertainty(self) -> float:
+        return 0.0
+
+    def judgement(self) -> WorldJudgement:
+        return WorldJudgement.from_latent(self.z)
+
+
+def test_the_policies_act_as_their_kinds_and_an_rqn_checkpoint_plays_its_network(tmp_path):
+    torch.manual_seed(1)
+    network = RQNetwork(8)
+    path = save_checkpoint(tmp_path / "agent", {"network": network.state_dict()}, {"hidden": 8})
+    frames = play_trial(build_policy(AgentSpec("p", "passive"), 0), WORLDS, _starts(), None, 60)
+    assert frames.shape == (2, 60, 22)
+    assert (frames[:, :, HELD] == 0).all()  # passive: nothing is ever held
+    rqn = build_policy(AgentSpec("r", "rqn", str(path)), 0)
+    obs = frames[:, -5:].astype(np.float32)
+    with torch.no_grad():
+        greedy = network(torch.from_numpy(obs)).argmax(dim=1).numpy()
+    assert (rqn.act(obs) == greedy).all() and rqn.act(obs).dtype == np.int64
+    a, b = (build_policy(AgentSpec("x", "random"), 3) for _ in range(2))
+    a.reset(2, None), b.reset(2, None)
+    assert [a.act(obs).tolist() for _ in range(5)] == [b.act(obs).tolist() for _ in range(5)]
+    with pytest.raises(InputError, match="not an RQN checkpoint|no such checkpoint"):
+        build_policy(AgentSpec("r", "rqn", str(tmp_path / "missing.pt")), 0)
+
+
+def test_an_experimenter_policy_comes_from_physlearn_experimenter_and_plays_with_its_questions(monkeypatch):
+    asked = {}
+
+    class GrabAlways:
+        name = "theirs"
+
+        def reset(self, n_worlds, questions):
+            asked["questions"] = questions
+
+        def act(self, frames):
+            return np.full(len(frames), int(Action.CLICK), dtype=np.int64)
+
+    fake = types.ModuleType("physlearn.experimenter")
+    fake.load_policy = lambda path: GrabAlways()
+    monkeypatch.setitem(sys.modules, "physlearn.experimenter", fake)
+    policy = build_policy(AgentSpec("mine", "experimenter", "ckpt.pt"), 0)
+    assert isinstance(policy, TrialPolicy) and policy.name == "mine"
+    questions = [trial_question(k, 0) for k in range(len(WORLDS))]
+    play_trial(policy, WORLDS, _starts(), questions, 30)
+    assert asked["questions"] == questions and {q["kind"] for q in questions} == {"force", "mass"}
+    monkeypatch.setitem(sys.modules, "physlearn.experimenter", None)  # absent: import fails
+    with pytest.raises(InputError, match="needs physlearn.experimenter"):
+        build_policy(AgentSpec("mine", "experimenter", "ckpt.pt"), 0)
+
+
+def test_a_learner_that_gets_the_true_z_scores_one_on_every_question():
+    frames = play_trial(build_policy(AgentSpec("r", "random"), 0), WORLDS, _starts(), None, 120)
+    for k, truth in enumerate(WORLDS):
+        for seed in (0, 1):
+            rows = read_trial(TrueZReader(truth), frames[k], truth, trial_question(k, seed), [30, 120])
+            assert [r["frame"] for r in rows] == [30, 120]
+            assert all(r[s] == 1.0 for r in rows for s in ("force", "mass", "asked", "other"))
+    wrong = read_trial(TrueZReader(WORLDS[1]), frames[0], WORLDS[0], {"kind": "mass"}, [120])[0]
+    assert wrong["asked"] == 0.0 and wrong["force"] < 1.0  # another world's z is scored as wrong
+
+
+def test_the_ideal_observer_judges_at_least_as_well_as_the_learner_on_the_same_frames():
+    """Small sigma: the ideal observer's simulator is the world's, so at the end of the trial it knows at least what
+    the gradient learner (the free step on free-motion windows) knows."""
+    config = JudgeConfig()
+    learner = judge_run.build_learner(config)
+    ideal = IdealObserverInference(ObserverConfig(sigma=0.05))
+    frames = play_trial(build_policy(AgentSpec("r", "random"), 2), WORLDS, _starts(5), None, 180)
+    for k, truth in enumerate(WORLDS):
+        question = trial_question(k, 0)
+        mine = read_trial(learner, frames[k], truth, question, [180])[-1]
+        best = read_trial(ideal, frames[k], truth, question, [180])[-1]
+        assert best["force"] >= mine["force"] and best["mass"] >= mine["mass"]
+        assert best["force"] == 1.0 and best["mass"] == 1.0
+
+
+def _units(values: dict[str, list[float]]) -> list[dict]:
+    """One unit per agent and world, the learner's force and mass accuracy at frame 60 as given."""
+    return [
+        {
+            "agent": agent,
+            "world": [k, 0, 0, 0, 0, 0, "same"],
+            "readings": {"learner": [{"frame": 60, "force": v, "mass": v}]},
+        }
+        for agent, per_world in values.items()
+        for k, v in enumerate(per_world)
+    ]
+
+
+def test_the_sign_tests_between_agents_are_holm_corrected_as_one_family():
+    units = _units({"a": [0.9] * 6, "b": [0.5] * 6, "c": [0.5, 0.6, 0.4, 0.5, 0.6, 0.4]})
+    result = pairwise_tests(units, ["a", "b", "c"], [60])
+    tests = result["tests"]
+    assert result["holm"]["family"] == len(tests) == 6  # 3 pairs x force and mass
+    a_b = next(t for t in tests if (t["agent_a"], t["agent_b"], t["measure"]) == ("a", "b", "force"))
+    assert (a_b["higher"], a_b["lower"], a_b["sign_p"]) == (6, 0, 2 / 64)
+    assert a_b["sign_p"] < 0.05 < a_b["holm_p"]  # significant alone, not after the family's correction
+    assert [t["holm_p"] for t in tests] == holm([t["sign_p"] for t in tests])
+    b_c = next(t for t in tests if (t["agent_a"], t["agent_b"]) == ("b", "c"))
+    assert (b_c["higher"], b_c["ties"], b_c["lower"]) == (2, 2, 2)
+
+
+def _tiny(tmp_path, *extra: str) -> JudgeConfig:
+    return load_config(
+        JudgeConfig,
+        None,
+        [
+            f"run_dir={tmp_path / 'run'}",
+            "worlds=2",
+            "seeds=2",
+            "trial_frames=120",
+            "times=[0.5, 1, 2, 45]",
+            "agents=[{name: still, kind: passive}, {name: rand, kind: random}]",
+            "ideal_observer=false",
+            *extra,
+        ],
+    )
+
+
+def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_config(tmp_path, monkeypatch):
+    class ByWorld:
+        """The true-z reader of whichever world the run is reading (the run resets it per trial)."""
+
+        def reset(self):
+            self.inner = None
+
+        def observe(self, frames):
+            pass
+
+        def judgement(self):
+            return WorldJudgement.from_latent(setup_latent(self.truth))
+
+        def uncertainty(self):
+            return 0.0
+
+    reader = ByWorld()
+    original = judge_run.read_trial
+
+    def read_with_truth(r, frames, truth, question, read_frames):
+        reader.truth = truth
+        return original(reader, frames, truth, question, read_frames)
+
+    monkeypatch.setattr(judge_run, "read_trial", read_with_truth)
+    lines: list[str] = []
+    report = judge_run.judge(_tiny(tmp_path), progress=False, log=lines.append)
+    summary = json.loads((report.parent / "summary.json").read_text())
+    assert summary["frames"] == [30, 60, 120]  # 45 s lies past a 120-frame trial
+    for agent in ("still", "rand"):
+        force = summary["accuracy"][agent]["learner"]["force"]
+        assert {f: s["mean"] for f, s in force.items()} == {"30": 1.0, "60": 1.0, "120": 1.0}
+    assert all(t["sign_p"] == 1.0 and t["ties"] == 2 for t in summary["pairwise"]["tests"])
+    text = report.read_text()
+    assert "judgements.png" in text and "45 s" in text and (report.parent / "judgements.png").stat().st_size > 0
+    assert sum(line.startswith("played:") for line in lines) == 4
+
+    def no_play(*args, **kwargs):
+        raise AssertionError("a finished stage was played again")
+
+    monkeypatch.setattr(judge_run, "play_trial", no_play)
+    again = judge_run.judge(_tiny(tmp_path), progress=False, log=lambda line: None)
+    assert json.loads((again.parent / "summary.json").read_text())["accuracy"] == summary["accuracy"]
+    with pytest.raises(InputError, match="another config: learner.gradient.lr"):
+        judge_run.judge(_tiny(tmp_path, "learner.gradient.lr=0.2"), progress=False, log=lambda line: None)
+
+
+@pytest.mark.parametrize(
+    "override, where",
+    [
+        ("agents=[{name: x, kind: rqn}]", "agents[0].checkpoint: kind rqn needs a checkpoint"),
+        ("agents=[{name: x, kind: magic}]", "agents[0].kind"),
+        ("agents=[{name: x, kind: passive}, {name: x, kind: random}]", "agents[1].name: 'x' is named twice"),
+        ("times=[30, 10]", "times: must be positive seconds in increasing order"),
+    ],
+)
+def test_a_bad_agent_spec_or_time_is_one_line_and_exit_2(tmp_path, capsys, override, where):
+    run_dir = tmp_path / "run"
+    assert main(["experiment", "judge", "--set", f"run_dir={run_dir}", "--set", override]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and where in err and "Traceback" not in err
+    assert not run_dir.exists()
+
+
+def test_a_missing_rqn_checkpoint_is_refused_before_any_trial(tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    spec = f"agents=[{{name: x, kind: rqn, checkpoint: {tmp_path / 'none.pt'}}}]"
+    assert main(["experiment", "judge", "--set", f"run_dir={run_dir}", "--set", spec]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "agents[0].checkpoint" in err and "no such checkpoint" in err
+    assert not (run_dir / "units").exists()
