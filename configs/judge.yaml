@@ -10,5 +10,5 @@ agents:
   - {name: passive, kind: passive}
   - {name: random, kind: random}
   - {name: catch, kind: catch}     # checkpoint '': a catch agent pre-trained in the run dir (catch_actions)
-catch_actions: 20000
-catch_minutes: 2.0
+catch_actions: 300000   # about a minute or two serial; 20,000 left an agent that never grabbed
+catch_minutes: 3.0

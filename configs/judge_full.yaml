@@ -9,5 +9,5 @@ agents:
   - {name: passive, kind: passive}
   - {name: random, kind: random}
   - {name: catch, kind: catch}
-catch_actions: 200000
-catch_minutes: 10.0
+catch_actions: 1000000   # the comparison's budget
+catch_minutes: 15.0

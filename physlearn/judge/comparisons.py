@@ -4,7 +4,8 @@ agents at each time with Holm's correction, and the strategy shares beside peopl
 The world is the unit of independence (as in :mod:`physlearn.evaluation.statistics`): a world's seeds are averaged
 first, intervals are 95% t-intervals over worlds, and two agents are compared on the worlds both played: the mean
 difference, how many worlds each is higher in, the two-sided exact sign test, and Holm's correction over every
-comparison of the run (all pairs of agents x reading times x the force and mass measures) as one family.
+comparison of the run (all pairs of agents x reading times x the force and mass measures x the readers: the
+learner, and the ideal observer on the same frames) as one family.
 """
 
 from __future__ import annotations
@@ -72,15 +73,20 @@ def paired_accuracy(a: Mapping[str, float], b: Mapping[str, float]) -> dict[str,
 
 
 def pairwise_tests(units: Sequence[Mapping[str, Any]], agents: Sequence[str], frames: Sequence[int]) -> dict[str, Any]:
-    """Every pair of agents at every reading time on each compared measure, Holm-corrected as one family."""
+    """Every pair of agents at every reading time on each compared measure, for each reader that read the trials
+    (the learner; the ideal observer where it ran), Holm-corrected as one family."""
+    readers = [r for r in READERS if any(r in u["readings"] for u in units)]
     tests = []
-    for frame in frames:
-        for measure in COMPARED:
-            for a, b in itertools.combinations(agents, 2):
-                record = paired_accuracy(
-                    world_means(units, a, "learner", measure, frame), world_means(units, b, "learner", measure, frame)
-                )
-                tests.append({"frame": int(frame), "measure": measure, "agent_a": a, "agent_b": b, **record})
+    for reader in readers:
+        for frame in frames:
+            for measure in COMPARED:
+                for a, b in itertools.combinations(agents, 2):
+                    record = paired_accuracy(
+                        world_means(units, a, reader, measure, frame), world_means(units, b, reader, measure, frame)
+                    )
+                    tests.append(
+                        {"reader": reader, "frame": int(frame), "measure": measure, "agent_a": a, "agent_b": b} | record
+                    )
     for record, adjusted in zip(tests, holm([t["sign_p"] for t in tests])):
         record["holm_p"] = adjusted
     return {"tests": tests, "holm": {"family": len(tests), "level": HOLM_LEVEL}}

@@ -55,9 +55,9 @@ class JudgeConfig:
     ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer scoring the same frames")
     ideal_observer: bool = option(True, "score every trial's frames with the ideal observer too (about 10-20 s each)")
     catch_actions: int = option(
-        30_000, "catch agents with checkpoint '': catch pre-training's actions in the run dir", min=1
+        1_000_000, "catch agents with checkpoint '': catch pre-training's actions in the run dir", min=1
     )
-    catch_minutes: float = option(3.0, "cap (minutes) of that catch pre-training (0: none)", min=0.0)
+    catch_minutes: float = option(15.0, "cap (minutes) of that catch pre-training (0: none)", min=0.0)
     catch_hidden: int = option(64, "that catch agent's hidden size", min=1, max=4096)
     threads: int = option(1, "torch threads", min=1, max=64)
 

@@ -115,9 +115,10 @@ def _questions_section(table: Mapping[str, Any], frames: Sequence[int], referenc
 
 
 def _tests_section(tests: Mapping[str, Any]) -> str:
-    header = ["time", "measure", "a vs b", "a - b", "worlds a higher / tied / lower", "sign p", "Holm p"]
+    header = ["reader", "time", "measure", "a vs b", "a - b", "worlds a higher / tied / lower", "sign p", "Holm p"]
     rows = [
         [
+            t["reader"],
             f"{t['frame'] / FPS:g} s",
             t["measure"],
             f"{t['agent_a']} vs {t['agent_b']}",
@@ -129,7 +130,8 @@ def _tests_section(tests: Mapping[str, Any]) -> str:
         for t in tests["tests"]
     ]
     return (
-        f"The learner's accuracy, agent a minus agent b on the worlds both played (seeds averaged per world), the "
+        f"Accuracy (the learner's; the ideal observer's on the same frames), agent a minus agent b on the worlds both "
+        f"played (seeds averaged per world), the "
         f"two-sided exact sign test over worlds, and Holm's correction over all {tests['holm']['family']} comparisons "
         f"(* at family-wise {tests['holm']['level']}).\n\n" + _table(header, rows)
     )

@@ -151,7 +151,7 @@ def test_the_sign_tests_between_agents_are_holm_corrected_as_one_family():
     units = _units({"a": [0.9] * 6, "b": [0.5] * 6, "c": [0.5, 0.6, 0.4, 0.5, 0.6, 0.4]})
     result = pairwise_tests(units, ["a", "b", "c"], [60])
     tests = result["tests"]
-    assert result["holm"]["family"] == len(tests) == 6  # 3 pairs x force and mass
+    assert result["holm"]["family"] == len(tests) == 6  # 3 pairs x force and mass, the learner alone
     a_b = next(t for t in tests if (t["agent_a"], t["agent_b"], t["measure"]) == ("a", "b", "force"))
     assert (a_b["higher"], a_b["lower"], a_b["sign_p"]) == (6, 0, 2 / 64)
     assert a_b["sign_p"] < 0.05 < a_b["holm_p"]  # significant alone, not after the family's correction
