@@ -51,7 +51,7 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 def plot_judgements(table: Mapping[str, Any], frames: Sequence[int], reference: Mapping[str, Any], path: Path) -> Path:
     """Force and mass accuracy against seconds per agent (learner: solid with its 95% band over worlds; ideal
     observer: dashed), people's passive, active and yoked lines (after one 1,800-frame trial)."""
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    fig = Figure(figsize=(12, 4.2), layout="constrained")
     axes = fig.subplots(1, 2)
     seconds = [f / FPS for f in frames]
     colours = [f"C{k % 10}" for k in range(len(table))]
@@ -69,13 +69,14 @@ def plot_judgements(table: Mapping[str, Any], frames: Sequence[int], reference: 
         for condition, style in PEOPLE_STYLES.items():
             ax.axhline(reference[question][condition], color="black", ls=style, lw=1, label=f"people, {condition}")
         ax.axvline(TRIAL_FRAMES / FPS, color="grey", lw=0.6)
-        ax.set_xlabel(f"seconds of world time ({FPS} frames a second; grey: people's 1,800-frame trial)")
+        ax.set_xlabel(f"seconds of world time ({FPS} frames a second)")
         ax.set_ylabel(f"{question} judgements right (share)")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
     axes[0].set_title("force: the six pair questions")
     axes[1].set_title("mass: the heavy puck (or none)")
-    axes[1].legend(fontsize=7, loc="lower right")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="outside right center")
     fig.savefig(path, dpi=80)
     return path
 
@@ -114,7 +115,33 @@ def _questions_section(table: Mapping[str, Any], frames: Sequence[int], referenc
     )
 
 
-def _tests_section(tests: Mapping[str, Any]) -> str:
+def _verdict(table: Mapping[str, Any], tests: Mapping[str, Any], frames: Sequence[int]) -> str:
+    """One line per reader at the last time: each agent's force / mass, and the comparisons Holm keeps."""
+    last = frames[-1]
+    lines = []
+    for reader in ("learner", "ideal"):
+        at_last = {
+            agent: {m: r[reader][m][str(last)]["mean"] for m in QUESTIONS} for agent, r in table.items() if reader in r
+        }
+        shown = [f"{agent} {v['force']:.2f} / {v['mass']:.2f}" for agent, v in at_last.items()]
+        if not shown:
+            continue
+        kept = [
+            f"{t['agent_a']} {'>' if t['difference']['mean'] > 0 else '<'} {t['agent_b']} on {t['measure']} "
+            f"(Holm p {_p(t['holm_p'])})"
+            for t in tests["tests"]
+            if t["reader"] == reader and t["frame"] == last and t["holm_p"] <= tests["holm"]["level"]
+        ]
+        lines.append(
+            f"- **{reader}** at {last / FPS:g} s, force / mass: "
+            + "; ".join(shown)
+            + ". "
+            + ("Holm keeps: " + "; ".join(kept) + "." if kept else "No difference between agents survives Holm.")
+        )
+    return "\n".join(lines)
+
+
+def _tests_section(tests: Mapping[str, Any], frames: Sequence[int] | None = None) -> str:
     header = ["reader", "time", "measure", "a vs b", "a - b", "worlds a higher / tied / lower", "sign p", "Holm p"]
     rows = [
         [
@@ -128,6 +155,7 @@ def _tests_section(tests: Mapping[str, Any]) -> str:
             _p(t["holm_p"]) + (" *" if t["holm_p"] <= tests["holm"]["level"] else ""),
         ]
         for t in tests["tests"]
+        if frames is None or t["frame"] in frames
     ]
     return (
         f"Accuracy (the learner's; the ideal observer's on the same frames), agent a minus agent b on the worlds both "
@@ -207,11 +235,14 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
         f"# Judgements at people's budget: {config.name}",
         f"![accuracy against time]({FIGURE})\n\nForce and mass accuracy read from the learner's z against seconds of "
         "world time, per agent (solid: the learner, band: 95% over worlds; dashed: the ideal observer on the same "
-        "frames), people's passive, active and yoked lines.",
+        "frames; lines that coincide are drawn over one another), people's passive, active and yoked lines (after "
+        "one 1,800-frame trial; grey: its end).",
+        "## Verdict\n\n" + _verdict(table, tests, frames),
         "## Accuracy at each time\n\n" + _accuracy_section(table, frames),
         "## The asked and the other question\n\n" + _questions_section(table, frames, reference),
-        "## Paired sign tests between agents\n\n" + _tests_section(tests),
+        f"## Paired sign tests between agents at {frames[-1] / FPS:g} s\n\n" + _tests_section(tests, frames[-1:]),
         "## Strategies\n\n" + _strategies_section(shares),
+        "## Paired sign tests at every time\n\n" + _tests_section(tests),
         "## Notes\n\n" + "\n".join(f"- {n}" for n in _notes(config, frames, worlds)),
         "## Config\n\n```yaml\n" + yaml.safe_dump(config_to_dict(config), sort_keys=False) + "```",
     ]
