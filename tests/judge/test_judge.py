@@ -16,6 +16,7 @@ from physlearn.cli.main import main
 from physlearn.config import load_config
 from physlearn.errors import InputError
 from physlearn.evaluation.statistics import holm
+from physlearn.experiments.stages import JobStopped
 from physlearn.inference.base import WorldJudgement
 from physlearn.inference.ideal import IdealObserverInference
 from physlearn.judge import run as judge_run
@@ -247,3 +248,22 @@ def test_a_missing_rqn_checkpoint_is_refused_before_any_trial(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "agents[0].checkpoint" in err and "no such checkpoint" in err
     assert not (run_dir / "units").exists()
+
+
+def test_a_stop_ends_the_job_between_stages_and_keeps_what_was_done(tmp_path):
+    class StopAfterFirstPlay:
+        """A stop flag that turns true once the first agent's trials are played."""
+
+        def __init__(self):
+            self.lines: list[str] = []
+
+        def __bool__(self):
+            return any(line.startswith("played:") for line in self.lines)
+
+    stop = StopAfterFirstPlay()
+    config = _tiny(tmp_path)
+    with pytest.raises(JobStopped):
+        judge_run.judge(config, progress=False, stop=stop, log=stop.lines.append)
+    units = config.root / "units"
+    assert (units / "still" / "seed0" / "play" / "done.json").exists()
+    assert not (units / "still" / "seed0" / "world00").exists() and not (config.root / "report.md").exists()
