@@ -53,7 +53,9 @@ class JudgeConfig:
     )
     learner: InferenceConfig = option(InferenceConfig(), "the learner that reads z (physlearn.inference)")
     ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer scoring the same frames")
-    ideal_observer: bool = option(True, "score every trial's frames with the ideal observer too (about 10-20 s each)")
+    ideal_observer: bool = option(
+        True, "score every trial's frames with the ideal observer too (about 8-13 CPU-s a trial: most of the cost)"
+    )
     catch_actions: int = option(
         1_000_000, "catch agents with checkpoint '': catch pre-training's actions in the run dir", min=1
     )
