@@ -79,8 +79,11 @@ def validate(config: JudgeConfig) -> None:
         raise InputError("times", "name at least one time")
     if any(t <= 0 for t in config.times) or sorted(set(config.times)) != list(config.times):
         raise InputError("times", f"must be positive seconds in increasing order, got {config.times}")
-    if not config.read_frames():
+    frames = config.read_frames()
+    if not frames:
         raise InputError("times", f"every time is past the trial's end ({config.trial_frames} frames)")
+    if frames[0] < 1 or len(set(frames)) < len(frames):
+        raise InputError("times", f"fall on frames {frames} at {FPS} a second: each must be a frame of its own, >= 1")
     if config.learner.method == "ideal":
         raise InputError("learner.method", "the ideal observer is scored beside the learner; name a learned method")
     config.ideal.validate()

@@ -231,6 +231,7 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
         ("agents=[{name: x, kind: magic}]", "agents[0].kind"),
         ("agents=[{name: x, kind: passive}, {name: x, kind: random}]", "agents[1].name: 'x' is named twice"),
         ("times=[30, 10]", "times: must be positive seconds in increasing order"),
+        ("times=[0.001, 0.002]", "times: fall on frames [0, 0]"),
     ],
 )
 def test_a_bad_agent_spec_or_time_is_one_line_and_exit_2(tmp_path, capsys, override, where):
