@@ -47,7 +47,7 @@ from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
 
 FRAMES_FILE = "frames.npy"
-#: The fresh learner's loss weights over x, y, vx, vy: equal (the free step's fit does not depend on them much).
+#: The fresh learner's loss weights over x, y, vx, vy: equal, as it has no training set to take them from.
 UNIFORM_WEIGHTS = (0.25, 0.25, 0.25, 0.25)
 
 
