@@ -62,11 +62,13 @@ class PairedQ:
         self.wide.head.bias.view(2, a)[side].copy_(network.head.bias)
 
     @torch.no_grad()
-    def __call__(self, target: RQNetwork, online: RQNetwork, states: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(Q_target(states), Q_online(states)), each (B, 6)."""
+    def __call__(
+        self, target: RQNetwork, online: RQNetwork, states: torch.Tensor, encoded: bool = False
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(Q_target(states), Q_online(states)), each (B, 6); ``encoded``: states are the LSTM's inputs."""
         self._write(0, target)
         self._write(1, online)
-        q = self.wide(states)
+        q = self.wide(states, encoded)
         return q[:, : self.actions], q[:, self.actions :]
 
 
@@ -97,7 +99,8 @@ class DQNLearner:
         CPU learner, where most of its ~6 ms at batch 512 are oneDNN's LSTM calls (forward passes and the backward
         pass) and the rest many small ops of a few microseconds each: Double DQN's two no-grad passes over the
         next states are one call (:class:`PairedQ`), the target is one ``addcmul``, the clip and Adam each run
-        fused over all parameters.
+        fused over all parameters. A batch from an encoding replay (``batch.encoded``, the trainer's) holds the
+        LSTM's inputs, so the networks skip computing them from the frames.
         ``tests/agents/test_dqn_update.py`` checks it against a plain update written out in full.
         """
         c = self.config
@@ -107,15 +110,16 @@ class DQNLearner:
         actions = torch.as_tensor(batch.actions, dtype=torch.int64, device=d)
         rewards = torch.as_tensor(batch.rewards, dtype=torch.float32, device=d)
         terminals = torch.as_tensor(batch.terminals, dtype=torch.float32, device=d)
+        encoded = batch.encoded
         with torch.no_grad():
             if c.double:
-                target_q, online_q = self.paired(self.target, self.network, next_states)
+                target_q, online_q = self.paired(self.target, self.network, next_states, encoded)
                 next_value = target_q.gather(1, online_q.argmax(dim=1, keepdim=True)).squeeze(1)
             else:
-                next_value = self.target(next_states).amax(dim=1)
+                next_value = self.target(next_states, encoded).amax(dim=1)
             # r + gamma (1 - terminal) max_a' Q(s', a'): a catch (terminal 1) does not bootstrap
             target = torch.addcmul(rewards, 1.0 - terminals, next_value, value=c.gamma)
-        q = self.network(states).gather(1, actions[:, None]).squeeze(1)
+        q = self.network(states, encoded).gather(1, actions[:, None]).squeeze(1)
         if c.huber:
             loss = nn.functional.smooth_l1_loss(q, target)
         else:

@@ -62,8 +62,42 @@ def reach_features(states: torch.Tensor) -> torch.Tensor:
     return torch.cat([(offsets / half).flatten(-2), closeness], dim=-1)
 
 
+def lstm_inputs(states: torch.Tensor, offset: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
+    """(..., 34) from frames (..., 22): the frame scaled by ``(frame - offset) * scale``, then its reach features."""
+    return torch.cat([(states - offset) * scale, reach_features(states)], dim=-1)
+
+
+class RQNInputs:
+    """The LSTM's per-frame inputs (..., 34) from frames (..., 22), in numpy: the scaled frame and its reach features.
+
+    What :meth:`RQNetwork.forward` computes from a state before its LSTM, the same float32 ops on the same constants
+    (the network's ``in_offset`` and ``in_scale`` buffers are :func:`input_scaling`, never trained). A replay that
+    stores these (:class:`~physlearn.replay.FrameReplay` with ``encoding``) computes them once per action written,
+    not twice per transition sampled (at 64 sampled transitions per action, 128 times less often).
+    """
+
+    width = RQN_INPUT_SIZE
+
+    def __init__(self):
+        offset, scale = input_scaling()
+        self.offset = torch.tensor(offset, dtype=torch.float32)
+        self.scale = torch.tensor(scale, dtype=torch.float32)
+
+    @torch.no_grad()
+    def __call__(self, frames: np.ndarray) -> np.ndarray:
+        return lstm_inputs(torch.as_tensor(frames, dtype=torch.float32), self.offset, self.scale).numpy()
+
+    def frames(self, inputs: np.ndarray) -> np.ndarray:
+        """The frames (..., 22) back from their inputs (..., 34), to float32 rounding (for reading a replay)."""
+        return inputs[..., :FRAME_SIZE] / self.scale.numpy() + self.offset.numpy()
+
+
 class RQNetwork(nn.Module):
-    """Q-values (B, 6) from states (B, 5, 22): LSTM over the 5 frames, the last hidden state into a Linear."""
+    """Q-values (B, 6) from states (B, 5, 22): LSTM over the 5 frames, the last hidden state into a Linear.
+
+    Called with ``encoded=True`` it takes the LSTM's inputs (B, 5, 34) instead (what :class:`RQNInputs` makes of the
+    states, e.g. stored so in the replay) and skips computing them.
+    """
 
     def __init__(self, hidden: int = 22):
         super().__init__()
@@ -74,8 +108,8 @@ class RQNetwork(nn.Module):
         self.lstm = nn.LSTM(RQN_INPUT_SIZE, hidden, batch_first=True)
         self.head = nn.Linear(hidden, N_ACTIONS)
 
-    def forward(self, states: torch.Tensor) -> torch.Tensor:
-        x = torch.cat([(states - self.in_offset) * self.in_scale, reach_features(states)], dim=-1)
+    def forward(self, states: torch.Tensor, encoded: bool = False) -> torch.Tensor:
+        x = states if encoded else lstm_inputs(states, self.in_offset, self.in_scale)
         out, _ = self.lstm(x)
         return self.head(out[:, -1])
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.dqn import DQNLearner, load_learner_checkpoint
+from physlearn.agents.rqn import RQNInputs
 from physlearn.devices import resolve_device
 from physlearn.replay import FrameReplay
 
@@ -36,7 +37,8 @@ class RQNTrainer:
     def __init__(self, config: RQNTrainingConfig, seed: int, publish: Publish):
         self.config = config
         self.learner = DQNLearner(config.agent, seed=seed, device=resolve_device(config.device))
-        self.replay = FrameReplay(config.replay_capacity, seed=seed)
+        #: Stores the RQN's LSTM inputs, computed once an action rather than twice a sampled transition.
+        self.replay = FrameReplay(config.replay_capacity, seed=seed, encoding=RQNInputs())
         self._publish = publish
         #: RQN updates due but not yet run, carried between chunks.
         self.updates_owed = 0.0

@@ -10,14 +10,18 @@ catch (``terminal``). An episode's opening observation takes a slot that is no t
 gathers them; nothing is stored twice. A transition whose state slot has since been overwritten (its ``state_stamp``
 no longer matches the slot's ``stamp``) is never sampled.
 
+With an ``encoding`` (the RQN trainer's: :class:`~physlearn.agents.rqn.RQNInputs`) the ring holds, instead of the
+raw frames, what the learner's network computes from them before its LSTM (34 columns a frame), computed once as each
+action is written rather than on every sampled state and next state; a batch then says ``encoded``.
+
 Memory: 5 x 22 x 4 = 440 bytes per action plus 22 bytes of bookkeeping, so a million actions
-take about 0.46 GB (:attr:`nbytes`).
+take about 0.46 GB (:attr:`nbytes`); encoded, 5 x 34 x 4 = 680 bytes, about 0.70 GB.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -28,26 +32,39 @@ if TYPE_CHECKING:  # the chunk's module imports the agents, which import this on
     from physlearn.distributed.rollout import Chunk
 
 
+class Encoding(Protocol):
+    """What a replay stores of each observation: ``(..., 5, 22) -> (..., 5, width)`` float32."""
+
+    width: int
+
+    def __call__(self, frames: np.ndarray) -> np.ndarray: ...
+
+
 @dataclass(frozen=True)
 class ReplayBatch:
     """A minibatch of B transitions, what the learner trains on."""
 
-    states: np.ndarray  #: (B, 5, 22) float32, the frames of the action before
+    states: np.ndarray  #: (B, 5, 22) float32, the frames of the action before (encoded: (B, 5, width))
     actions: np.ndarray  #: (B,) int64
     rewards: np.ndarray  #: (B,) float32
-    next_states: np.ndarray  #: (B, 5, 22) float32, the frames of the action
+    next_states: np.ndarray  #: (B, 5, 22) float32, the frames of the action (encoded: (B, 5, width))
     terminals: np.ndarray  #: (B,) float32, 1 where the action ended its episode with a catch (no bootstrap)
+    #: True where the states are the replay's encoding of the frames (the network's inputs), not the frames
+    encoded: bool = False
 
     def __len__(self) -> int:
         return len(self.actions)
 
 
 class FrameReplay:
-    def __init__(self, capacity: int, seed: int = 0):
+    def __init__(self, capacity: int, seed: int = 0, encoding: Encoding | None = None):
         if capacity < 2:
             raise ValueError("capacity must be at least 2")
         self.capacity = int(capacity)
-        self.obs = np.zeros((self.capacity, FRAMES_PER_ACTION, FRAME_SIZE), dtype=np.float32)
+        #: How observations are stored (None: the raw frames); observations come in as frames either way.
+        self.encoding = encoding
+        width = FRAME_SIZE if encoding is None else encoding.width
+        self.obs = np.zeros((self.capacity, FRAMES_PER_ACTION, width), dtype=np.float32)
         self.stamp = np.full(self.capacity, -1, dtype=np.int64)  # write counter of the slot's content
         self.state_slot = np.zeros(self.capacity, dtype=np.int32)
         self.state_stamp = np.full(self.capacity, -2, dtype=np.int64)
@@ -85,7 +102,11 @@ class FrameReplay:
     def _sampleable(self) -> np.ndarray:
         return self.transition & (self.stamp[self.state_slot] == self.state_stamp)
 
+    def _encode(self, frames: np.ndarray) -> np.ndarray:
+        return frames if self.encoding is None else self.encoding(frames)
+
     def _write(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Store ``observations`` (already encoded) in the next slots."""
         n = len(observations)
         stamps = self.writes + np.arange(n)
         slots = stamps % self.capacity
@@ -97,7 +118,7 @@ class FrameReplay:
 
     def start_streams(self, stream, observations: np.ndarray) -> None:
         """The first observations (M, 5, 22) of the M worlds of ``stream`` (e.g. one worker's worlds)."""
-        self._last[stream] = self._write(observations)
+        self._last[stream] = self._write(self._encode(observations))
 
     def add(
         self,
@@ -113,6 +134,9 @@ class FrameReplay:
         Where ``transition`` is false the world ran its opening action after a restart: its
         frames become the world's first observation and no transition is stored.
         """
+        self._add_encoded(stream, actions, rewards, self._encode(next_obs), terminal, transition)
+
+    def _add_encoded(self, stream, actions, rewards, next_obs, terminal, transition) -> None:
         prev_slots, prev_stamps = self._last[stream]
         slots, stamps = self._write(next_obs)
         self.state_slot[slots] = prev_slots
@@ -125,17 +149,20 @@ class FrameReplay:
         self._last[stream] = (slots, stamps)
 
     def add_chunk(self, chunk: Chunk) -> None:
-        """A worker's chunk (:class:`~physlearn.distributed.rollout.Chunk`), on the stream of its worker's life."""
+        """A worker's chunk (:class:`~physlearn.distributed.rollout.Chunk`), on the stream of its worker's life.
+
+        Its frames are encoded in one call (one per action would pay the encoding's fixed cost per action)."""
         if chunk.initial_obs is not None:
             self.start_streams(chunk.stream, chunk.initial_obs)
         if chunk.stream in self._skipped:
             self.start_streams(chunk.stream, self._skipped.pop(chunk.stream))
+        frames = self._encode(chunk.frames)
         for t in range(chunk.n_steps):
-            self.add(
+            self._add_encoded(
                 chunk.stream,
                 chunk.actions[t],
                 chunk.rewards[t],
-                chunk.frames[t],
+                frames[t],
                 chunk.terminal[t],
                 chunk.transition[t],
             )
@@ -167,4 +194,5 @@ class FrameReplay:
             rewards=self.rewards[idx],
             next_states=self.obs[idx],
             terminals=self.terminal[idx].astype(np.float32),
+            encoded=self.encoding is not None,
         )

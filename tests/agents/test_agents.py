@@ -129,7 +129,7 @@ def test_the_trainer_learns_a_reward_attached_to_the_action_that_earned_it():
         chunk.rewards = (chunk.actions == Action.PLUS_X).astype(np.float32) * chunk.transition
         trainer.observe(chunk)
         trainer.learn(chunk.n_transitions)
-    states = trainer.replay.sample(256).states
+    batch = trainer.replay.sample(256)
     with torch.no_grad():
-        greedy = trainer.learner.network(torch.as_tensor(states)).argmax(dim=1).numpy()
+        greedy = trainer.learner.network(torch.as_tensor(batch.states), batch.encoded).argmax(dim=1).numpy()
     assert (greedy == Action.PLUS_X).mean() > 0.9

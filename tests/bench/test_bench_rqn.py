@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import json
 
+from physlearn.agents.rqn import RQN_INPUT_SIZE, RQNInputs
 from physlearn.bench import rqn
+from physlearn.bench.gemm import flops, rqn_update_gemms
 from physlearn.cli.main import main
 
 
@@ -12,6 +14,7 @@ def test_the_replay_holds_the_transitions_it_was_filled_with():
     replay = rqn.filled_replay(seed=0)
     assert len(replay) == rqn.REPLAY_ACTIONS // rqn.WORLDS * rqn.WORLDS
     assert replay.sample(8).states.shape == (8, 5, 22)
+    assert rqn.filled_replay(seed=0, encoding=RQNInputs()).sample(8).states.shape == (8, 5, RQN_INPUT_SIZE)
 
 
 def test_bench_rqn_measures_the_configs_agent_and_batch_one(capsys):
@@ -26,3 +29,8 @@ def test_bench_rqn_measures_the_configs_agent_and_batch_one(capsys):
     # an update's time is its sample's and its learner step's
     assert abs(last["ms_per_update"] - last["sample_ms"] - last["update_ms"]) < 0.01
     assert last["ratio"] > 0
+    # efficiency: the update's counted FLOPs per second over the same products' as plain GEMMs
+    assert last["efficiency"] > 0 and last["frames_replay_efficiency"] > 0
+    assert last["mflop_per_update"] == round(flops(rqn_update_gemms(16, 4)) / 1e6, 2)
+    assert abs(last["efficiency"] - last["update_gflop_per_s"] / last["gemm_gflop_per_s"]) < 0.05 * last["efficiency"]
+    assert abs(last["encoding_speedup"] - last["updates_per_s"] / last["frames_replay_updates_per_s"]) < 0.01

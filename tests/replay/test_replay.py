@@ -65,3 +65,49 @@ def test_a_sampled_batch_is_a_copy_of_the_transitions_observations_in_float32():
     kept = batch.states.copy(), batch.next_states.copy()
     replay.obs[:] = 0.0  # a later write over every slot
     assert np.array_equal(batch.states, kept[0]) and np.array_equal(batch.next_states, kept[1])
+
+
+def test_an_encoding_replay_samples_the_same_transitions_as_the_frames_replay_encoded():
+    """The trainer's replay stores the RQN's inputs: for the same seed and chunks it must draw the same transitions,
+    its states being exactly the encoding of the frames replay's, and an update on either is the same update."""
+    import torch
+
+    from physlearn.agents.config import AgentConfig
+    from physlearn.agents.dqn import DQNLearner
+    from physlearn.agents.rqn import RQN_INPUT_SIZE, RQNInputs
+
+    worker = RolloutWorker(worker=0, n_worlds=8, seed=3, hidden=4, max_episode_actions=30)
+    frames, encoded = FrameReplay(1000, seed=5), FrameReplay(1000, seed=5, encoding=RQNInputs())
+    for k in range(4):
+        chunk = worker.sample(16, epsilon=1.0)
+        if k == 2:  # a skipped chunk's last frames start the next: encoded when they are written
+            frames.skip_chunk(chunk)
+            encoded.skip_chunk(chunk)
+            continue
+        frames.add_chunk(chunk)
+        encoded.add_chunk(chunk)
+    assert encoded.obs.shape == (1000, 5, RQN_INPUT_SIZE) and len(encoded) == len(frames) > 0
+    assert encoded.nbytes > frames.nbytes
+    encode = RQNInputs()
+    learners = [DQNLearner(AgentConfig(hidden=8, batch_size=64), seed=0) for _ in range(2)]
+    for _ in range(5):
+        a, b = frames.sample(64), encoded.sample(64)
+        assert not a.encoded and b.encoded
+        assert np.array_equal(b.states, encode(a.states)) and np.array_equal(b.next_states, encode(a.next_states))
+        for name in ("actions", "rewards", "terminals"):
+            assert np.array_equal(getattr(a, name), getattr(b, name))
+        assert learners[0].update_from_batch(a) == learners[1].update_from_batch(b)
+    for key, value in learners[0].network.state_dict().items():
+        assert torch.equal(value, learners[1].network.state_dict()[key])
+
+
+def test_an_encoding_replays_frames_read_back_to_float32_rounding():
+    from physlearn.agents.rqn import RQNInputs
+
+    worker = RolloutWorker(worker=0, n_worlds=4, seed=1, hidden=4, max_episode_actions=30)
+    chunk = worker.sample(8, epsilon=1.0)
+    replay = FrameReplay(100, seed=0, encoding=RQNInputs())
+    replay.add_chunk(chunk)
+    assert np.allclose(
+        replay.encoding.frames(replay.obs[4 : replay.writes]), chunk.frames.reshape(-1, 5, 22), atol=1e-5
+    )

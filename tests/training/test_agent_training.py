@@ -87,7 +87,8 @@ def test_separate_replay_holds_only_agent_phase_transitions_with_their_reward(tm
     assert np.allclose(stored_rewards, np.sort(np.concatenate(kept_rewards)))
     # and every stored state links to the observation before it, across the skipped play phases
     batch = replay.sample(256)
-    step = np.abs(puck_view(batch.next_states[:, 0])[..., POS] - puck_view(batch.states[:, -1])[..., POS])
+    states, next_states = (replay.encoding.frames(s) for s in (batch.states, batch.next_states))  # the RQN's inputs
+    step = np.abs(puck_view(next_states[:, 0])[..., POS] - puck_view(states[:, -1])[..., POS])
     assert step.max() < 0.3  # one frame apart (pucks move at most ~0.17 m a frame), not a play phase apart
     # the intrinsic reward is recorded per loop, at its start and its end
     loops = result["intrinsic_by_loop"]
