@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from physlearn.config import option
 from physlearn.devices import DEVICES
 
-#: Replay is allocated whole when a run starts, about 440 bytes an action (a 1e11-action replay asked for 40 TiB):
-#: 10 million actions are about 4.4 GB, twenty times the defaults.
+#: Replay is allocated whole when a run starts, about 680 bytes an action (it stores the RQN's inputs, 5 x 34 float32;
+#: a 1e11-action replay asked for 60 TiB): 10 million actions are about 6.8 GB, twenty times the defaults.
 MAX_REPLAY_CAPACITY = 10_000_000
 
 
