@@ -85,7 +85,8 @@ class RQNInputs:
 
     @torch.no_grad()
     def __call__(self, frames: np.ndarray) -> np.ndarray:
-        return lstm_inputs(torch.as_tensor(frames, dtype=torch.float32), self.offset, self.scale).numpy()
+        # a copy: a chunk's frames come from Ray read-only, which torch will not wrap (a chunk's copy is ~0.1 MB)
+        return lstm_inputs(torch.tensor(frames, dtype=torch.float32), self.offset, self.scale).numpy()
 
     def frames(self, inputs: np.ndarray) -> np.ndarray:
         """The frames (..., 22) back from their inputs (..., 34), to float32 rounding (for reading a replay)."""
