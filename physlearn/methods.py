@@ -77,6 +77,9 @@ class MethodSpec:
     #: The comparison config's field with the unit's intrinsic config (e.g. ``separate_intrinsic``); None: the
     #: active config's own.
     intrinsic_field: str | None = None
+    #: Who trains it: "active" (:mod:`physlearn.training.active`, in one new world) or "experimenter" (across
+    #: worlds, :mod:`physlearn.experimenter`: its signal is one of ``physlearn.experimenter.rewards.REWARD_KINDS``).
+    trainer: str = "active"
 
     @property
     def policy(self) -> str:
@@ -103,6 +106,9 @@ class MethodSpec:
 PLAY_ONLY = Phase("play", predictor_learns=True, agent_learns=False, intrinsic_reward=False)
 #: A whole run of playing that the predictor and the RQN both learn from, the RQN rewarded by the intrinsic signal.
 PLAY_AND_LEARN = Phase("play", predictor_learns=True, agent_learns=True, intrinsic_reward=True)
+
+#: The experimenter's episodes across worlds: the RQN learns from the reward about z; the predictor is frozen.
+EXPERIMENT = Phase("experiment", predictor_learns=False, agent_learns=True, intrinsic_reward=True)
 
 METHOD_SPECS: dict[str, MethodSpec] = {
     spec.name: spec
@@ -165,6 +171,26 @@ METHOD_SPECS: dict[str, MethodSpec] = {
             doc="the RQN plays, rewarded by the ideal observer's entropy drop (Li et al. 2019); the predictor learns "
             "as in concurrent",
         ),
+        *(
+            MethodSpec(
+                name,
+                player="agent",
+                signal=signal,
+                phases=(EXPERIMENT,),
+                role="curious",
+                trainer="experimenter",
+                doc=f"the experimenter (across worlds, the learner frozen, z inferred online), rewarded by {doc}",
+            )
+            for name, signal, doc in (
+                ("id_progress", "id_progress", "the drop in the learner's posterior entropy about the setup"),
+                (
+                    "gamma_progress",
+                    "gamma_progress",
+                    "gamma-progress on the predictor's loss over its z (Kim et al. 2020)",
+                ),
+                ("ideal_gain", "info_gain", "the ideal observer's entropy drop (the upper reference)"),
+            )
+        ),
         MethodSpec(
             "catch",
             player="agent",
@@ -202,17 +228,20 @@ METHOD_SPECS: dict[str, MethodSpec] = {
     )
 }
 
-#: Every method, in display order (the table's order: the dissertation's 5.1, 5.2, then the others).
-METHODS = tuple(METHOD_SPECS)
+#: Every method active learning trains, in display order (the table's order: the dissertation's 5.1, 5.2, then the
+#: others).
+METHODS = tuple(name for name, spec in METHOD_SPECS.items() if spec.trainer == "active")
+#: The experimenter's methods (:mod:`physlearn.experimenter`), trained across worlds: one a reward kind.
+EXPERIMENTER_METHODS = tuple(name for name, spec in METHOD_SPECS.items() if spec.trainer == "experimenter")
 #: The method every other one is compared against (the row whose role is "baseline").
 (BASELINE,) = (name for name, spec in METHOD_SPECS.items() if spec.role == "baseline")
 #: The control arm that continues the predictor on other, random worlds (the row whose role is "generic"): gains
 #: minus its gain cancel generic learning.
 (GENERAL,) = (name for name, spec in METHOD_SPECS.items() if spec.role == "generic")
 #: Methods whose agent is curious (an RQN rewarded by an intrinsic signal): the ones worth a video.
-CURIOUS_METHODS = tuple(name for name, spec in METHOD_SPECS.items() if spec.player == "agent" and spec.signal)
+CURIOUS_METHODS = tuple(name for name in METHODS if METHOD_SPECS[name].player == "agent" and METHOD_SPECS[name].signal)
 #: Methods where the RQN agent plays (curious or not): the ones that need the pre-trained catch agent.
-AGENT_METHODS = tuple(name for name, spec in METHOD_SPECS.items() if spec.player == "agent")
+AGENT_METHODS = tuple(name for name in METHODS if METHOD_SPECS[name].player == "agent")
 
 
 def method_order(methods: Iterable[str]) -> list[str]:

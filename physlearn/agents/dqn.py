@@ -73,12 +73,16 @@ class PairedQ:
 class DQNLearner:
     """Owns the online and target RQN and the optimiser; ``update_from_batch`` does one minibatch update."""
 
-    def __init__(self, config: AgentConfig | None = None, seed: int = 0, device: torch.device | str = "cpu"):
+    def __init__(
+        self, config: AgentConfig | None = None, seed: int = 0, device: torch.device | str = "cpu", context: int = 0
+    ):
         self.config = config if config is not None else AgentConfig()
+        #: Columns each state frame carries after its 22 (:class:`~physlearn.agents.rqn.RQNetwork`).
+        self.context = context
         #: Where the networks and the updates live; published weights are CPU copies whatever it is.
         self.device = torch.device(device)
         torch.manual_seed(seed)
-        self.network = RQNetwork(self.config.hidden).to(self.device)
+        self.network = RQNetwork(self.config.hidden, context).to(self.device)
         self.target = copy.deepcopy(self.network)
         self.target.requires_grad_(False)
         #: The online network's parameters, listed once (the gradient clip and Adam take them every update).
@@ -165,7 +169,7 @@ def load_learner_checkpoint(learner: DQNLearner, path) -> dict:
     tensors, meta = load_checkpoint(path)
     if "network" not in tensors:
         raise InputError(str(path), "is not a catch-agent checkpoint (no network)")
-    check_shape(tensors["network"], learner.config.hidden, str(path))
+    check_shape(tensors["network"], learner.config.hidden, str(path), learner.context)
     try:
         learner.set_state(tensors)
     except (RuntimeError, KeyError, ValueError) as exc:

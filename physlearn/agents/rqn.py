@@ -63,19 +63,27 @@ def reach_features(states: torch.Tensor) -> torch.Tensor:
 
 
 class RQNetwork(nn.Module):
-    """Q-values (B, 6) from states (B, 5, 22): LSTM over the 5 frames, the last hidden state into a Linear."""
+    """Q-values (B, 6) from states (B, 5, 22): LSTM over the 5 frames, the last hidden state into a Linear.
 
-    def __init__(self, hidden: int = 22):
+    ``context`` > 0: each state frame carries that many more columns after its 22 (B, 5, 22 + context), passed
+    to the LSTM as they are (already scaled by whoever builds them: the experimenter's question and what its
+    learner knows, :mod:`physlearn.experimenter.state`); 0 is the dissertation's RQN.
+    """
+
+    def __init__(self, hidden: int = 22, context: int = 0):
         super().__init__()
         self.hidden = hidden
+        self.context = context
         offset, scale = input_scaling()
         self.register_buffer("in_offset", torch.tensor(offset, dtype=torch.float32))
         self.register_buffer("in_scale", torch.tensor(scale, dtype=torch.float32))
-        self.lstm = nn.LSTM(RQN_INPUT_SIZE, hidden, batch_first=True)
+        self.lstm = nn.LSTM(RQN_INPUT_SIZE + context, hidden, batch_first=True)
         self.head = nn.Linear(hidden, N_ACTIONS)
 
     def forward(self, states: torch.Tensor) -> torch.Tensor:
-        x = torch.cat([(states - self.in_offset) * self.in_scale, reach_features(states)], dim=-1)
+        frames = states[..., :FRAME_SIZE]
+        x = [(frames - self.in_offset) * self.in_scale, reach_features(frames)]
+        x = torch.cat(x + [states[..., FRAME_SIZE:]] if self.context else x, dim=-1)
         out, _ = self.lstm(x)
         return self.head(out[:, -1])
 
@@ -88,8 +96,9 @@ def shape_of(state_dict: dict) -> dict:
     }
 
 
-def check_shape(state_dict: dict, hidden: int | None, source: str) -> None:
-    """Raise :class:`~physlearn.errors.InputError` naming ``source`` unless ``state_dict`` is this RQN at ``hidden``.
+def check_shape(state_dict: dict, hidden: int | None, source: str, context: int = 0) -> None:
+    """Raise :class:`~physlearn.errors.InputError` naming ``source`` unless ``state_dict`` is this RQN at ``hidden``
+    (with ``context`` columns more per frame).
 
     ``hidden=None`` accepts any hidden size.
     """
@@ -97,7 +106,11 @@ def check_shape(state_dict: dict, hidden: int | None, source: str) -> None:
         shape = shape_of(state_dict)
     except (KeyError, IndexError, AttributeError):
         raise InputError(source, "is not an RQN network (no LSTM and head weights)") from None
-    if shape["inputs"] != RQN_INPUT_SIZE:
+    if context and shape["inputs"] != RQN_INPUT_SIZE + context:
+        raise InputError(
+            source, f"network takes {shape['inputs']} inputs per frame, expected {RQN_INPUT_SIZE + context}"
+        )
+    if not context and shape["inputs"] != RQN_INPUT_SIZE:
         raise InputError(
             source,
             f"network takes {shape['inputs']} inputs per frame, this RQN {RQN_INPUT_SIZE} ({FRAME_SIZE} columns and "
@@ -114,8 +127,8 @@ class RQNActor:
     only when the published version has moved; ``version`` is the version it acts with.
     """
 
-    def __init__(self, hidden: int = 22, seed: int = 0, client=None):
-        self.network = RQNetwork(hidden)
+    def __init__(self, hidden: int = 22, seed: int = 0, client=None, context: int = 0):
+        self.network = RQNetwork(hidden, context)
         self.network.eval()
         self.rng = np.random.default_rng(seed)
         self.client = client

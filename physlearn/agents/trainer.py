@@ -25,6 +25,7 @@ from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.dqn import DQNLearner, load_learner_checkpoint
 from physlearn.devices import resolve_device
 from physlearn.replay import FrameReplay
+from physlearn.world.layout import FRAME_SIZE
 
 #: ``publish(weights) -> version``: the parameter store's publish.
 Publish = Callable[[dict], int]
@@ -33,10 +34,12 @@ Publish = Callable[[dict], int]
 class RQNTrainer:
     """Learner + replay + updates owed + publishing, configured by an :class:`RQNTrainingConfig`."""
 
-    def __init__(self, config: RQNTrainingConfig, seed: int, publish: Publish):
+    def __init__(self, config: RQNTrainingConfig, seed: int, publish: Publish, context: int = 0):
+        """``context``: columns each state frame carries after its 22 (:class:`~physlearn.agents.rqn.RQNetwork`)."""
         self.config = config
-        self.learner = DQNLearner(config.agent, seed=seed, device=resolve_device(config.device))
-        self.replay = FrameReplay(config.replay_capacity, seed=seed)
+        device = resolve_device(config.device)
+        self.learner = DQNLearner(config.agent, seed=seed, device=device, context=context)
+        self.replay = FrameReplay(config.replay_capacity, seed=seed, frame_size=FRAME_SIZE + context)
         self._publish = publish
         #: RQN updates due but not yet run, carried between chunks.
         self.updates_owed = 0.0

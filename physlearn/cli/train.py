@@ -21,7 +21,7 @@ def register(subparsers) -> None:
         "train",
         help=f"active learning in one new world ({', '.join(METHODS)})",
         description=__doc__,
-        epilog="methods:\n" + "\n".join(f"  {name}: {spec.doc}" for name, spec in METHOD_SPECS.items()),
+        epilog="methods:\n" + "\n".join(f"  {name}: {METHOD_SPECS[name].doc}" for name in METHODS),
         formatter_class=_MethodsEpilog,
     )
     parser.add_argument("method", choices=METHODS, help="who feeds the predictor (see methods below)")

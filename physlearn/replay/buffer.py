@@ -43,11 +43,13 @@ class ReplayBatch:
 
 
 class FrameReplay:
-    def __init__(self, capacity: int, seed: int = 0):
+    """``frame_size``: columns of a state frame (22, or more where the agent's states carry a context)."""
+
+    def __init__(self, capacity: int, seed: int = 0, frame_size: int = FRAME_SIZE):
         if capacity < 2:
             raise ValueError("capacity must be at least 2")
         self.capacity = int(capacity)
-        self.obs = np.zeros((self.capacity, FRAMES_PER_ACTION, FRAME_SIZE), dtype=np.float32)
+        self.obs = np.zeros((self.capacity, FRAMES_PER_ACTION, frame_size), dtype=np.float32)
         self.stamp = np.full(self.capacity, -1, dtype=np.int64)  # write counter of the slot's content
         self.state_slot = np.zeros(self.capacity, dtype=np.int32)
         self.state_stamp = np.full(self.capacity, -2, dtype=np.int64)

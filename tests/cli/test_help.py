@@ -13,7 +13,7 @@ from physlearn.cli.main import build_parser, main
 from physlearn.cli.run import RUN_CONFIG
 from physlearn.config import read_yaml
 from physlearn.config_files import resolve_config_path
-from physlearn.training.methods import METHOD_SPECS
+from physlearn.training.methods import METHOD_SPECS, METHODS
 
 #: reST inline markup the help must not show: ``literal``, `interpreted`, :role:`target`.
 RAW_MARKUP = re.compile(r"``|`[^`\n]+`|:(?:mod|class|func|meth|data|attr|ref|doc):")
@@ -58,8 +58,8 @@ def summary_of(command: str) -> str:
 
 def test_train_names_every_method_it_accepts(capsys):
     text = help_of(capsys, ("train",))
-    for name, spec in METHOD_SPECS.items():
-        assert f"  {name}: {spec.doc.split()[0]}" in text
+    for name in METHODS:  # the experimenter's rows are trained elsewhere (physlearn experimenter)
+        assert f"  {name}: {METHOD_SPECS[name].doc.split()[0]}" in text
         assert name in summary_of("train")
 
 

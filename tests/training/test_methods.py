@@ -9,6 +9,8 @@ from _argv import TINY_ACTIVE
 
 from physlearn.config import load_config
 from physlearn.errors import InputError
+from physlearn.experimenter.rewards import REWARD_KINDS
+from physlearn.methods import EXPERIMENTER_METHODS
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.methods import METHOD_SPECS, METHODS, MethodSpec, Phase
 
@@ -17,7 +19,8 @@ def test_every_method_is_a_row_and_declares_who_plays_and_learns():
     # The dissertation's order (5.1, 5.2), the information-gain agent, the catch control, the baselines, the general
     # arm.
     assert METHODS == ("separate", "concurrent", "infogain", "catch", "random", "passive", "general")
-    assert {name: spec.policy for name, spec in METHOD_SPECS.items()} == {
+    active = {name: METHOD_SPECS[name] for name in METHODS}
+    assert {name: spec.policy for name, spec in active.items()} == {
         "concurrent": "rqn",
         "separate": "rqn",
         "infogain": "rqn",
@@ -26,9 +29,13 @@ def test_every_method_is_a_row_and_declares_who_plays_and_learns():
         "passive": "passive",
         "general": "random",
     }
-    assert [name for name, spec in METHOD_SPECS.items() if spec.worlds != "own"] == ["general"]
-    assert [name for name, spec in METHOD_SPECS.items() if spec.agent_learns] == ["separate", "concurrent", "infogain"]
-    assert all(any(phase.predictor_learns for phase in spec.phases) for spec in METHOD_SPECS.values())
+    assert [name for name, spec in active.items() if spec.worlds != "own"] == ["general"]
+    assert [name for name, spec in active.items() if spec.agent_learns] == ["separate", "concurrent", "infogain"]
+    assert all(any(phase.predictor_learns for phase in spec.phases) for spec in active.values())
+    # The experimenter's rows: one a reward kind, the RQN learning, the learner frozen.
+    assert [METHOD_SPECS[name].signal for name in EXPERIMENTER_METHODS] == list(REWARD_KINDS)
+    assert all(METHOD_SPECS[name].agent_learns for name in EXPERIMENTER_METHODS)
+    assert not any(p.predictor_learns for name in EXPERIMENTER_METHODS for p in METHOD_SPECS[name].phases)
     assert (
         METHOD_SPECS["separate"].resolve_signal("auto") == "loss"
         and METHOD_SPECS["concurrent"].resolve_signal("auto") == "loss_drop"
