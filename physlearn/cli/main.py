@@ -34,6 +34,7 @@ COMMAND_MODULES = (
     "agent",
     "train",
     "experiment",
+    "experimenter",
     "bench",
 )
 

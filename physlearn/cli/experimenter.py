@@ -1,0 +1,70 @@
+"""``physlearn experimenter``: an RQN trained across worlds to experiment (docs/experimenter.md)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from physlearn.cli.options import add_config_options, add_print_config
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "experimenter",
+        help="an agent that learns, across worlds, to experiment on the hidden properties",
+        description="The experimenter: an RQN rewarded by what its frames teach the frozen learner about z.",
+    )
+    sub = parser.add_subparsers(dest="experimenter_command", metavar="ACTION", parser_class=type(parser))
+    sub.required = True
+    train = sub.add_parser(
+        "train",
+        help="train the experimenter: each episode a new random world, z inferred online from the prior",
+        description="Train the experimenter (one process, no Ray); ends with the trained agent, random and passive "
+        "play on held-out worlds (summary.json in the run directory).",
+    )
+    add_config_options(
+        train,
+        config_help="YAML config (e.g. configs/experimenter.yaml); defaults otherwise",
+        example="reward.kind=gamma_progress",
+    )
+    add_print_config(train, _config)
+    train.set_defaults(handler=_train)
+
+
+def _config(args):
+    from physlearn.config import load_config
+    from physlearn.experimenter.config import ExperimenterConfig
+
+    return load_config(ExperimenterConfig, args.config, list(args.overrides))
+
+
+def _train(args) -> int:
+    from physlearn.experimenter.train import ExperimenterTrainer
+    from physlearn.progress import ProgressBar
+    from physlearn.runs import graceful_stop, prepare_run, stopped_after_checkpoint
+
+    config = _config(args)
+    run, _ = prepare_run(config, resume=False, overwrite=args.overwrite)
+    bar = ProgressBar(config.episodes, "experimenter", "ep", enabled=not args.no_progress and sys.stderr.isatty())
+    with graceful_stop() as stop:
+        trainer = ExperimenterTrainer(config, run)
+        result = trainer.train(
+            stop=stop,
+            progress=lambda t, m: bar.show(
+                t.episodes,
+                reward=f"{m['experimenter/reward_per_episode']:.3f}",
+                eps=f"{m['experimenter/epsilon']:.2f}",
+            ),
+        )
+    bar.close()
+    run.close()
+    evaluation = result.pop("evaluation", {})
+    result["evaluation"] = {
+        agent: {k: v for k, v in scores.items() if k != "per_world"}
+        for agent, scores in evaluation.items()
+        if isinstance(scores, dict)
+    }
+    print(json.dumps(result), flush=True)
+    if result["reason"] == "stopped":
+        raise stopped_after_checkpoint(stop.signal_name, result["checkpoint"])
+    return 0

@@ -1,0 +1,118 @@
+"""Trials of M worlds played by a policy, scored by the learner: the evaluation the trainer ends with.
+
+A policy has the interface the judge evaluates (``name``, ``reset(n_worlds, questions)``, ``act(frames)``;
+:mod:`physlearn.experimenter.policy`). Every policy plays the same held-out setups from the same starts, and one
+learner (its own inference per world) watches every policy's frames, so identification is scored alike.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from physlearn.envs.episodes import EpisodeBatch
+from physlearn.experimenter.agent import ExperimenterWorlds
+from physlearn.experimenter.learner import FrozenLearner
+from physlearn.experimenter.noisy_tv import NoisyTVConfig, install, noisy_tv_share
+from physlearn.experimenter.rewards import learner_uncertainty
+from physlearn.observer.hypotheses import full_space
+from physlearn.world.cursor import N_ACTIONS, Action
+from physlearn.world.setups import WorldSetup, random_setup
+from physlearn.world.start_states import StartState, sample_start
+
+
+def is_held_out(setup: WorldSetup, every: int) -> bool:
+    """Whether a setup is held out of training: every ``every``-th of the 3,645 in ``full_space()`` order."""
+    return full_space().index(setup) % every == 0
+
+
+def draw_setups(rng: np.random.Generator, n: int, every: int, held_out: bool) -> list[WorldSetup]:
+    """``n`` random setups, all held out (``held_out``) or none."""
+    setups = []
+    while len(setups) < n:
+        setup = random_setup(rng, True)
+        if is_held_out(setup, every) == held_out:
+            setups.append(setup)
+    return setups
+
+
+class RandomPolicy:
+    """Uniform random actions."""
+
+    name = "random"
+
+    def __init__(self, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+        self.n_worlds = 0
+
+    def reset(self, n_worlds: int, questions: list | None = None) -> None:
+        self.n_worlds = n_worlds
+
+    def act(self, frames: np.ndarray) -> np.ndarray:
+        return self.rng.integers(0, N_ACTIONS, size=len(frames)).astype(np.int64)
+
+
+class PassivePolicy:
+    """The cursor never moves."""
+
+    name = "passive"
+
+    def reset(self, n_worlds: int, questions: list | None = None) -> None:
+        self.n_worlds = n_worlds
+
+    def act(self, frames: np.ndarray) -> np.ndarray:
+        return np.full(len(frames), int(Action.NONE), dtype=np.int64)
+
+
+def play_trials(
+    policy,
+    learner: FrozenLearner,
+    setups: Sequence[WorldSetup],
+    starts: Sequence[StartState],
+    actions: int,
+    questions: Sequence[str | None] | None = None,
+    noisy_tv: NoisyTVConfig | None = None,
+    checkpoints: Sequence[int] = (),
+) -> dict:
+    """``policy`` plays one trial of ``actions`` in each world; the learner's identification at its end.
+
+    Returns per-world arrays ``force_accuracy``, ``mass_correct``, ``uncertainty`` (about each world's question,
+    nats), with the noisy TV on ``noisy_tv_share``, and ``curve``: per checkpoint (actions played) the mean
+    ``force_accuracy`` and ``mass_accuracy`` then.
+    """
+    n = len(setups)
+    episode = EpisodeBatch(n, max_actions=None)
+    if noisy_tv is not None:
+        install(episode, noisy_tv)
+    watcher = ExperimenterWorlds(learner, n, actions)
+    obs = episode.begin(list(setups), list(starts))
+    watcher.begin(obs, questions)
+    policy.reset(n, None if questions is None else list(questions))
+    trial = [obs.copy()]
+    curve = {}
+    for played in range(1, actions + 1):
+        obs = episode.step(policy.act(obs.copy())).obs
+        watcher.observe(obs)
+        trial.append(obs.copy())
+        if played in checkpoints:
+            force, mass = watcher.identification(setups)
+            curve[played] = {"force_accuracy": float(force.mean()), "mass_accuracy": float(mass.mean())}
+    force, mass = watcher.identification(setups)
+    result = {
+        "force_accuracy": force,
+        "mass_correct": mass,
+        "uncertainty": np.array([learner_uncertainty(i, q) for i, q in zip(watcher.inferences, watcher.questions)]),
+        "curve": curve,
+    }
+    if noisy_tv is not None and noisy_tv.on:
+        frames = np.concatenate(trial, axis=1)  # (n, 5 (actions + 1), 22)
+        result["noisy_tv_share"] = np.array([noisy_tv_share(f, noisy_tv.puck) for f in frames])
+    return result
+
+
+def held_out_worlds(seed: int, n: int, every: int) -> tuple[list[WorldSetup], list[StartState]]:
+    """The evaluation's ``n`` held-out setups and their starts, from ``seed``."""
+    rng = np.random.default_rng(seed)
+    setups = draw_setups(rng, n, every, held_out=True)
+    return setups, [sample_start(rng) for _ in range(n)]

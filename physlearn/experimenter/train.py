@@ -1,0 +1,191 @@
+"""Training the experimenter across worlds: each episode a new random setup, the learner frozen, z inferred online.
+
+Every round, M worlds begin episodes on new training setups (the held-out ones never; :func:`.play.is_held_out`),
+each world's learner back at the prior; a question is drawn per world where ``questions`` asks for one. Each action
+the RQN picks (epsilon-greedy on its state: the frames and the learner's context, :mod:`.state`), the world steps,
+the reward signal feeds the frames to that world's learner and pays what they were worth (:mod:`.rewards`), and
+the transition goes to the RQN's replay; the RQN trainer (:class:`~physlearn.agents.trainer.RQNTrainer`) pays the
+updates it earned. An episode's end is a time limit (the last transition bootstraps). The run logs per round the
+reward per episode and the learner's identification at the episodes' end, saves the RQN in the agent checkpoint
+format (networks and optimiser; its metadata says the kind, the context width and the config), and ends with the
+trained policy, random and passive play on held-out worlds (``summary.json``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import torch
+
+from physlearn.agents.trainer import RQNTrainer
+from physlearn.config import config_to_dict
+from physlearn.envs.episodes import EpisodeBatch
+from physlearn.experimenter.agent import ExperimenterWorlds
+from physlearn.experimenter.config import ExperimenterConfig
+from physlearn.experimenter.learner import load_learner
+from physlearn.experimenter.noisy_tv import install
+from physlearn.experimenter.play import PassivePolicy, RandomPolicy, draw_setups, held_out_worlds, play_trials
+from physlearn.experimenter.policy import CHECKPOINT_KIND, ExperimenterPolicy
+from physlearn.experimenter.questions import QUESTIONS
+from physlearn.experimenter.rewards import build_reward, learner_uncertainty
+from physlearn.experimenter.state import CONTEXT_SIZE
+from physlearn.world.cursor import N_ACTIONS
+from physlearn.world.start_states import sample_start
+
+SUMMARY_FILE = "summary.json"
+
+
+class ExperimenterTrainer:
+    """The loop of the module doc over one :class:`ExperimenterConfig`; ``run`` (a :class:`~physlearn.runs.Run`) is
+    where metrics and checkpoints go (None: nowhere)."""
+
+    def __init__(self, config: ExperimenterConfig, run=None):
+        torch.set_num_threads(config.threads)
+        self.config = config
+        self.run = run
+        self.rng = np.random.default_rng(config.seed)
+        self.learner = load_learner(config.learner)
+        self.agent = RQNTrainer(config, config.seed, publish=lambda weights: 0, context=CONTEXT_SIZE)
+        self.episode = EpisodeBatch(config.worlds, max_actions=None, rng=self.rng)
+        install(self.episode, config.noisy_tv)
+        self.worlds = ExperimenterWorlds(self.learner, config.worlds, config.episode_actions)
+        self.signal = build_reward(config.reward, config.worlds, self.learner, seed=config.seed)
+        self.episodes = 0
+        self.actions = 0
+        self.rounds = 0
+
+    def questions(self) -> list[str | None]:
+        mode, n = self.config.questions, self.config.worlds
+        if mode == "none":
+            return [None] * n
+        if mode == "random":
+            return [QUESTIONS[k] for k in self.rng.integers(0, len(QUESTIONS), n)]
+        return [mode] * n
+
+    @torch.no_grad()
+    def act(self, states: np.ndarray, epsilon: float) -> np.ndarray:
+        q = self.agent.learner.network(torch.as_tensor(states, device=self.agent.learner.device))
+        actions = q.argmax(dim=1).cpu().numpy().astype(np.int64)
+        explore = self.rng.random(len(actions)) < epsilon
+        actions[explore] = self.rng.integers(0, N_ACTIONS, int(explore.sum()))
+        return actions
+
+    def play_round(self) -> dict[str, float]:
+        """One episode in every world; the round's metrics."""
+        c = self.config
+        setups = draw_setups(self.rng, c.worlds, c.held_out_every, held_out=False)
+        obs = self.episode.begin(setups, [sample_start(self.rng) for _ in setups])
+        questions = self.questions()
+        self.worlds.begin(obs, questions)
+        for m, (inference, setup, question) in enumerate(zip(self.worlds.inferences, setups, questions)):
+            self.signal.begin(m, inference, setup, question)
+        states = self.worlds.states(obs)
+        self.agent.replay.start_streams(0, states)
+        epsilon = c.epsilon.value(self.episodes)
+        total = np.zeros(c.worlds)
+        no_end = np.zeros(c.worlds, dtype=bool)
+        learnt: dict[str, list[float]] = {}
+        for _ in range(c.episode_actions):
+            actions = self.act(states, epsilon)
+            obs = self.episode.step(actions).obs
+            rewards = np.array([self.signal.reward(m, i, obs[m]) for m, i in enumerate(self.worlds.inferences)])
+            self.worlds.played += 1
+            total += rewards
+            states = self.worlds.states(obs)
+            self.agent.replay.add(0, actions, rewards.astype(np.float32), states, no_end)
+            for key, value in self.agent.learn(c.worlds).items():
+                learnt.setdefault(key, []).append(value)
+            self.actions += c.worlds
+        self.episodes += c.worlds
+        self.rounds += 1
+        force, mass = self.worlds.identification(setups)
+        uncertainty = [learner_uncertainty(i, q) for i, q in zip(self.worlds.inferences, questions)]
+        return {
+            "experimenter/reward_per_episode": float(total.mean()),
+            "experimenter/force_accuracy_at_end": float(force.mean()),
+            "experimenter/mass_accuracy_at_end": float(mass.mean()),
+            "experimenter/uncertainty_at_end": float(np.mean(uncertainty)),
+            "experimenter/epsilon": epsilon,
+            **{key: float(np.mean(values)) for key, values in learnt.items()},
+        }
+
+    def policy(self) -> ExperimenterPolicy:
+        """The trained RQN as a trial policy (a copy: training on does not change it)."""
+        import copy
+
+        network = copy.deepcopy(self.agent.learner.network).cpu()
+        return ExperimenterPolicy(
+            network, self.learner, self.config.episode_actions, f"experimenter ({self.config.reward.kind})"
+        )
+
+    def evaluate(self) -> dict:
+        """The trained policy, random and passive play on the same held-out worlds (the questions drawn as in
+        training); per agent the means over worlds."""
+        c = self.config
+        if c.eval_worlds == 0:
+            return {}
+        setups, starts = held_out_worlds(c.seed + 1_000_003, c.eval_worlds, c.held_out_every)
+        saved_rng, self.rng = self.rng, np.random.default_rng(c.seed + 2_000_003)
+        questions = [self.questions()[0] for _ in range(c.eval_worlds)] if c.questions == "random" else None
+        questions = questions or ([None] * c.eval_worlds if c.questions == "none" else [c.questions] * c.eval_worlds)
+        self.rng = saved_rng
+        out = {}
+        for policy in (self.policy(), RandomPolicy(c.seed), PassivePolicy()):
+            result = play_trials(
+                policy, self.learner, setups, starts, c.eval_actions, questions, c.noisy_tv, c.eval_checkpoints
+            )
+            key = "experimenter" if isinstance(policy, ExperimenterPolicy) else policy.name
+            curve = result.pop("curve")
+            out[key] = {name: float(np.mean(values)) for name, values in result.items()}
+            out[key]["curve"] = curve
+            out[key]["per_world"] = {name: values.tolist() for name, values in result.items()}
+        out["worlds"] = [s.to_list() for s in setups]
+        out["questions"] = questions
+        return out
+
+    def save(self, name: str = "latest"):
+        if self.run is None:
+            return None
+        meta = {
+            "step": self.episodes,
+            "kind": CHECKPOINT_KIND,
+            "config": config_to_dict(self.config),
+            "hidden": self.config.agent.hidden,
+            "context": CONTEXT_SIZE,
+            "counters": {"episodes": self.episodes, "actions": self.actions, "updates": self.agent.updates},
+        }
+        return self.run.save_checkpoint(name, self.agent.get_state(), meta)
+
+    def train(self, stop=None, progress=None) -> dict:
+        """Rounds to the budget (or the time cap, or ``stop``), then a checkpoint and the evaluation."""
+        c = self.config
+        began = time.perf_counter()
+        reason = "budget"
+        while self.episodes < c.episodes:
+            if stop is not None and stop:
+                reason = "stopped"
+                break
+            if c.max_minutes and time.perf_counter() - began > 60 * c.max_minutes:
+                reason = "time"
+                break
+            metrics = self.play_round()
+            if self.run is not None:
+                self.run.log(self.episodes, metrics)
+            if progress is not None:
+                progress(self, metrics)
+        checkpoint = self.save()
+        result = {
+            "reason": reason,
+            "episodes": self.episodes,
+            "actions": self.actions,
+            "updates": self.agent.updates,
+            "seconds": round(time.perf_counter() - began, 1),
+            "checkpoint": None if checkpoint is None else str(checkpoint),
+        }
+        if reason != "stopped":
+            result["evaluation"] = self.evaluate()
+            if self.run is not None:
+                (self.run.root / SUMMARY_FILE).write_text(json.dumps(result, indent=1))
+        return result
