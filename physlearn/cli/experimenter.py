@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from physlearn.cli.options import add_config_options, add_print_config
+from physlearn.cli.options import add_config_options, add_overrides, add_print_config
 
 
 def register(subparsers) -> None:
@@ -29,6 +29,14 @@ def register(subparsers) -> None:
     )
     add_print_config(train, _config)
     train.set_defaults(handler=_train)
+    evaluate = sub.add_parser(
+        "evaluate",
+        help="the trained experimenter, random and passive play on held-out worlds (the training run's evaluation)",
+        description="Play a checkpoint's experimenter, random and passive on the same held-out worlds; print JSON.",
+    )
+    evaluate.add_argument("checkpoint", help="checkpoint .pt of physlearn experimenter train")
+    add_overrides(evaluate, example="eval_worlds=32")
+    evaluate.set_defaults(handler=_evaluate)
 
 
 def _config(args):
@@ -58,13 +66,39 @@ def _train(args) -> int:
         )
     bar.close()
     run.close()
-    evaluation = result.pop("evaluation", {})
-    result["evaluation"] = {
+    result["evaluation"] = _means(result.pop("evaluation", {}))
+    print(json.dumps(result), flush=True)
+    if result["reason"] == "stopped":
+        raise stopped_after_checkpoint(stop.signal_name, result["checkpoint"])
+    return 0
+
+
+def _means(evaluation: dict) -> dict:
+    """Each agent's means and curve (the per-world lists stay in summary.json)."""
+    return {
         agent: {k: v for k, v in scores.items() if k != "per_world"}
         for agent, scores in evaluation.items()
         if isinstance(scores, dict)
     }
-    print(json.dumps(result), flush=True)
-    if result["reason"] == "stopped":
-        raise stopped_after_checkpoint(stop.signal_name, result["checkpoint"])
+
+
+def _evaluate(args) -> int:
+    import tempfile
+    from pathlib import Path
+
+    from physlearn.config import load_config
+    from physlearn.experimenter.config import ExperimenterConfig
+    from physlearn.experimenter.play import evaluate_held_out
+    from physlearn.experimenter.policy import load_policy
+    from physlearn.runs import load_checkpoint, stop_at_once
+
+    policy = load_policy(args.checkpoint)
+    _, meta = load_checkpoint(args.checkpoint)
+    with tempfile.TemporaryDirectory() as folder:  # the run's config (JSON is YAML), then --set on top
+        saved = Path(folder) / "config.yaml"
+        saved.write_text(json.dumps(meta["config"]))
+        config = load_config(ExperimenterConfig, saved, list(args.overrides))
+    with stop_at_once():
+        evaluation = evaluate_held_out(config, policy, policy.learner)
+    print(json.dumps({"checkpoint": str(args.checkpoint), "evaluation": _means(evaluation)}), flush=True)
     return 0

@@ -15,9 +15,11 @@ from physlearn.envs.episodes import EpisodeBatch
 from physlearn.experimenter.agent import ExperimenterWorlds
 from physlearn.experimenter.learner import FrozenLearner
 from physlearn.experimenter.noisy_tv import NoisyTVConfig, install, noisy_tv_share
+from physlearn.experimenter.questions import QUESTIONS
 from physlearn.experimenter.rewards import learner_uncertainty
 from physlearn.observer.hypotheses import full_space
 from physlearn.world.cursor import N_ACTIONS, Action
+from physlearn.world.layout import HELD
 from physlearn.world.setups import WorldSetup, random_setup
 from physlearn.world.start_states import StartState, sample_start
 
@@ -78,8 +80,8 @@ def play_trials(
     """``policy`` plays one trial of ``actions`` in each world; the learner's identification at its end.
 
     Returns per-world arrays ``force_accuracy``, ``mass_correct``, ``uncertainty`` (about each world's question,
-    nats), with the noisy TV on ``noisy_tv_share``, and ``curve``: per checkpoint (actions played) the mean
-    ``force_accuracy`` and ``mass_accuracy`` then.
+    nats), ``holding_share`` (frames holding a puck), with the noisy TV on ``noisy_tv_share``, and ``curve``: per
+    checkpoint (actions played) the mean ``force_accuracy`` and ``mass_accuracy`` then.
     """
     n = len(setups)
     episode = EpisodeBatch(n, max_actions=None)
@@ -105,8 +107,9 @@ def play_trials(
         "uncertainty": np.array([learner_uncertainty(i, q) for i, q in zip(watcher.inferences, watcher.questions)]),
         "curve": curve,
     }
+    frames = np.concatenate(trial, axis=1)  # (n, 5 (actions + 1), 22)
+    result["holding_share"] = (frames[..., HELD].max(axis=-1) > 0.5).mean(axis=1)
     if noisy_tv is not None and noisy_tv.on:
-        frames = np.concatenate(trial, axis=1)  # (n, 5 (actions + 1), 22)
         result["noisy_tv_share"] = np.array([noisy_tv_share(f, noisy_tv.puck) for f in frames])
     return result
 
@@ -116,3 +119,33 @@ def held_out_worlds(seed: int, n: int, every: int) -> tuple[list[WorldSetup], li
     rng = np.random.default_rng(seed)
     setups = draw_setups(rng, n, every, held_out=True)
     return setups, [sample_start(rng) for _ in range(n)]
+
+
+def draw_questions(mode: str, n: int, rng: np.random.Generator) -> list[str | None]:
+    """``n`` worlds' questions for ``ExperimenterConfig.questions``: none, random (drawn from ``rng``), or one."""
+    if mode == "none":
+        return [None] * n
+    if mode == "random":
+        return [QUESTIONS[k] for k in rng.integers(0, len(QUESTIONS), n)]
+    return [mode] * n
+
+
+def evaluate_held_out(config, policy, learner: FrozenLearner) -> dict:
+    """``policy``, random and passive play on the same ``config.eval_worlds`` held-out worlds for
+    ``config.eval_actions`` (questions drawn as in training, from their own seed); per agent the means over the
+    worlds, the ``curve`` at ``config.eval_checkpoints`` and ``per_world``."""
+    c = config
+    if c.eval_worlds == 0:
+        return {}
+    setups, starts = held_out_worlds(c.seed + 1_000_003, c.eval_worlds, c.held_out_every)
+    questions = draw_questions(c.questions, c.eval_worlds, np.random.default_rng(c.seed + 2_000_003))
+    out = {}
+    for key, player in (("experimenter", policy), ("random", RandomPolicy(c.seed)), ("passive", PassivePolicy())):
+        result = play_trials(player, learner, setups, starts, c.eval_actions, questions, c.noisy_tv, c.eval_checkpoints)
+        curve = result.pop("curve")
+        out[key] = {name: float(np.mean(values)) for name, values in result.items()}
+        out[key]["curve"] = curve
+        out[key]["per_world"] = {name: values.tolist() for name, values in result.items()}
+    out["worlds"] = [s.to_list() for s in setups]
+    out["questions"] = questions
+    return out

@@ -26,9 +26,8 @@ from physlearn.experimenter.agent import ExperimenterWorlds
 from physlearn.experimenter.config import ExperimenterConfig
 from physlearn.experimenter.learner import load_learner
 from physlearn.experimenter.noisy_tv import install
-from physlearn.experimenter.play import PassivePolicy, RandomPolicy, draw_setups, held_out_worlds, play_trials
+from physlearn.experimenter.play import draw_questions, draw_setups, evaluate_held_out
 from physlearn.experimenter.policy import CHECKPOINT_KIND, ExperimenterPolicy
-from physlearn.experimenter.questions import QUESTIONS
 from physlearn.experimenter.rewards import build_reward, learner_uncertainty
 from physlearn.experimenter.state import CONTEXT_SIZE
 from physlearn.world.cursor import N_ACTIONS
@@ -56,14 +55,6 @@ class ExperimenterTrainer:
         self.actions = 0
         self.rounds = 0
 
-    def questions(self) -> list[str | None]:
-        mode, n = self.config.questions, self.config.worlds
-        if mode == "none":
-            return [None] * n
-        if mode == "random":
-            return [QUESTIONS[k] for k in self.rng.integers(0, len(QUESTIONS), n)]
-        return [mode] * n
-
     @torch.no_grad()
     def act(self, states: np.ndarray, epsilon: float) -> np.ndarray:
         q = self.agent.learner.network(torch.as_tensor(states, device=self.agent.learner.device))
@@ -77,7 +68,7 @@ class ExperimenterTrainer:
         c = self.config
         setups = draw_setups(self.rng, c.worlds, c.held_out_every, held_out=False)
         obs = self.episode.begin(setups, [sample_start(self.rng) for _ in setups])
-        questions = self.questions()
+        questions = draw_questions(c.questions, c.worlds, self.rng)
         self.worlds.begin(obs, questions)
         for m, (inference, setup, question) in enumerate(zip(self.worlds.inferences, setups, questions)):
             self.signal.begin(m, inference, setup, question)
@@ -121,29 +112,8 @@ class ExperimenterTrainer:
         )
 
     def evaluate(self) -> dict:
-        """The trained policy, random and passive play on the same held-out worlds (the questions drawn as in
-        training); per agent the means over worlds."""
-        c = self.config
-        if c.eval_worlds == 0:
-            return {}
-        setups, starts = held_out_worlds(c.seed + 1_000_003, c.eval_worlds, c.held_out_every)
-        saved_rng, self.rng = self.rng, np.random.default_rng(c.seed + 2_000_003)
-        questions = [self.questions()[0] for _ in range(c.eval_worlds)] if c.questions == "random" else None
-        questions = questions or ([None] * c.eval_worlds if c.questions == "none" else [c.questions] * c.eval_worlds)
-        self.rng = saved_rng
-        out = {}
-        for policy in (self.policy(), RandomPolicy(c.seed), PassivePolicy()):
-            result = play_trials(
-                policy, self.learner, setups, starts, c.eval_actions, questions, c.noisy_tv, c.eval_checkpoints
-            )
-            key = "experimenter" if isinstance(policy, ExperimenterPolicy) else policy.name
-            curve = result.pop("curve")
-            out[key] = {name: float(np.mean(values)) for name, values in result.items()}
-            out[key]["curve"] = curve
-            out[key]["per_world"] = {name: values.tolist() for name, values in result.items()}
-        out["worlds"] = [s.to_list() for s in setups]
-        out["questions"] = questions
-        return out
+        """The trained policy, random and passive play on the same held-out worlds (:func:`.play.evaluate_held_out`)."""
+        return evaluate_held_out(self.config, self.policy(), self.learner)
 
     def save(self, name: str = "latest"):
         if self.run is None:

@@ -132,3 +132,13 @@ def test_noisy_tv_share_counts_holding_or_near_frames():
     assert noisy_tv_share(frames, puck=1) == pytest.approx(0.75)
     assert noisy_tv_share(frames, puck=0) == pytest.approx(0.5)
     assert FRAMES_PER_ACTION == 5 and sample_start  # the engine's action length the policy's state assumes
+
+
+def test_evaluate_replays_the_held_out_evaluation_of_a_checkpoint(trained, capsys):
+    checkpoint = str(trained / "checkpoints" / "latest.pt")
+    args = ["--set", "eval_worlds=2", "--set", "eval_actions=4", "--set", "eval_checkpoints=[4]"]
+    assert main(["experimenter", "evaluate", checkpoint, *args]) == 0
+    evaluation = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["evaluation"]
+    assert set(evaluation) == {"experimenter", "random", "passive"}
+    assert evaluation["passive"]["holding_share"] == 0.0  # the cursor never moves, so it never holds
+    assert list(evaluation["random"]["curve"]) == ["4"]
