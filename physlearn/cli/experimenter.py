@@ -49,7 +49,7 @@ def _config(args):
 def _train(args) -> int:
     from physlearn.experimenter.train import ExperimenterTrainer
     from physlearn.progress import ProgressBar
-    from physlearn.runs import graceful_stop, prepare_run, stopped_after_checkpoint
+    from physlearn.runs import Stopped, graceful_stop, prepare_run
 
     config = _config(args)
     run, _ = prepare_run(config, resume=False, overwrite=args.overwrite)
@@ -68,8 +68,9 @@ def _train(args) -> int:
     run.close()
     result["evaluation"] = _means(result.pop("evaluation", {}))
     print(json.dumps(result), flush=True)
-    if result["reason"] == "stopped":
-        raise stopped_after_checkpoint(stop.signal_name, result["checkpoint"])
+    if result["reason"] == "stopped":  # no --resume here (replay is not saved): the checkpoint is the agent so far
+        by = f"by {stop.signal_name}" if stop.signal_name else "on a signal"
+        raise Stopped(f"{by}; checkpoint {result['checkpoint']} saved (no evaluation; the run cannot be resumed)")
     return 0
 
 
