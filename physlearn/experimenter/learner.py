@@ -5,9 +5,11 @@ online by the learned observer (the posterior over the 3,645 setups with the mod
 the observer also weighs clean two-puck collisions by their momentum balance (:mod:`physlearn.experimenter.collisions`),
 without which a puck that feels no force never shows its mass. The network is frozen: nothing here trains it.
 
-``checkpoint`` empty: a fresh conditioned model with unit loss weights. That is the same learner wherever the
-likelihood is the free step (``observer.windows: free``, the default), which uses no network weights; other
-window kinds need a trained checkpoint and are refused without one.
+``checkpoint`` empty: a fresh conditioned model with unit loss weights (x, y, vx and vy weigh the same). The free
+step (``observer.windows: free``, the default) uses no network weights, so the only difference from a trained
+checkpoint's learner is its loss weights, which a checkpoint takes from its data (measured: with unit weights
+the two posteriors are equal to the last digit). Other window kinds need a trained checkpoint and are refused
+without one.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ class LearnerConfig:
     checkpoint: str = option(
         "",
         "a conditioned predictor's checkpoint (physlearn predictor pretrain with model.relational.conditioned); "
-        "empty: a fresh conditioned model, the same learner where observer.windows is free (the free step uses no "
+        "empty: a fresh conditioned model with unit loss weights (the free step of observer.windows free uses no "
         "network weights)",
     )
     collisions: bool = option(
