@@ -63,12 +63,15 @@ def reach_features(states: torch.Tensor) -> torch.Tensor:
 
 
 def lstm_inputs(states: torch.Tensor, offset: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
-    """(..., 34) from frames (..., 22): the frame scaled by ``(frame - offset) * scale``, then its reach features."""
-    return torch.cat([(states - offset) * scale, reach_features(states)], dim=-1)
+    """(..., 34 + context) from states (..., 22 + context): the frame scaled by ``(frame - offset) * scale``, its
+    reach features, then the state's context columns as they are (none for the dissertation's RQN)."""
+    frames = states[..., :FRAME_SIZE]
+    return torch.cat([(frames - offset) * scale, reach_features(frames), states[..., FRAME_SIZE:]], dim=-1)
 
 
 class RQNInputs:
-    """The LSTM's per-frame inputs (..., 34) from frames (..., 22), in numpy: the scaled frame and its reach features.
+    """The LSTM's per-frame inputs (..., 34 + context) from states (..., 22 + context), in numpy: the scaled frame,
+    its reach features and the context columns.
 
     What :meth:`RQNetwork.forward` computes from a state before its LSTM, the same float32 ops on the same constants
     (the network's ``in_offset`` and ``in_scale`` buffers are :func:`input_scaling`, never trained). A replay that
@@ -76,12 +79,12 @@ class RQNInputs:
     not twice per transition sampled (at 64 sampled transitions per action, 128 times less often).
     """
 
-    width = RQN_INPUT_SIZE
-
-    def __init__(self):
+    def __init__(self, context: int = 0):
         offset, scale = input_scaling()
         self.offset = torch.tensor(offset, dtype=torch.float32)
         self.scale = torch.tensor(scale, dtype=torch.float32)
+        self.context = context
+        self.width = RQN_INPUT_SIZE + context
 
     @torch.no_grad()
     def __call__(self, frames: np.ndarray) -> np.ndarray:
@@ -89,24 +92,30 @@ class RQNInputs:
         return lstm_inputs(torch.tensor(frames, dtype=torch.float32), self.offset, self.scale).numpy()
 
     def frames(self, inputs: np.ndarray) -> np.ndarray:
-        """The frames (..., 22) back from their inputs (..., 34), to float32 rounding (for reading a replay)."""
-        return inputs[..., :FRAME_SIZE] / self.scale.numpy() + self.offset.numpy()
+        """The states (..., 22 + context) back from their inputs, to float32 rounding (for reading a replay)."""
+        frames = inputs[..., :FRAME_SIZE] / self.scale.numpy() + self.offset.numpy()
+        return np.concatenate([frames, inputs[..., RQN_INPUT_SIZE:]], axis=-1)
 
 
 class RQNetwork(nn.Module):
     """Q-values (B, 6) from states (B, 5, 22): LSTM over the 5 frames, the last hidden state into a Linear.
 
-    Called with ``encoded=True`` it takes the LSTM's inputs (B, 5, 34) instead (what :class:`RQNInputs` makes of the
-    states, e.g. stored so in the replay) and skips computing them.
+    Called with ``encoded=True`` it takes the LSTM's inputs (B, 5, 34 + context) instead (what :class:`RQNInputs`
+    makes of the states, e.g. stored so in the replay) and skips computing them.
+
+    ``context`` > 0: each state frame carries that many more columns after its 22 (B, 5, 22 + context), passed
+    to the LSTM as they are (already scaled by whoever builds them: the experimenter's question and what its
+    learner knows, :mod:`physlearn.experimenter.state`); 0 is the dissertation's RQN.
     """
 
-    def __init__(self, hidden: int = 22):
+    def __init__(self, hidden: int = 22, context: int = 0):
         super().__init__()
         self.hidden = hidden
+        self.context = context
         offset, scale = input_scaling()
         self.register_buffer("in_offset", torch.tensor(offset, dtype=torch.float32))
         self.register_buffer("in_scale", torch.tensor(scale, dtype=torch.float32))
-        self.lstm = nn.LSTM(RQN_INPUT_SIZE, hidden, batch_first=True)
+        self.lstm = nn.LSTM(RQN_INPUT_SIZE + context, hidden, batch_first=True)
         self.head = nn.Linear(hidden, N_ACTIONS)
 
     def forward(self, states: torch.Tensor, encoded: bool = False) -> torch.Tensor:
@@ -123,8 +132,9 @@ def shape_of(state_dict: dict) -> dict:
     }
 
 
-def check_shape(state_dict: dict, hidden: int | None, source: str) -> None:
-    """Raise :class:`~physlearn.errors.InputError` naming ``source`` unless ``state_dict`` is this RQN at ``hidden``.
+def check_shape(state_dict: dict, hidden: int | None, source: str, context: int = 0) -> None:
+    """Raise :class:`~physlearn.errors.InputError` naming ``source`` unless ``state_dict`` is this RQN at ``hidden``
+    (with ``context`` columns more per frame).
 
     ``hidden=None`` accepts any hidden size.
     """
@@ -132,7 +142,11 @@ def check_shape(state_dict: dict, hidden: int | None, source: str) -> None:
         shape = shape_of(state_dict)
     except (KeyError, IndexError, AttributeError):
         raise InputError(source, "is not an RQN network (no LSTM and head weights)") from None
-    if shape["inputs"] != RQN_INPUT_SIZE:
+    if context and shape["inputs"] != RQN_INPUT_SIZE + context:
+        raise InputError(
+            source, f"network takes {shape['inputs']} inputs per frame, expected {RQN_INPUT_SIZE + context}"
+        )
+    if not context and shape["inputs"] != RQN_INPUT_SIZE:
         raise InputError(
             source,
             f"network takes {shape['inputs']} inputs per frame, this RQN {RQN_INPUT_SIZE} ({FRAME_SIZE} columns and "
@@ -149,8 +163,8 @@ class RQNActor:
     only when the published version has moved; ``version`` is the version it acts with.
     """
 
-    def __init__(self, hidden: int = 22, seed: int = 0, client=None):
-        self.network = RQNetwork(hidden)
+    def __init__(self, hidden: int = 22, seed: int = 0, client=None, context: int = 0):
+        self.network = RQNetwork(hidden, context)
         self.network.eval()
         self.rng = np.random.default_rng(seed)
         self.client = client

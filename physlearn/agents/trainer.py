@@ -34,11 +34,13 @@ Publish = Callable[[dict], int]
 class RQNTrainer:
     """Learner + replay + updates owed + publishing, configured by an :class:`RQNTrainingConfig`."""
 
-    def __init__(self, config: RQNTrainingConfig, seed: int, publish: Publish):
+    def __init__(self, config: RQNTrainingConfig, seed: int, publish: Publish, context: int = 0):
+        """``context``: columns each state frame carries after its 22 (:class:`~physlearn.agents.rqn.RQNetwork`)."""
         self.config = config
-        self.learner = DQNLearner(config.agent, seed=seed, device=resolve_device(config.device))
+        device = resolve_device(config.device)
+        self.learner = DQNLearner(config.agent, seed=seed, device=device, context=context)
         #: Stores the RQN's LSTM inputs, computed once an action rather than twice a sampled transition.
-        self.replay = FrameReplay(config.replay_capacity, seed=seed, encoding=RQNInputs())
+        self.replay = FrameReplay(config.replay_capacity, seed=seed, encoding=RQNInputs(context))
         self._publish = publish
         #: RQN updates due but not yet run, carried between chunks.
         self.updates_owed = 0.0

@@ -57,13 +57,19 @@ class ReplayBatch:
 
 
 class FrameReplay:
-    def __init__(self, capacity: int, seed: int = 0, encoding: Encoding | None = None):
+    """The ring of observations and the transitions between them (the module's docstring has the layout).
+
+    ``frame_size``: columns of a raw state frame (22, or more where the agent's states carry a context); with an
+    ``encoding`` the ring holds the encoding's ``width`` columns instead.
+    """
+
+    def __init__(self, capacity: int, seed: int = 0, encoding: Encoding | None = None, frame_size: int = FRAME_SIZE):
         if capacity < 2:
             raise ValueError("capacity must be at least 2")
         self.capacity = int(capacity)
         #: How observations are stored (None: the raw frames); observations come in as frames either way.
         self.encoding = encoding
-        width = FRAME_SIZE if encoding is None else encoding.width
+        width = frame_size if encoding is None else encoding.width
         self.obs = np.zeros((self.capacity, FRAMES_PER_ACTION, width), dtype=np.float32)
         self.stamp = np.full(self.capacity, -1, dtype=np.int64)  # write counter of the slot's content
         self.state_slot = np.zeros(self.capacity, dtype=np.int32)
