@@ -28,8 +28,17 @@ CHECKPOINT_KIND = "experimenter-agent"
 class ExperimenterPolicy:
     """The RQN acting greedily on its frames and its own learner's context (module doc)."""
 
-    def __init__(self, network: RQNetwork, learner: FrozenLearner, episode_actions: int, name: str = "experimenter"):
+    def __init__(
+        self,
+        network: RQNetwork,
+        learner: FrozenLearner,
+        episode_actions: int,
+        name: str = "experimenter",
+        directed: bool = False,
+    ):
         self.network = network.eval()
+        #: Trained on questions (its reward was progress on the one asked): only then does it read the trial's.
+        self.directed = directed
         self.learner = learner
         self.episode_actions = episode_actions
         self.name = name
@@ -39,7 +48,7 @@ class ExperimenterPolicy:
 
     def reset(self, n_worlds: int, questions: list | None = None) -> None:
         self.worlds = ExperimenterWorlds(self.learner, n_worlds, self.episode_actions)
-        self._questions = questions
+        self._questions = questions if self.directed else None
         self._recent = None
 
     @torch.no_grad()
@@ -74,4 +83,5 @@ def load_policy(checkpoint_path, name: str | None = None) -> ExperimenterPolicy:
     config = meta.get("config", {})
     learner = load_learner(config_from_dict(LearnerConfig, config.get("learner", {})))
     label = name or f"experimenter ({config.get('reward', {}).get('kind', '?')})"
-    return ExperimenterPolicy(network, learner, int(config.get("episode_actions", 60)), label)
+    directed = config.get("questions", "none") != "none"
+    return ExperimenterPolicy(network, learner, int(config.get("episode_actions", 60)), label, directed)

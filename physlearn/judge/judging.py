@@ -41,6 +41,12 @@ def trial_question(world_index: int, seed: int) -> dict[str, str]:
     return {"kind": "force", "pair": PAIR_NAMES[int(pair)]}
 
 
+def question_name(question: Mapping[str, str]) -> str:
+    """A trial's question as the question-directed experimenter names it (``mass``, ``force:AB`` ..): what a
+    :class:`~physlearn.judge.policies.TrialPolicy` is told at ``reset``."""
+    return question["kind"] if question["kind"] == "mass" else f"{question['kind']}:{question['pair']}"
+
+
 def score(judgement: WorldJudgement, truth: WorldSetup, question: Mapping[str, str]) -> dict[str, float]:
     """The four scores of one reading (module doc)."""
     force, mass = judgement.score(truth)

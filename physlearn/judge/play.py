@@ -14,6 +14,7 @@ import numpy as np
 
 from physlearn.envs.episodes import OBS_DTYPE, EpisodeBatch
 from physlearn.errors import InputError
+from physlearn.judge.judging import question_name
 from physlearn.judge.policies import TrialPolicy
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES
 from physlearn.world.cursor import N_ACTIONS
@@ -44,7 +45,7 @@ def play_trial(
     n = len(setups)
     episode = EpisodeBatch(n, end_on_catch=False, max_actions=None)
     frames = [episode.begin(list(setups), list(starts)).astype(OBS_DTYPE)]
-    policy.reset(n, questions)
+    policy.reset(n, None if questions is None else [question_name(q) for q in questions])
     for _ in range(math.ceil(max(0, trial_frames - OPENING_FRAMES) / FRAMES_PER_ACTION)):
         actions = checked_actions(policy.act(episode.obs.astype(OBS_DTYPE)), n, policy.name)
         frames.append(episode.step(actions).obs.astype(OBS_DTYPE))

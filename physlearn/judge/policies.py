@@ -1,7 +1,8 @@
 """What plays a judged trial: one interface for every agent, and the agent specs that name one.
 
 A :class:`TrialPolicy` plays ``n_worlds`` worlds side by side for one trial: ``reset(n_worlds, questions)`` starts
-it (``questions``: per world the question it will be asked, :mod:`physlearn.judge.questions`, or ``None``; a
+it (``questions``: per world the question it will be asked, ``mass`` or ``force:AB`` ..
+(:func:`~physlearn.judge.judging.question_name`), or ``None``; a
 question-directed agent plays for it, the others ignore it) and ``act(frames)`` maps each world's current
 observation, as :class:`~physlearn.envs.episodes.EpisodeBatch` records it (``obs``: the last action's 5 frames,
 (n, 5, 22) float32), to one int64 action index per world.
@@ -150,11 +151,9 @@ def build_policy(spec: AgentSpec, seed: int, field: str = "agent", checkpoint: s
 
 
 def experimenter_policy(name: str, path: str, field: str) -> Any:
-    """``physlearn.experimenter.load_policy(path)``, imported here only (the package may be absent)."""
-    try:
-        from physlearn.experimenter import load_policy
-    except ImportError:
-        raise InputError(field, "kind experimenter needs physlearn.experimenter, which is not installed") from None
+    """``physlearn.experimenter.load_policy(path)`` (imported here, so the other kinds never load the package)."""
+    from physlearn.experimenter import load_policy
+
     policy = load_policy(path)
     if not isinstance(policy, TrialPolicy):
         raise InputError(field, f"{path}: physlearn.experimenter.load_policy gave no TrialPolicy")

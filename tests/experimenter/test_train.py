@@ -142,3 +142,20 @@ def test_evaluate_replays_the_held_out_evaluation_of_a_checkpoint(trained, capsy
     assert set(evaluation) == {"experimenter", "random", "passive"}
     assert evaluation["passive"]["holding_share"] == 0.0  # the cursor never moves, so it never holds
     assert list(evaluation["random"]["curve"]) == ["4"]
+
+
+def test_the_judge_plays_the_trained_experimenter_on_the_questions_it_asks(trained):
+    # The two sides of the TrialPolicy seam: the judge's agent spec loads the checkpoint, and the judge's questions
+    # reach a question-directed experimenter in its own vocabulary (a mismatch raised here once, at the first act).
+    from physlearn.judge.judging import trial_question
+    from physlearn.judge.play import play_trial
+    from physlearn.judge.policies import AgentSpec, build_policy
+    from physlearn.world.start_states import sample_starts
+
+    policy = build_policy(AgentSpec("xp", "experimenter", str(trained / "checkpoints" / "latest.pt")), 0)
+    rng = np.random.default_rng(1)
+    setups, starts = draw_setups(rng, 2, every=5, held_out=True), sample_starts(rng, 2)
+    questions = [trial_question(k, 0) for k in range(2)]
+    frames = play_trial(policy, setups, starts, questions, 40)
+    assert frames.shape == (2, 40, 22) and policy.name == "xp"
+    assert policy.directed and policy._questions == ["force:" + questions[0]["pair"], "mass"]

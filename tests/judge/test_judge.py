@@ -4,8 +4,6 @@ correction, the ideal observer beside a learner, and the command's run directory
 from __future__ import annotations
 
 import json
-import sys
-import types
 
 import numpy as np
 import pytest
@@ -24,11 +22,10 @@ from physlearn.judge.comparisons import pairwise_tests
 from physlearn.judge.config import JudgeConfig
 from physlearn.judge.judging import read_trial, trial_question
 from physlearn.judge.play import play_trial
-from physlearn.judge.policies import AgentSpec, TrialPolicy, build_policy
+from physlearn.judge.policies import AgentSpec, build_policy
 from physlearn.models.world_latent import setup_latent
 from physlearn.observer.config import ObserverConfig
 from physlearn.runs import save_checkpoint
-from physlearn.world.cursor import Action
 from physlearn.world.layout import HELD
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
@@ -82,31 +79,6 @@ def test_the_policies_act_as_their_kinds_and_an_rqn_checkpoint_plays_its_network
     assert [a.act(obs).tolist() for _ in range(5)] == [b.act(obs).tolist() for _ in range(5)]
     with pytest.raises(InputError, match="not an RQN checkpoint|no such checkpoint"):
         build_policy(AgentSpec("r", "rqn", str(tmp_path / "missing.pt")), 0)
-
-
-def test_an_experimenter_policy_comes_from_physlearn_experimenter_and_plays_with_its_questions(monkeypatch):
-    asked = {}
-
-    class GrabAlways:
-        name = "theirs"
-
-        def reset(self, n_worlds, questions):
-            asked["questions"] = questions
-
-        def act(self, frames):
-            return np.full(len(frames), int(Action.CLICK), dtype=np.int64)
-
-    fake = types.ModuleType("physlearn.experimenter")
-    fake.load_policy = lambda path: GrabAlways()
-    monkeypatch.setitem(sys.modules, "physlearn.experimenter", fake)
-    policy = build_policy(AgentSpec("mine", "experimenter", "ckpt.pt"), 0)
-    assert isinstance(policy, TrialPolicy) and policy.name == "mine"
-    questions = [trial_question(k, 0) for k in range(len(WORLDS))]
-    play_trial(policy, WORLDS, _starts(), questions, 30)
-    assert asked["questions"] == questions and {q["kind"] for q in questions} == {"force", "mass"}
-    monkeypatch.setitem(sys.modules, "physlearn.experimenter", None)  # absent: import fails
-    with pytest.raises(InputError, match="needs physlearn.experimenter"):
-        build_policy(AgentSpec("mine", "experimenter", "ckpt.pt"), 0)
 
 
 def test_a_learner_that_gets_the_true_z_scores_one_on_every_question():
