@@ -17,6 +17,7 @@ nav:
       - Figure 6.3: figure-6-3.md
       - World-specific learning: world-gain.md
       - The ideal observer: observer.md
+      - Judgements at people's budget: judgements.md
       - Speed: speed.md
   - Using physlearn:
       - Install: install.md
@@ -32,6 +33,7 @@ nav:
       - The world: world.md
       - Fidelity to Box2D: fidelity.md
       - The setup-conditioned learner: conditioned.md
+      - The experimenter: experimenter.md
   - API reference: api.md
   - Changelog: changelog.md
   - Measurement history: history.md
