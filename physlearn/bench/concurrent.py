@@ -13,10 +13,10 @@ the loss drop added to the action's reward) and fed to the RQN, which trains fro
   learner in this process, with the config's learner threads and with 2;
 * **learner alone** (the ceiling): the same trainer's learner step (``process``: windows, predictor updates,
   intrinsic reward, replay, RQN updates, publishing to an in-process store) timed on chunks played beforehand
-  by a worker in this process, so no rollouts and no transport are in the time; ``share`` is actor-learner
-  frames/s over it. Its RQN updates overlap the predictor step as the actor-learner's do (``rqn_overlap``). A
-  cProfile of some more learner steps, their RQN updates run in the step's own thread (cProfile sees one thread),
-  says where the time goes;
+  by a worker of the trainer's spec (``worker_spec``, from the builder) in this process, so no rollouts and no
+  transport are in the time; ``share`` is actor-learner frames/s over it. Its RQN updates overlap the predictor
+  step as the actor-learner's do (``rqn_overlap``). A cProfile of some more learner steps, their RQN updates run
+  in the step's own thread (cProfile sees one thread), says where the time goes;
 * **batch-size-one** (the dissertation's design, at the same model sizes): one world; per frame one predictor
   step on that frame alone; per action one greedy RQN forward and one RQN update on one transition. It runs
   half its time right before and half right after the main actor-learner variant (1 worker, the config's
@@ -55,6 +55,7 @@ from physlearn.bench import print_result, print_table
 from physlearn.config import config_to_dict, load_config
 from physlearn.config_files import resolve_config_path
 from physlearn.devices import resolve_device, set_learner_threads
+from physlearn.distributed.rollout import RolloutWorker
 from physlearn.distributed.session import init_ray
 from physlearn.envs.rewards import extrinsic_reward
 from physlearn.errors import InputError
@@ -74,6 +75,7 @@ from physlearn.replay import FrameReplay
 from physlearn.runs import load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import OnlinePredictor, action_windows
+from physlearn.training.observers import TrainingObserver
 from physlearn.world.setups import WorldSetup
 from physlearn.world.simulator import BatchedWorlds
 from physlearn.world.start_states import sample_start
@@ -128,20 +130,20 @@ class _Mark:
         return cls(time.perf_counter(), time.process_time(), trainer.progress.frames, trainer.counters.actions, updates)
 
 
-class _SteadyState:
-    """The loop's ``on_chunk`` hook and stop flag: measures from the first chunk after the RQN's warm-up.
+class _SteadyState(TrainingObserver):
+    """An observer of the trainer and the loop's stop flag: measures from the first chunk after the RQN's warm-up.
 
     The chunks before ``learn_start`` carry no RQN updates, so counting them would flatter a short run; the
     measurement runs from the first chunk processed after them to the last one, and the flag stops the loop
     ``seconds`` after it began.
     """
 
-    def __init__(self, trainer: ActiveTrainer, seconds: float):
-        self.trainer, self.seconds = trainer, seconds
+    def __init__(self, seconds: float):
+        self.seconds = seconds
         self.first: _Mark | None = None
         self.last: _Mark | None = None
 
-    def on_chunk(self, trainer: ActiveTrainer, chunk) -> None:
+    def on_chunk(self, trainer: ActiveTrainer, chunk, metrics) -> None:
         if self.first is None:
             if trainer.replay.transitions_added >= trainer.config.learn_start:
                 self.first = _Mark.of(trainer)
@@ -225,9 +227,8 @@ def _rqn_figures(updates: int, batch: int, actions: int, seconds: float) -> dict
 def actor_learner(settings: Settings, predictor: str, run_dir: Path, workers: int, threads: int, seconds: float):
     """Frames/s of the whole loop with ``workers`` Ray rollout workers (the learner in this process)."""
     config = bench_config(settings, predictor, run_dir, workers, threads, serial=False)
-    trainer = ActiveTrainer(config, run=None)
-    steady = _SteadyState(trainer, seconds)
-    trainer.loop.on_chunk = steady.on_chunk
+    steady = _SteadyState(seconds)
+    trainer = ActiveTrainer.from_config(config, run=None, observers=[steady])
     trainer.train(stop=steady)
     first, last = steady.first, steady.last
     assert first is not None and last is not None, "the loop stops only after chunks past the warm-up"
@@ -239,16 +240,24 @@ def actor_learner(settings: Settings, predictor: str, run_dir: Path, workers: in
     }
 
 
-def played_chunk(trainer: ActiveTrainer):
-    """One chunk played by the trainer's (in-process) worker 0 with its current weights and epsilon."""
-    trainer.runner.submit(0, trainer.config.rollout.chunk_actions, trainer.epsilon(), *trainer.store.latest())
-    return trainer.runner.collect()
+class Player:
+    """A rollout worker of the trainer's spec in this process, playing chunks for the trainer's learner step with
+    its current weights and epsilon (the ceiling's chunks, played before their steps are timed)."""
+
+    def __init__(self, trainer: ActiveTrainer):
+        self.trainer = trainer
+        trainer.agent.publish()  # the weights the workers of a run start from
+        self.worker = RolloutWorker(0, trainer.worker_spec)
+
+    def chunk(self):
+        trainer = self.trainer
+        return self.worker.sample(trainer.config.rollout.chunk_actions, trainer.epsilon(), *trainer.store.latest())
 
 
-def warm_up(trainer: ActiveTrainer) -> None:
+def warm_up(trainer: ActiveTrainer, player: Player) -> None:
     """Process played chunks until the RQN learns (``learn_start``), its background updates settled."""
     while trainer.replay.transitions_added < trainer.config.learn_start:
-        trainer.process(played_chunk(trainer))
+        trainer.process(player.chunk())
     trainer.settle_updates()
 
 
@@ -262,10 +271,10 @@ class LearnerSteps:
     cpu: float
 
 
-def timed_learner_steps(trainer: ActiveTrainer, n_chunks: int) -> LearnerSteps:
+def timed_learner_steps(trainer: ActiveTrainer, player: Player, n_chunks: int) -> LearnerSteps:
     """``n_chunks`` chunks played first, then their learner steps timed back to back with the updates they owe
     settled in the time: the background updates (``rqn_overlap``) overlap the learner's own work, never a play."""
-    chunks = [played_chunk(trainer) for _ in range(n_chunks)]
+    chunks = [player.chunk() for _ in range(n_chunks)]
     frames0 = trainer.progress.frames
     began, cpu0 = time.perf_counter(), time.process_time()
     for chunk in chunks:
@@ -281,12 +290,13 @@ def learner_alone(settings: Settings, predictor: str, run_dir: Path, threads: in
     # The actor-learner's learner step: its worker is in this process, but its RQN updates overlap as they do
     # with Ray workers (``rqn_overlap: auto``).
     config = dataclasses.replace(config, rqn_overlap=actor_learner_overlap(settings))
-    trainer = ActiveTrainer(config, run=None)
-    warm_up(trainer)
+    trainer = ActiveTrainer.from_config(config, run=None)
+    player = Player(trainer)
+    warm_up(trainer, player)
     updates0 = trainer.agent.updates
     frames, actions, learner_s, cpu_s = 0, 0, 0.0, 0.0
     while learner_s < seconds:
-        steps = timed_learner_steps(trainer, CEILING_CHUNKS)
+        steps = timed_learner_steps(trainer, player, CEILING_CHUNKS)
         frames, actions = frames + steps.frames, actions + steps.actions
         learner_s, cpu_s = learner_s + steps.wall, cpu_s + steps.cpu
     updates = trainer.agent.updates - updates0
@@ -294,11 +304,10 @@ def learner_alone(settings: Settings, predictor: str, run_dir: Path, threads: in
     trainer.overlaps = False
     profile = cProfile.Profile()
     for _ in range(PROFILED_STEPS):
-        chunk = played_chunk(trainer)
+        chunk = player.chunk()
         profile.enable()
         trainer.process(chunk)
         profile.disable()
-    trainer.runner.shutdown()
     return {
         "fps": frames / learner_s,
         "learner_cpu": cpu_s / learner_s,

@@ -61,7 +61,7 @@ def trainer_fps(method: str, seconds: float, seed: int, predictor: str, run_dir:
             "log_every_s=1000000",
         ],
     )
-    result = ActiveTrainer(config, run=None).train(stop=Deadline(seconds))
+    result = ActiveTrainer.from_config(config, run=None).train(stop=Deadline(seconds))
     return result["frames"] / result["seconds"]
 
 

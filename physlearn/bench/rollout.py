@@ -14,6 +14,7 @@ from physlearn.agents.config import AgentConfig
 from physlearn.agents.dqn import DQNLearner
 from physlearn.bench import print_result, print_table
 from physlearn.distributed.params import ParameterStore
+from physlearn.distributed.rollout import WorkerSpec
 from physlearn.distributed.runner import RayRunner
 from physlearn.distributed.session import init_ray
 
@@ -24,7 +25,7 @@ CHUNK = 32
 def _measure(n_workers: int, seconds: float, seed: int) -> dict:
     store = ParameterStore(use_ray=True)
     store.publish(DQNLearner(AgentConfig(hidden=22), seed=seed).get_weights())
-    runner = RayRunner(n_workers, {"n_worlds": WORLDS, "seed": seed, "hidden": 22})
+    runner = RayRunner(n_workers, WorkerSpec(n_worlds=WORLDS, seed=seed, hidden=22))
     for w in range(n_workers):  # warm up: build worlds, pull weights
         runner.submit(w, 2, 0.1, *store.latest())
     for _ in range(n_workers):

@@ -68,7 +68,7 @@ def _train(args) -> int:
         config.frames, config.method, "frame", enabled=not args.no_progress and sys.stderr.isatty(), unit_scale=True
     )
     with graceful_stop() as stop:
-        trainer = ActiveTrainer(config, run, resume_from=checkpoint)
+        trainer = ActiveTrainer.from_config(config, run, resume_from=checkpoint)
         result = trainer.train(
             stop=stop,
             progress=lambda t: bar.show(

@@ -5,9 +5,10 @@ autoreset, the same engine the gymnasium envs and catch evaluation use. For catc
 episode ends on a catch or after ``max_episode_actions`` actions; for active learning
 (``end_on_catch=False``, a fixed ``setup``) only at the action limit (a trial). The world then
 restarts with a new start state (and a new random setup unless one is fixed); its next step is
-its opening NONE action, whose frames are its first observation, not a transition. Policies:
-``rqn`` (epsilon-greedy over the published weights), ``random``, and ``passive`` (NONE every
-action, so nothing is ever held). Every action is one batched forward pass over all M worlds.
+its opening NONE action, whose frames are its first observation, not a transition. Policies
+(:mod:`physlearn.agents.policies`): ``rqn`` (epsilon-greedy over the published weights), ``random``, and
+``passive`` (NONE every action, so nothing is ever held). Every action is one batched forward pass over all M
+worlds. What a worker is (its worlds, policy, seed, episode rules) is one typed :class:`WorkerSpec`.
 ``sample(n_actions, epsilon, version, handle)`` first pulls weights if ``version`` is newer than
 the ones it holds, then runs ``n_actions`` actions of all worlds and returns a :class:`Chunk`.
 
@@ -26,8 +27,7 @@ import numpy as np
 import ray
 import torch
 
-from physlearn.agents.random_agent import RandomAgent
-from physlearn.agents.rqn import RQNActor
+from physlearn.agents.policies import POLICIES, make_policy
 from physlearn.distributed.params import VariableClient
 from physlearn.envs.episodes import EpisodeBatch, EpisodeEnd, WorldChooser, none_actions
 from physlearn.observer.config import ObserverConfig
@@ -36,7 +36,6 @@ from physlearn.world.constants import FRAMES_PER_ACTION
 from physlearn.world.layout import FRAME_SIZE
 from physlearn.world.setups import WorldSetup
 
-POLICIES = ("rqn", "random", "passive")
 #: Offset between workers' perception-noise seeds for the information-gain observer.
 NOISE_SEED_STRIDE = 7919
 
@@ -103,56 +102,74 @@ def worker_seeds(seed: int, worker: int, incarnation: int = 0) -> tuple[np.rando
     return agent_seed, world_seed
 
 
+@dataclass(frozen=True)
+class WorkerSpec:
+    """Everything a rollout worker is made of, the same for every worker of a pool (each adds its index).
+
+    It travels to a Ray actor as plain data; a trainer's builder makes it from the trainer's config."""
+
+    #: Batched worlds the worker steps side by side (M).
+    n_worlds: int = 64
+    #: The pool's seed; each worker derives its own streams from it and its index (:func:`worker_seeds`).
+    seed: int = 0
+    #: The RQN's hidden size (the ``rqn`` policy's copy of the agent).
+    hidden: int = 22
+    #: An episode ends after this many actions (a trial), if no catch ended it first.
+    max_episode_actions: int = 500
+    #: Who plays: a name of :data:`~physlearn.agents.policies.POLICIES`.
+    policy: str = "rqn"
+    #: A fixed world setup ``[AB, AC, AD, BC, BD, CD, heavy]``; None: a random setup per episode.
+    setup: list | None = None
+    #: A catch ends the episode (catch training); else only the action limit does (active learning).
+    end_on_catch: bool = True
+    #: Each world's first episode is cut short at a random point, spreading the worlds over a trial's phases.
+    stagger_episodes: bool = False
+    #: The information-gain observer's settings (``hypotheses`` and :class:`ObserverConfig` fields); None: none.
+    info_gain: dict | None = None
+
+    def __post_init__(self) -> None:
+        if self.policy not in POLICIES:
+            raise ValueError(f"policy must be one of {tuple(POLICIES)}, got {self.policy!r}")
+
+    def reseeded(self, seed: int) -> WorkerSpec:
+        """The same workers from another seed (a resumed run's workers move on from the chunks already played)."""
+        return dataclasses.replace(self, seed=seed)
+
+
 class RolloutWorker:
     """M worlds and an actor; ``sample`` returns one :class:`Chunk` (see the module doc)."""
 
-    def __init__(
-        self,
-        worker: int = 0,
-        n_worlds: int = 64,
-        seed: int = 0,
-        hidden: int = 22,
-        max_episode_actions: int = 500,
-        policy: str = "rqn",
-        setup: list | None = None,
-        end_on_catch: bool = True,
-        stagger_episodes: bool = False,
-        info_gain: dict | None = None,
-    ):
+    def __init__(self, worker: int = 0, spec: WorkerSpec | None = None):
         torch.set_num_threads(1)
-        if policy not in POLICIES:
-            raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
+        spec = spec if spec is not None else WorkerSpec()
+        self.spec = spec
         self.worker = worker
         self.incarnation = _incarnation()
-        agent_seed, world_seed = worker_seeds(seed, worker, self.incarnation)
+        agent_seed, world_seed = worker_seeds(spec.seed, worker, self.incarnation)
+        n_worlds = spec.n_worlds
         self.n_worlds = n_worlds
-        self.policy = policy
-        if policy == "rqn":
-            self.agent = RQNActor(hidden, seed=int(agent_seed.generate_state(1)[0]), client=VariableClient())
-        else:
-            self.agent = RandomAgent(int(agent_seed.generate_state(1)[0]))
+        self.policy = spec.policy
+        client = VariableClient() if spec.policy == "rqn" else None
+        self.agent = make_policy(spec.policy, spec.hidden, int(agent_seed.generate_state(1)[0]), client)
+        setup = list(spec.setup) if spec.setup else None
         chooser = WorldChooser(WorldSetup.parse(setup) if setup else None)
         rng = np.random.default_rng(world_seed)
         self.engine = EpisodeBatch(
-            n_worlds, end_on_catch, max_episode_actions, autoreset=True, chooser=chooser, rng=rng
+            n_worlds, spec.end_on_catch, spec.max_episode_actions, autoreset=True, chooser=chooser, rng=rng
         )
         self.obs = self.engine.begin().astype(np.float32)
         self._initial: np.ndarray | None = self.obs.copy()
-        if stagger_episodes:
+        if spec.stagger_episodes:
             # Each world's first episode is cut short at a random point, so the worlds are spread
             # over the phases of a trial (fast starts, slow ends) instead of all restarting at
             # once; a learner fed by them then sees a steady mix rather than waves.
             self.engine.stagger(rng)
         self._passive = none_actions(n_worlds)
         #: The ideal observer's per-world posteriors (``info_gain``: ObserverConfig fields and ``hypotheses``).
+        info_gain = spec.info_gain
         self.info_gain = make_info_gain(n_worlds, setup, info_gain, worker) if info_gain is not None else None
         if self.info_gain is not None:
             self.info_gain.begin(self.obs)
-
-    def _act(self, epsilon: float) -> np.ndarray:
-        if self.policy == "passive":
-            return self._passive
-        return self.agent.select_action(self.obs, epsilon)
 
     def sample(self, n_actions: int, epsilon: float, version: int | None = None, handle=None) -> Chunk:
         """Pull weights if ``version`` moved, then run ``n_actions`` actions of every world."""
@@ -167,7 +184,7 @@ class RolloutWorker:
         ended: list[EpisodeEnd] = []
         gains = np.zeros((n_actions, m), dtype=np.float32) if self.info_gain is not None else None
         for t in range(n_actions):
-            act = self._act(epsilon)
+            act = self.agent.select_action(self.obs, epsilon)
             step = self.engine.step(act)
             frames[t] = step.obs
             actions[t] = np.where(step.transition, act, self._passive)

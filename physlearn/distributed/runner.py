@@ -23,7 +23,7 @@ import torch
 from ray.exceptions import RayActorError
 
 from physlearn.config import option
-from physlearn.distributed.rollout import Chunk, RolloutWorker
+from physlearn.distributed.rollout import Chunk, RolloutWorker, WorkerSpec
 
 
 @dataclass
@@ -43,10 +43,10 @@ class SerialRunner:
 
     mode = "serial"
 
-    def __init__(self, n_workers: int, worker_kwargs: dict):
+    def __init__(self, n_workers: int, spec: WorkerSpec):
         # A worker gives its process 1 torch thread; in this (the learner's) process the learner's setting stands.
         learner_threads = torch.get_num_threads()
-        self.workers = [RolloutWorker(worker=i, **worker_kwargs) for i in range(n_workers)]
+        self.workers = [RolloutWorker(i, spec) for i in range(n_workers)]
         torch.set_num_threads(learner_threads)
         self._queue: deque = deque()
         self.restarts = 0
@@ -70,11 +70,11 @@ class RayRunner:
 
     mode = "ray"
 
-    def __init__(self, n_workers: int, worker_kwargs: dict, max_restarts: int = -1, latest=None):
+    def __init__(self, n_workers: int, spec: WorkerSpec, max_restarts: int = -1, latest=None):
         #: () -> (version, handle) of the current weights, used when a request is retried
         self.latest = latest
         remote = ray.remote(num_cpus=1, max_restarts=max_restarts)(RolloutWorker)
-        self.workers = [remote.remote(worker=i, **worker_kwargs) for i in range(n_workers)]
+        self.workers = [remote.remote(i, spec) for i in range(n_workers)]
         self._pending: dict = {}
         self.restarts = 0
 

@@ -53,6 +53,7 @@ from physlearn.models.factory import CHECKPOINT_FORMAT, checkpoint_tensors, mode
 from physlearn.runs import Run, load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
+from physlearn.training.observers import TrainingObserver
 from physlearn.training.predictor import evaluate_loss, train_epoch
 from physlearn.training.world_measures import WorldMeasures
 from physlearn.training.world_test_set import world_test_set
@@ -162,6 +163,24 @@ def _compare_config(config: Figure63Config) -> CompareConfig:
 # -- one loop's parts -------------------------------------------------------------------------
 
 
+class AgentPhase(TrainingObserver):
+    """Watches the separate framework's first agent phase: counts its rewarded chunks, keeps its record (the
+    intrinsic reward's quarter means, the probe returns) and ends the run when the phase ends."""
+
+    def __init__(self) -> None:
+        self.chunks = 0
+        self.record: dict[str, float] | None = None
+
+    def on_rewards(self, trainer, phase, chunk, intrinsic) -> None:
+        if phase.agent_learns:
+            self.chunks += 1
+
+    def on_phase_end(self, trainer, phase, record) -> None:
+        if phase.agent_learns:
+            self.record = record
+            trainer.request_stop("agent phase")
+
+
 def train_agent(
     config: Figure63Config,
     world: list,
@@ -180,7 +199,6 @@ def train_agent(
         seed=seed,
         run_dir=str(run_dir),
         serial=True,
-        frames=1,  # one chunk of the play phase ends it: its online update is not used here
         agent_checkpoint=agent,
         test_trials=1,
         test_samples=100,
@@ -201,34 +219,24 @@ def train_agent(
     active.separate.agent_actions_per_loop = config.agent_actions
     active.rollout.worlds_per_worker = config.agent_worlds
     run = Run(run_dir, tensorboard=False)
-    trainer = ActiveTrainer(active, run)
-    rewards: list[float] = []
-    original = trainer.process
-
-    def process(chunk):
-        metrics = original(chunk)
-        if "agent/intrinsic_reward" in metrics:
-            rewards.append(metrics["agent/intrinsic_reward"])
-        return metrics
-
-    trainer.process = process
+    phase = AgentPhase()
+    trainer = ActiveTrainer.from_config(active, run, observers=[phase])
     result = trainer.train(stop=stop)
     run.close()
-    if result["reason"] == "stopped" or stop:
+    if result["reason"] == "stopped" or stop or phase.record is None:
         raise JobStopped("agent training")
-    quarter = max(1, len(rewards) // 4)
-    probe = trainer.intrinsic_by_loop[0] if trainer.intrinsic_by_loop else {}
+    record = phase.record
     intrinsic = {
         # the return on fixed probe worlds before and after the phase (ActiveTrainer's measurement): the phase's own
         # reward per action falls with the trials' openings whatever the agent learns, this one does not
-        "return_before": probe.get("return_before"),
-        "return_after": probe.get("return_after"),
-        "first_quarter": float(np.mean(rewards[:quarter])) if rewards else None,
-        "last_quarter": float(np.mean(rewards[-quarter:])) if rewards else None,
-        "chunks": len(rewards),
+        "return_before": record.get("return_before"),
+        "return_after": record.get("return_after"),
+        "first_quarter": record["start"],
+        "last_quarter": record["end"],
+        "chunks": phase.chunks,
         "updates": int(result["updates"]),
         "target_copies": int(result["target_copies"]),
-        "agent_actions": int(result["agent_frames"] // 5),
+        "agent_actions": int(record["actions"]),
     }
     return trainer.agent.get_state(), intrinsic
 

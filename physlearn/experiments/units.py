@@ -141,7 +141,7 @@ def run_unit(task: UnitTask, stop: Any = None) -> UnitResult:
         unit.predictor.checkpoint = task.predictor.write(start / "predictor")
         unit.agent_checkpoint = task.agent.write(start / "agent") if task.agent is not None else ""
         run, checkpoint = prepare_run(unit, resume=(run_dir / _LATEST).exists())
-        result = ActiveTrainer(unit, run, resume_from=checkpoint).train(stop=stop)
+        result = ActiveTrainer.from_config(unit, run, resume_from=checkpoint).train(stop=stop)
         curve = Curve.from_dict(
             {"method": unit.method, "world": list(unit.setup), "seed": unit.seed, **result["curve"]}
         )

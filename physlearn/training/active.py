@@ -32,22 +32,19 @@ Interruption: Ctrl-C or SIGTERM writes a last checkpoint (predictor, learner, co
 
 from __future__ import annotations
 
-import dataclasses
 import json
+from collections.abc import Iterable
 from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 
-from physlearn.agents.trainer import RQNTrainer
-from physlearn.devices import resolve_device, set_learner_threads
+from physlearn.devices import set_learner_threads
 from physlearn.distributed.rollout import Chunk
 from physlearn.envs.behaviour import BehaviourCounts, chunk_behaviour
 from physlearn.errors import InputError
-from physlearn.methods import METHOD_SPECS, METHODS
-from physlearn.models.factory import model_from_checkpoint
+from physlearn.methods import METHODS, Phase
 from physlearn.runs import load_checkpoint
 from physlearn.training.active_config import (
     ActiveConfig,
@@ -56,10 +53,12 @@ from physlearn.training.active_config import (
     OnlinePredictorConfig,
     SeparateConfig,
 )
-from physlearn.training.intrinsic import OnlinePredictor, action_windows, intrinsic_rewards
+from physlearn.training.builder import ActiveParts, build_active
+from physlearn.training.intrinsic import action_windows, intrinsic_rewards
 from physlearn.training.intrinsic_return import Probe, intrinsic_return
 from physlearn.training.knowledge import KNOWLEDGE_COLUMNS, KnowledgeTracker
 from physlearn.training.loop import ActorLearnerLoop, LogWindow, LoopParts, Periodic
+from physlearn.training.observers import Observers, TrainingObserver
 from physlearn.training.phases import ActiveCounters, PhaseCycle, PhaseIntrinsic
 from physlearn.training.predictor import evaluate_loss
 from physlearn.training.world_measures import WorldMeasures
@@ -74,43 +73,32 @@ CHECKPOINT_KIND = "physlearn.active"
 
 
 class ActiveTrainer(LoopParts):
-    """One method in one world on the actor-learner loop: predictor, (where the agent learns) RQN trainer, curve."""
+    """One method in one world on the actor-learner loop: predictor, (where the agent learns) RQN trainer, curve.
 
-    def __init__(self, config: ActiveConfig, run=None, resume_from: str | Path | None = None):
-        set_learner_threads(config.threads)
-        torch.manual_seed(config.seed)
+    Made from its parts (:func:`~physlearn.training.builder.build_active`; :meth:`from_config` builds them and
+    resumes), it starts its workers when it trains, and tells its ``observers``
+    (:class:`~physlearn.training.observers.TrainingObserver`) what it does."""
+
+    def __init__(self, parts: ActiveParts, run=None, observers: Iterable[TrainingObserver] = ()):
+        config = parts.config
         self.config = config
         self.run = run
-        self.spec = METHOD_SPECS[config.method]
-        WorldSetup.parse(config.setup, "setup")
+        self.spec = parts.method
         #: The intrinsic reward with ``auto`` resolved to the method's own signal.
-        self.intrinsic = dataclasses.replace(config.intrinsic, kind=self.spec.resolve_signal(config.intrinsic.kind))
-        if not config.predictor.checkpoint:
-            raise InputError(
-                "predictor.checkpoint", "is required: a pre-trained predictor (physlearn predictor pretrain)"
-            )
-        tensors, meta = load_checkpoint(config.predictor.checkpoint)
-        model, weights = model_from_checkpoint(config.predictor.checkpoint, tensors, meta)
-        self.predictor = OnlinePredictor(
-            model,
-            weights,
-            config.predictor.lr,
-            config.predictor.batch_size,
-            seed=config.seed,
-            device=resolve_device(config.device),
-        )
-        self.loop = ActorLearnerLoop(config, config.rollout, run)
+        self.intrinsic = parts.intrinsic
+        self.predictor = parts.predictor
         # The agent's trainer publishes its weights wherever the agent plays, and trains where a phase says so.
-        self.agent = RQNTrainer(config, config.seed, self.loop.store.publish) if self.spec.player == "agent" else None
-        self.loop.trainer = self.agent
+        self.agent = parts.agent
+        self.loop = ActorLearnerLoop(config, config.rollout, run, trainer=self.agent, store=parts.store)
+        #: What the rollout workers are; they start when the run trains (:meth:`train`).
+        self.worker_spec = parts.worker
+        self.observers = Observers(observers)
         #: Whether the RQN's updates overlap the next chunk's predictor step (``rqn_overlap``; :meth:`process`).
         self.overlaps = self.agent is not None and (
             config.rqn_overlap == "always" or (config.rqn_overlap == "auto" and not config.serial)
         )
         #: The updates running in the background since the last chunk (:meth:`settle_updates` waits for them).
         self._paying: Future | None = None
-        if self.agent is not None and config.agent_checkpoint:
-            self.agent.load_agent(config.agent_checkpoint)
         self.progress = ActiveCounters()
         self.curve: dict[str, Any] = {"frames": [], "test_loss": [], "free_flight_loss": []}
         #: What the frames of experience (phases where the predictor learns) show the player doing.
@@ -125,13 +113,9 @@ class ActiveTrainer(LoopParts):
         self.knowledge = KnowledgeTracker(config.knowledge, WorldSetup.parse(config.setup, "setup"))
         if self.knowledge.enabled:
             self.curve.update({column: [] for column in KNOWLEDGE_COLUMNS})
-        if resume_from is not None:
-            self._load(resume_from)
         self.phases = PhaseCycle(self.spec, config.separate, self.progress)
-        test_dir = Path(config.test_dir or Path(run.root if run is not None else config.run_dir) / "world_test")
-        self.test_samples, self.test_index, self.free_index = world_test_set(
-            config.setup, config.test_trials, config.test_samples, config.seed, test_dir
-        )
+        test = parts.test_set
+        self.test_samples, self.test_index, self.free_index = test.samples, test.index, test.free_index
         self.measures = WorldMeasures(
             config.setup,
             self.test_samples,
@@ -140,21 +124,6 @@ class ActiveTrainer(LoopParts):
             self.predictor.weights,
             config.test_rollouts,
             config.seed,
-        )
-        if config.oracle and "oracle" not in self.curve:
-            self.curve["oracle"] = self.measures.oracle()
-        r = config.rollout
-        self.loop.start_workers(
-            {
-                "n_worlds": r.worlds_per_worker,
-                "hidden": config.agent.hidden,
-                "max_episode_actions": r.episode_actions,
-                "policy": self.spec.policy,
-                "setup": list(config.setup) if self.spec.worlds == "own" else None,
-                "end_on_catch": False,
-                "stagger_episodes": True,
-                "info_gain": self.intrinsic.info_gain_settings() if self.intrinsic.kind == "info_gain" else None,
-            }
         )
         self.loop.extra_hooks.append(
             Periodic(
@@ -166,10 +135,32 @@ class ActiveTrainer(LoopParts):
         )
         self._last_obs: dict[tuple[int, int], np.ndarray] = {}
         self._low_intrinsic_chunks = 0
+        #: Why an observer asked the run to end (:meth:`request_stop`); None: it did not.
+        self._stop_requested: str | None = None
+
+    @classmethod
+    def from_config(
+        cls,
+        config: ActiveConfig,
+        run=None,
+        resume_from: str | Path | None = None,
+        observers: Iterable[TrainingObserver] = (),
+    ) -> ActiveTrainer:
+        """The trainer of ``config``: the learner's threads set, its parts built (the test set in ``run``'s
+        directory), resumed from the checkpoint ``resume_from`` if given."""
+        set_learner_threads(config.threads)
+        parts = build_active(config, run.root if run is not None else None)
+        trainer = cls(parts, run, observers)
+        if resume_from is not None:
+            trainer.resume(resume_from)
+        return trainer
 
     # -- checkpoints ----------------------------------------------------------------------
 
-    def _load(self, path) -> None:
+    def resume(self, path) -> None:
+        """Continue from the active-learning checkpoint at ``path`` (before training: the workers then move on from
+        the chunks it had played)."""
+        assert self.runner is None, "resume before the run trains"
         tensors, meta = load_checkpoint(path)
         if meta.get("kind") != CHECKPOINT_KIND or "predictor" not in tensors:
             raise InputError(str(path), f"is not an active-learning checkpoint (kind {meta.get('kind')!r})")
@@ -253,6 +244,7 @@ class ActiveTrainer(LoopParts):
                 },
             )
         self._write_curve()
+        self.observers.fire("on_eval", self, self.curve["frames"][-1], self.curve)
 
     def _record_measures(self, measured: dict[str, Any]) -> None:
         """Append one evaluation's contact loss and rollout errors to the curve's columns."""
@@ -290,13 +282,41 @@ class ActiveTrainer(LoopParts):
         return (*action_windows(previous, chunk.frames, chunk.transition), previous)
 
     def process(self, chunk: Chunk) -> dict[str, float]:
-        """Everything the learner side does with one chunk; returns metrics for the log window."""
+        """The learner's step on one chunk: the predictor's, the reward's and the agent's part, then the phase's
+        count; returns metrics for the log window."""
         phase = self.phases.current
+        self._probe_before_phase()
+        metrics: dict[str, float] = {}
+        before, after, owner, n_frames = self._predictor_step(phase, chunk, metrics)
+        if phase.intrinsic_reward:
+            self._reward(phase, chunk, before, after, owner, metrics)
+        metrics.update(self.settle_updates())
+        if self.agent is not None and self.spec.agent_learns:
+            self._agent_step(phase, chunk, metrics)
+        self._advance_phase(n_frames, metrics)
+        if self.spec.restarts_epsilon:
+            self._maybe_restart_epsilon(metrics.get("agent/intrinsic_reward"))
+        if self.overlaps and self.agent.updates_owed >= 1:
+            # The updates this chunk earned run in their own thread while the loop collects the next chunk and this
+            # method runs its predictor step; the replay holds what it held when they were earned (nothing is added
+            # before they are settled), so they are the updates a serial learner would have run.
+            self._paying = self.agent.pay_in_background()
+        self.observers.fire("on_chunk", self, chunk, metrics)
+        return metrics
+
+    def _probe_before_phase(self) -> None:
+        """At the first chunk of a probed agent phase, the agent's intrinsic return with the weights it starts from."""
         if self._probes_phase() and self._return_before is None:
             self.settle_updates()
             self._return_before = self._probe_return()  # the weights the phase starts from (none learnt yet)
+            self.observers.fire("on_probe", self, "before", self._return_before)
+
+    def _predictor_step(
+        self, phase: Phase, chunk: Chunk, metrics: dict[str, float]
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, int]:
+        """The chunk's frames train the predictor where the phase says so (else they are only scored); returns each
+        sample's loss before and after its update (None: no update), its world, and the frames counted."""
         inputs, targets, owner, previous = self._windows(chunk)
-        metrics: dict[str, float] = {}
         n_frames = len(inputs)
         if phase.predictor_learns:
             self.knowledge.watch(chunk)
@@ -308,44 +328,53 @@ class ActiveTrainer(LoopParts):
         else:
             before, after = self.predictor.losses(inputs, targets), None
             self.progress.agent_frames += n_frames
-        if phase.intrinsic_reward:
-            intrinsic = intrinsic_rewards(self.intrinsic, before, after, owner, chunk.frames, chunk.info_gain)
-            extrinsic = chunk.rewards * np.float32(self.intrinsic.extrinsic_weight)
-            chunk.rewards = extrinsic + intrinsic.astype(np.float32) * chunk.transition
-            metrics["agent/intrinsic_reward"] = (
-                float(intrinsic[chunk.transition].mean()) if chunk.transition.any() else 0.0
-            )
-            if phase.agent_learns:
-                self._phase_intrinsic.add(intrinsic[chunk.transition])
-        metrics.update(self.settle_updates())
-        if self.agent is not None and self.spec.agent_learns:
-            # Replay holds the transitions of agent-training phases only, each with the reward it was trained on:
-            # a play phase's actions carry no intrinsic reward, so they leave the agent's replay (issue 9).
-            if phase.agent_learns:
-                self.agent.observe(chunk)
-                self.progress.agent_actions += chunk.n_transitions
-                if self.overlaps:
-                    self.agent.owe(chunk.n_transitions)  # paid in the background, below
-                else:
-                    metrics.update(self.agent.learn(chunk.n_transitions))
-            else:
-                self.agent.skip(chunk)
+        return before, after, owner, n_frames
+
+    def _reward(
+        self,
+        phase: Phase,
+        chunk: Chunk,
+        before: np.ndarray,
+        after: np.ndarray | None,
+        owner: np.ndarray,
+        metrics: dict[str, float],
+    ) -> None:
+        """The chunk's rewards become the weighted extrinsic reward plus each action's intrinsic reward."""
+        intrinsic = intrinsic_rewards(self.intrinsic, before, after, owner, chunk.frames, chunk.info_gain)
+        extrinsic = chunk.rewards * np.float32(self.intrinsic.extrinsic_weight)
+        chunk.rewards = extrinsic + intrinsic.astype(np.float32) * chunk.transition
+        metrics["agent/intrinsic_reward"] = float(intrinsic[chunk.transition].mean()) if chunk.transition.any() else 0.0
+        if phase.agent_learns:
+            self._phase_intrinsic.add(intrinsic[chunk.transition])
+        self.observers.fire("on_rewards", self, phase, chunk, intrinsic)
+
+    def _agent_step(self, phase: Phase, chunk: Chunk, metrics: dict[str, float]) -> None:
+        """The RQN's part: replay holds the transitions of agent-training phases only, each with the reward it was
+        trained on: a play phase's actions carry no intrinsic reward, so they leave the agent's replay (issue 9)."""
+        if not phase.agent_learns:
+            self.agent.skip(chunk)
+            return
+        self.agent.observe(chunk)
+        self.progress.agent_actions += chunk.n_transitions
+        if self.overlaps:
+            self.agent.owe(chunk.n_transitions)  # paid in the background, at the step's end
+        else:
+            metrics.update(self.agent.learn(chunk.n_transitions))
+
+    def _advance_phase(self, n_frames: int, metrics: dict[str, float]) -> None:
+        """Count the chunk's frames into the phase; at a phase's end its agent is published (and its record made)."""
         ended, loop_ended = self.phases.advance(n_frames)
-        if ended is not None and ended.agent_learns and self.agent is not None:
+        if ended is None:
+            return
+        record = None
+        if ended.agent_learns and self.agent is not None:
             metrics.update(self.agent.pay())  # the phase's last updates, before its agent is published and probed
             self.agent.publish()  # the next phase plays with the agent just trained
             if ended.intrinsic_reward:
-                self._close_phase_intrinsic()
+                record = self._close_phase_intrinsic()
         if loop_ended:
             self.progress.epsilon_episodes_offset = self.counters.episodes  # each loop explores afresh
-        if self.spec.restarts_epsilon:
-            self._maybe_restart_epsilon(metrics.get("agent/intrinsic_reward"))
-        if self.overlaps and self.agent.updates_owed >= 1:
-            # The updates this chunk earned run in their own thread while the loop collects the next chunk and this
-            # method runs its predictor step; the replay holds what it held when they were earned (nothing is added
-            # before they are settled), so they are the updates a serial learner would have run.
-            self._paying = self.agent.pay_in_background()
-        return metrics
+        self.observers.fire("on_phase_end", self, ended, record)
 
     def settle_updates(self) -> dict[str, float]:
         """Wait for the updates running in the background, if any; their metrics (empty if none). Whatever reads the
@@ -355,13 +384,14 @@ class ActiveTrainer(LoopParts):
         paying, self._paying = self._paying, None
         return self.agent.settle(paying)
 
-    def _close_phase_intrinsic(self) -> None:
+    def _close_phase_intrinsic(self) -> dict[str, float]:
         """Record the agent phase that just ended: did its intrinsic reward rise while the predictor was frozen?"""
         record = self._phase_intrinsic.record(
             len(self.intrinsic_by_loop) + 1, self.agent.updates - self._phase_updates_at_start
         )
         if self._return_before is not None:
             after, before = self._probe_return(len(self.intrinsic_by_loop)), self._return_before
+            self.observers.fire("on_probe", self, "after", after)
             rise = after.intrinsic_return - before.intrinsic_return
             record.update(return_before=before.intrinsic_return, return_after=after.intrinsic_return, return_rise=rise)
             for name, probe in (("before", before), ("after", after)):
@@ -380,6 +410,7 @@ class ActiveTrainer(LoopParts):
                     **{f"agent/intrinsic_{k}": record[k] for k in _RETURN_KEYS if k in record},
                 },
             )
+        return record
 
     def _probes_phase(self) -> bool:
         """Whether the current phase is an agent phase of a cycle whose intrinsic return is measured."""
@@ -413,7 +444,14 @@ class ActiveTrainer(LoopParts):
             self.progress.epsilon_restarts += 1
             self._low_intrinsic_chunks = 0
 
+    def request_stop(self, reason: str) -> None:
+        """End the run after the current chunk (an observer's call: e.g. a protocol that needs one agent phase only);
+        the run's reason is ``reason``."""
+        self._stop_requested = reason
+
     def budget_reached(self) -> str | None:
+        if self._stop_requested is not None:
+            return self._stop_requested
         return "budget" if self.progress.frames >= self.config.frames else None
 
     def log_step(self) -> int:
@@ -434,7 +472,17 @@ class ActiveTrainer(LoopParts):
         ):
             self._evaluate()
 
+    def start(self) -> None:
+        """Score the oracle once (where asked and not yet scored) and start the rollout workers; :meth:`train` does
+        it first, so only a caller that steps the trainer itself needs it."""
+        if self.runner is not None:
+            return
+        if self.config.oracle and "oracle" not in self.curve:
+            self.curve["oracle"] = self.measures.oracle()
+        self.loop.start_workers(self.worker_spec)
+
     def train(self, stop=None, progress=None) -> dict:
+        self.start()
         if not self.curve["frames"]:
             self._evaluate()
         reason = self.loop.train(self, stop, progress)

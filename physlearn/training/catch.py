@@ -22,7 +22,7 @@ from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.trainer import RQNTrainer
 from physlearn.config import BUDGET_MAX_ACTIONS, load_config, option
 from physlearn.devices import set_learner_threads
-from physlearn.distributed.rollout import Chunk
+from physlearn.distributed.rollout import Chunk, WorkerSpec
 from physlearn.distributed.runner import WorkerPoolConfig
 from physlearn.training.loop import ActorLearnerLoop, LogWindow, LoopConfig, LoopParts
 
@@ -68,13 +68,10 @@ class CatchTrainer(LoopParts):
             meta = self.agent.load_agent(resume_from)
             self.loop.restore(meta.get("counters", {}))
         r = config.rollout
-        self.loop.start_workers(
-            {
-                "n_worlds": r.worlds_per_worker,
-                "hidden": config.agent.hidden,
-                "max_episode_actions": r.max_episode_actions,
-            }
+        spec = WorkerSpec(
+            n_worlds=r.worlds_per_worker, hidden=config.agent.hidden, max_episode_actions=r.max_episode_actions
         )
+        self.loop.start_workers(spec)
         self._deadline = float("inf")
 
     # -- the program the loop runs ----------------------------------------------------------

@@ -41,7 +41,7 @@ import numpy as np
 from physlearn.agents.trainer import RQNTrainer
 from physlearn.config import config_to_dict, option
 from physlearn.distributed.params import ParameterStore
-from physlearn.distributed.rollout import Chunk
+from physlearn.distributed.rollout import Chunk, WorkerSpec
 from physlearn.distributed.runner import RayRunner, SerialRunner, WorkerPoolConfig
 from physlearn.distributed.session import init_ray
 from physlearn.envs.episodes import EpisodeEnd
@@ -210,12 +210,20 @@ def _mean(values: list) -> float | None:
 class ActorLearnerLoop:
     """Runner, parameter store, counters and hooks; :meth:`train` drives a :class:`LoopProgram` to its budget."""
 
-    def __init__(self, config: LoopConfig, pool: WorkerPoolConfig, run=None, trainer: RQNTrainer | None = None):
+    def __init__(
+        self,
+        config: LoopConfig,
+        pool: WorkerPoolConfig,
+        run=None,
+        trainer: RQNTrainer | None = None,
+        store: ParameterStore | None = None,
+    ):
         self.config = config
         self.pool = pool
         self.run = run
         self.counters = RunCounters()
-        self.store = ParameterStore(use_ray=not config.serial)
+        #: The trainer's weights for the workers (a builder may make it first, for the trainer to publish to).
+        self.store = store if store is not None else ParameterStore(use_ray=not config.serial)
         self.trainer = trainer
         self.runner: SerialRunner | RayRunner | None = None
         #: ``on_chunk(program, chunk)`` after each chunk is processed (tests inject faults here).
@@ -224,19 +232,20 @@ class ActorLearnerLoop:
 
     # -- start, checkpoints ---------------------------------------------------------------
 
-    def start_workers(self, worker_kwargs: dict) -> None:
-        """Publish the trainer's weights (continuing the saved version) and start the workers."""
+    def start_workers(self, spec: WorkerSpec) -> None:
+        """Publish the trainer's weights (continuing the saved version) and start the workers of ``spec``, their seed
+        moved on by the chunks already played (a resumed run does not replay the same worlds)."""
         if not self.config.serial:
             # Before the first ray.put: Ray started implicitly would replace the job's SIGINT/SIGTERM handlers.
             init_ray(self.pool.num_cpus, self.pool.address)
         if self.trainer is not None:
             self.store.version = self.counters.version - 1
             self.trainer.publish()
-        kwargs = {**worker_kwargs, "seed": self.config.seed + SEED_STRIDE_PER_CHUNK * self.counters.chunks}
+        spec = spec.reseeded(self.config.seed + SEED_STRIDE_PER_CHUNK * self.counters.chunks)
         if self.config.serial:
-            self.runner = SerialRunner(self.pool.workers, kwargs)
+            self.runner = SerialRunner(self.pool.workers, spec)
         else:
-            self.runner = RayRunner(self.pool.workers, kwargs, self.pool.max_restarts, latest=self.store.latest)
+            self.runner = RayRunner(self.pool.workers, spec, self.pool.max_restarts, latest=self.store.latest)
 
     def sync_counters(self) -> None:
         """Bring the counters kept elsewhere (the trainer's updates, the store's version) up to date."""

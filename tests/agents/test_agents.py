@@ -7,7 +7,7 @@ from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.dqn import DQNLearner, load_learner_checkpoint
 from physlearn.agents.rqn import RQN_INPUT_SIZE, input_scaling, reach_features
 from physlearn.agents.trainer import RQNTrainer
-from physlearn.distributed.rollout import RolloutWorker
+from physlearn.distributed.rollout import RolloutWorker, WorkerSpec
 from physlearn.errors import InputError
 from physlearn.replay import ReplayBatch
 from physlearn.runs import save_checkpoint
@@ -123,7 +123,7 @@ def test_the_trainer_learns_a_reward_attached_to_the_action_that_earned_it():
         device="cpu",
     )
     trainer = RQNTrainer(config, seed=0, publish=lambda weights: 0)
-    worker = RolloutWorker(worker=0, n_worlds=8, seed=1, hidden=8, max_episode_actions=40)
+    worker = RolloutWorker(0, WorkerSpec(n_worlds=8, seed=1, hidden=8, max_episode_actions=40))
     for _ in range(12):
         chunk = worker.sample(16, epsilon=1.0)
         chunk.rewards = (chunk.actions == Action.PLUS_X).astype(np.float32) * chunk.transition

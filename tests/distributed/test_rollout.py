@@ -3,16 +3,16 @@ import numpy as np
 from physlearn.agents.config import AgentConfig
 from physlearn.agents.dqn import DQNLearner
 from physlearn.distributed.params import ParameterStore
-from physlearn.distributed.rollout import RolloutWorker
+from physlearn.distributed.rollout import RolloutWorker, WorkerSpec
 from physlearn.distributed.runner import RayRunner, SerialRunner
 from physlearn.envs.rewards import CATCH_REWARD
 from physlearn.world.layout import HELD
 
-KW = {"n_worlds": 6, "seed": 11, "hidden": 5, "max_episode_actions": 20}
+SPEC = WorkerSpec(n_worlds=6, seed=11, hidden=5, max_episode_actions=20)
 
 
 def test_chunk_contents_and_episode_bookkeeping():
-    w = RolloutWorker(worker=0, **KW)
+    w = RolloutWorker(0, SPEC)
     c = w.sample(40, epsilon=1.0)
     assert c.frames.shape == (40, 6, 5, 22) and c.actions.shape == (40, 6)
     assert c.initial_obs.shape == (6, 5, 22)
@@ -40,8 +40,8 @@ def test_serial_and_ray_give_the_same_chunk_for_the_same_seed(ray_session):
     serial_store, ray_store = ParameterStore(False), ParameterStore(True)
     serial_store.publish(learner.get_weights())
     ray_store.publish(learner.get_weights())
-    serial = SerialRunner(1, KW)
-    remote = RayRunner(1, KW)
+    serial = SerialRunner(1, SPEC)
+    remote = RayRunner(1, SPEC)
     serial.submit(0, 16, 0.3, *serial_store.latest())
     remote.submit(0, 16, 0.3, *ray_store.latest())
     a, b = serial.collect(), remote.collect()
@@ -55,7 +55,7 @@ def test_serial_and_ray_give_the_same_chunk_for_the_same_seed(ray_session):
 def test_worker_reports_the_version_it_acted_with():
     learner = DQNLearner(AgentConfig(hidden=5), seed=0)
     store = ParameterStore(False)
-    w = RolloutWorker(worker=0, **KW)
+    w = RolloutWorker(0, SPEC)
     assert w.sample(1, 0.0).version == -1  # nothing published yet
     store.publish(learner.get_weights())
     store.publish(learner.get_weights())

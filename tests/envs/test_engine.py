@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from physlearn.agents.random_agent import RandomAgent
-from physlearn.distributed.rollout import RolloutWorker, worker_seeds
+from physlearn.distributed.rollout import RolloutWorker, WorkerSpec, worker_seeds
 from physlearn.envs import PuckWorldEnv
 from physlearn.envs.episodes import EpisodeBatch, record_frames
 from physlearn.evaluation.catch import play_catch_episodes
@@ -18,9 +18,8 @@ WORLD = [3, 0, -3, 0, 0, 3, "A"]
 
 def test_rollout_worker_and_catch_evaluation_play_the_same_episodes_for_the_same_seed():
     seed, worlds, limit = 21, 16, 60
-    worker = RolloutWorker(
-        worker=0, n_worlds=worlds, seed=seed, max_episode_actions=limit, policy="random", end_on_catch=True
-    )
+    spec = WorkerSpec(n_worlds=worlds, seed=seed, max_episode_actions=limit, policy="random", end_on_catch=True)
+    worker = RolloutWorker(0, spec)
     chunk = worker.sample(limit, epsilon=1.0)
     first_episode = {}
     for end in chunk.episodes:

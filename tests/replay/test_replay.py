@@ -1,6 +1,6 @@
 import numpy as np
 
-from physlearn.distributed.rollout import RolloutWorker
+from physlearn.distributed.rollout import RolloutWorker, WorkerSpec
 from physlearn.replay import FrameReplay
 
 
@@ -11,7 +11,7 @@ def test_million_actions_fit_well_under_2gb():
 
 
 def test_states_are_the_previous_observation_and_stored_once():
-    worker = RolloutWorker(worker=0, n_worlds=8, seed=3, hidden=4, max_episode_actions=3)
+    worker = RolloutWorker(0, WorkerSpec(n_worlds=8, seed=3, hidden=4, max_episode_actions=3))
     chunk = worker.sample(10, epsilon=1.0)
     replay = FrameReplay(1000, seed=0)
     replay.add_chunk(chunk)

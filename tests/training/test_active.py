@@ -15,9 +15,11 @@ from _argv import TINY_TRAIN, set_args
 from under_test import subprocess_env
 
 from physlearn.config import load_config
+from physlearn.distributed.rollout import RolloutWorker
 from physlearn.errors import InputError
 from physlearn.runs import Run, load_checkpoint, prepare_run
 from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer
+from physlearn.training.observers import TrainingObserver
 
 WORLD = [0, 3, 0, 3, -3, 0, "B"]
 
@@ -48,7 +50,7 @@ def _config(tmp_path, predictor, method, **extra):
 def test_methods_learn_on_equal_frame_budgets(tmp_path, predictor_checkpoint, method):
     config = _config(tmp_path, predictor_checkpoint, method)
     run, _ = prepare_run(config, resume=False)
-    result = ActiveTrainer(config, run).train()
+    result = ActiveTrainer.from_config(config, run).train()
     curve = json.loads((tmp_path / method / CURVE_FILE).read_text())
     assert curve["method"] == method and curve["world"] == WORLD
     chunk_frames = 8 * 8 * 5  # evaluations fall on the first chunk boundary past each eval_every
@@ -62,18 +64,13 @@ def test_methods_learn_on_equal_frame_budgets(tmp_path, predictor_checkpoint, me
 
 def test_concurrent_rewards_include_the_loss_drop(tmp_path, predictor_checkpoint):
     config = _config(tmp_path, predictor_checkpoint, "concurrent", frames=2000)
-    trainer = ActiveTrainer(config, run=None)
     seen = []
-    original = trainer.process
 
-    def spy(chunk):
-        extrinsic = chunk.rewards.copy()
-        metrics = original(chunk)
-        seen.append((chunk.rewards - extrinsic)[chunk.transition])
-        return metrics
+    class Rewards(TrainingObserver):
+        def on_rewards(self, trainer, phase, chunk, intrinsic):
+            seen.append(intrinsic[chunk.transition])
 
-    trainer.process = spy
-    trainer.train()
+    ActiveTrainer.from_config(config, run=None, observers=[Rewards()]).train()
     intrinsic = np.concatenate(seen)
     assert intrinsic.mean() > 0  # training on a frame lowers its loss, on average
     assert np.abs(intrinsic).max() > 0
@@ -81,8 +78,8 @@ def test_concurrent_rewards_include_the_loss_drop(tmp_path, predictor_checkpoint
 
 def test_passive_play_never_moves_the_cursor_or_holds(tmp_path, predictor_checkpoint):
     config = _config(tmp_path, predictor_checkpoint, "passive", frames=1000)
-    trainer = ActiveTrainer(config, run=None)
-    chunk = trainer.runner.workers[0].sample(4, 0.0)
+    trainer = ActiveTrainer.from_config(config, run=None)
+    chunk = RolloutWorker(0, trainer.worker_spec).sample(4, 0.0)
     assert (chunk.actions == 0).all()
     assert (chunk.frames[..., 0] == 3.0).all() and (chunk.frames[..., 1] == 2.0).all()
     assert (chunk.frames[..., 2:6] == 0).all()
@@ -96,7 +93,7 @@ def test_separate_framework_alternates_agent_training_and_recording(tmp_path, pr
         **{"intrinsic.kind": "loss", "separate.agent_actions_per_loop": 200, "separate.frames_per_loop": 2000},
     )
     run, _ = prepare_run(config, resume=False)
-    result = ActiveTrainer(config, run).train()
+    result = ActiveTrainer.from_config(config, run).train()
     assert result["frames"] >= 6000
     assert (
         result["agent_frames"] >= 3 * 200 * 5
@@ -105,10 +102,13 @@ def test_separate_framework_alternates_agent_training_and_recording(tmp_path, pr
 
 
 def test_separate_framework_rewards_the_loss_and_refuses_the_loss_drop(tmp_path, predictor_checkpoint):
-    assert ActiveTrainer(_config(tmp_path, predictor_checkpoint, "separate"), run=None).intrinsic.kind == "loss"  # auto
-    assert ActiveTrainer(_config(tmp_path, predictor_checkpoint, "concurrent"), run=None).intrinsic.kind == "loss_drop"
+    def trainer(method, **extra):
+        return ActiveTrainer.from_config(_config(tmp_path, predictor_checkpoint, method, **extra), run=None)
+
+    assert trainer("separate").intrinsic.kind == "loss"  # auto
+    assert trainer("concurrent").intrinsic.kind == "loss_drop"
     with pytest.raises(InputError) as err:
-        ActiveTrainer(_config(tmp_path, predictor_checkpoint, "separate", **{"intrinsic.kind": "loss_drop"}), run=None)
+        trainer("separate", **{"intrinsic.kind": "loss_drop"})
     assert err.value.field == "intrinsic.kind"
 
 
@@ -190,10 +190,10 @@ def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path, predictor_check
 def test_resume_refuses_a_checkpoint_of_another_method(tmp_path, predictor_checkpoint):
     config = _config(tmp_path, predictor_checkpoint, "random", frames=1000)
     run, _ = prepare_run(config, resume=False)
-    ActiveTrainer(config, run).train()
+    ActiveTrainer.from_config(config, run).train()
     other = _config(tmp_path, predictor_checkpoint, "passive", frames=1000, run_dir=str(tmp_path / "random"))
     with pytest.raises(InputError) as err:
-        ActiveTrainer(other, run, resume_from=run.latest_checkpoint())
+        ActiveTrainer.from_config(other, run, resume_from=run.latest_checkpoint())
     assert "method 'random'" in err.value.problem
 
 
@@ -207,16 +207,13 @@ def test_infogain_trains_with_finite_non_negative_rewards_and_knowledge_columns(
         **{"intrinsic.info_gain_hypotheses": 16, "knowledge.worlds": 2, "knowledge.hypotheses": 16},
     )
     run, _ = prepare_run(config, resume=False)
-    trainer = ActiveTrainer(config, run)
     gains = []
-    original = trainer.process
 
-    def spy(chunk):
-        gains.append(chunk.info_gain[chunk.transition])
-        return original(chunk)
+    class Gains(TrainingObserver):
+        def on_chunk(self, trainer, chunk, metrics):
+            gains.append(chunk.info_gain[chunk.transition])
 
-    trainer.process = spy
-    result = trainer.train()
+    result = ActiveTrainer.from_config(config, run, observers=[Gains()]).train()
     gains = np.concatenate(gains)
     assert np.isfinite(gains).all() and gains.mean() > 0  # an entropy drop on average: the observer learns
     assert result["updates"] > 0  # the RQN learns from the reward
@@ -246,7 +243,7 @@ def test_separate_play_phases_reach_the_observer(tmp_path, predictor_checkpoint)
         },
     )
     run, _ = prepare_run(config, resume=False)
-    ActiveTrainer(config, run).train()
+    ActiveTrainer.from_config(config, run).train()
     curve = json.loads((tmp_path / "separate" / CURVE_FILE).read_text())
     assert curve["entropy"][0] == pytest.approx(np.log(16)) and curve["entropy"][-1] < curve["entropy"][0]
     assert curve["strategies"]["trials"] >= 2

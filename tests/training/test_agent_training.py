@@ -48,7 +48,7 @@ def test_concurrent_unit_counts_its_updates_per_action_and_target_copies(tmp_pat
         config.replay_ratio == defaults.replay_ratio
         and config.agent.target_update_every == defaults.agent.target_update_every
     )
-    result = ActiveTrainer(config, run=None).train()
+    result = ActiveTrainer.from_config(config, run=None).train()
     actions = result["agent_actions"]
     assert actions == result["actions"] >= 12000 // FRAMES_PER_ACTION  # every action of the run trains the agent
     expected = (actions - 64) * config.replay_ratio / config.agent.batch_size  # updates owed after the learn start
@@ -69,7 +69,7 @@ def test_separate_replay_holds_only_agent_phase_transitions_with_their_reward(tm
         "separate.agent_actions_per_loop=256",
         "separate.frames_per_loop=2000",
     )
-    trainer = ActiveTrainer(config, run=None)
+    trainer = ActiveTrainer.from_config(config, run=None)
     kept_rewards = []  # the (processed) rewards of every chunk the agent's replay took in
 
     def on_chunk(program, chunk):
@@ -108,7 +108,7 @@ def test_the_catch_row_plays_the_catch_agent_and_never_learns(tmp_path, predicto
     assert spec.player == "agent" and spec.signal is None and not spec.agent_learns
     assert not any(phase.intrinsic_reward for phase in spec.phases)
     config = _config(tmp_path, predictor_checkpoint, "catch", "frames=3000", "eval_every=1500")
-    trainer = ActiveTrainer(config, run=None)
+    trainer = ActiveTrainer.from_config(config, run=None)
     versions = []
     trainer.loop.on_chunk = lambda program, chunk: versions.append(chunk.version)
     result = trainer.train()
@@ -132,7 +132,7 @@ def test_extrinsic_weight_scales_catch_and_approach_in_the_rewarded_phase(tmp_pa
             "intrinsic.lambda_held=0",
             f"intrinsic.extrinsic_weight={weight}",
         )
-        trainer = ActiveTrainer(config, run=None)
+        trainer = ActiveTrainer.from_config(config, run=None)
         trainer.train()
         rewards[weight] = trainer.replay.rewards[trainer.replay.transition]
     assert np.all(rewards[0] == 0)  # curiosity only, and its lambda is 0

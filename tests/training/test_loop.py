@@ -66,7 +66,9 @@ def _active(tmp_path, predictor, budget: int, resume=None) -> ActiveTrainer:
         None,
         ACTIVE + [f"run_dir={tmp_path / 'active'}", f"predictor.checkpoint={predictor}", f"frames={budget}"],
     )
-    return ActiveTrainer(config, Run(tmp_path / "active", tensorboard=False), resume_from=resume)
+    trainer = ActiveTrainer.from_config(config, Run(tmp_path / "active", tensorboard=False), resume_from=resume)
+    trainer.start()  # its workers, as the catch trainer starts them in its constructor
+    return trainer
 
 
 def _tags(run_dir) -> set[str]:

@@ -58,7 +58,7 @@ def test_a_new_row_is_a_new_method(tmp_path, predictor_checkpoint, monkeypatch):
         ],
     )
     config = dataclasses.replace(base, method="catch", run_dir=str(tmp_path / "catch"))
-    trainer = ActiveTrainer(config, run=None)
+    trainer = ActiveTrainer.from_config(config, run=None)
     versions = []
     trainer.loop.on_chunk = lambda program, chunk: versions.append(chunk.version)
     result = trainer.train()

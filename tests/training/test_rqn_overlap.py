@@ -9,6 +9,7 @@ import copy
 import pytest
 import torch
 
+from physlearn.distributed.rollout import RolloutWorker
 from physlearn.runs import load_checkpoint, prepare_run
 from physlearn.training.active import ActiveTrainer
 from tests.training.test_active import _config
@@ -19,23 +20,18 @@ CHUNKS = 12
 
 def _played_chunks(config, n: int) -> list:
     """``n`` chunks played by one trainer's worker, each chunk played once: both learners below see the same ones."""
-    trainer = ActiveTrainer(config, run=None)
-    runner = trainer.runner
-    chunks = []
-    for _ in range(n):
-        runner.submit(0, config.rollout.chunk_actions, 0.5, *trainer.store.latest())
-        chunks.append(runner.collect())
-    runner.shutdown()
-    return chunks
+    trainer = ActiveTrainer.from_config(config, run=None)
+    trainer.agent.publish()  # the weights its workers would start from
+    worker = RolloutWorker(0, trainer.worker_spec)
+    return [worker.sample(config.rollout.chunk_actions, 0.5, *trainer.store.latest()) for _ in range(n)]
 
 
 def _learner_after(config, chunks) -> tuple[ActiveTrainer, dict]:
-    trainer = ActiveTrainer(config, run=None)
+    trainer = ActiveTrainer.from_config(config, run=None)
     for chunk in copy.deepcopy(chunks):  # process() writes the rewards into its chunk
         trainer.process(chunk)
     trainer.settle_updates()  # what finish() settles at the end of a run
     trainer.agent.pay()
-    trainer.runner.shutdown()
     return trainer, trainer.agent.get_state()
 
 
@@ -61,11 +57,14 @@ def test_overlapped_updates_are_the_serial_learners_updates(tmp_path, predictor_
 
 
 def test_auto_overlaps_with_ray_workers_only(tmp_path, predictor_checkpoint, ray_session):
-    with_ray = ActiveTrainer(_config(tmp_path, predictor_checkpoint, "concurrent", serial=False), run=None)
+    with_ray = ActiveTrainer.from_config(_config(tmp_path, predictor_checkpoint, "concurrent", serial=False), run=None)
     assert with_ray.overlaps
-    with_ray.runner.shutdown()
-    assert not ActiveTrainer(_config(tmp_path, predictor_checkpoint, "concurrent"), run=None).overlaps  # serial
-    assert not ActiveTrainer(_config(tmp_path, predictor_checkpoint, "random", rqn_overlap="always"), run=None).overlaps
+    assert not ActiveTrainer.from_config(
+        _config(tmp_path, predictor_checkpoint, "concurrent"), run=None
+    ).overlaps  # serial
+    assert not ActiveTrainer.from_config(
+        _config(tmp_path, predictor_checkpoint, "random", rqn_overlap="always"), run=None
+    ).overlaps
 
 
 def test_a_checkpoint_settles_the_background_updates_and_carries_the_fraction_owed(tmp_path, predictor_checkpoint):
@@ -73,15 +72,13 @@ def test_a_checkpoint_settles_the_background_updates_and_carries_the_fraction_ow
     # (learn_start 100), so after four chunks half an update is owed.
     config = _config(tmp_path, predictor_checkpoint, "concurrent", rqn_overlap="always", replay_ratio=10.5)
     run, _ = prepare_run(config, resume=False)
-    trainer = ActiveTrainer(config, run)
+    trainer = ActiveTrainer.from_config(config, run)
     for chunk in _played_chunks(config, 4):
         trainer.process(chunk)
     assert trainer._paying is not None  # the last chunk's updates are running
     path = trainer.save()
-    trainer.runner.shutdown()
     assert trainer._paying is None and trainer.agent.updates == 10 + 11 + 10
     counters = load_checkpoint(path)[1]["counters"]
     assert counters["updates"] == 31 and counters["updates_owed"] == 0.5
-    resumed = ActiveTrainer(config, run, resume_from=path)
+    resumed = ActiveTrainer.from_config(config, run, resume_from=path)
     assert resumed.agent.updates_owed == 0.5 and resumed.agent.updates == 31
-    resumed.runner.shutdown()

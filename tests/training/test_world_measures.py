@@ -10,6 +10,7 @@ from _contact_windows import contact_windows as pressed_pairs
 
 from physlearn.config import load_config
 from physlearn.data.windows import INPUT_FRAMES
+from physlearn.distributed.rollout import RolloutWorker
 from physlearn.models.baselines import infinite_inertia
 from physlearn.runs import prepare_run
 from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer
@@ -110,7 +111,7 @@ def _config(tmp_path, predictor, method):
 def test_the_curve_carries_the_measures_and_the_oracle(tmp_path, predictor_checkpoint):
     config = _config(tmp_path, predictor_checkpoint, "random")
     run, _ = prepare_run(config, resume=False)
-    result = ActiveTrainer(config, run).train()
+    result = ActiveTrainer.from_config(config, run).train()
     curve = json.loads((tmp_path / "random" / CURVE_FILE).read_text())
     n = len(curve["frames"])
     assert n >= 2 and len(curve["contact_loss"]) == n
@@ -125,11 +126,11 @@ def test_the_curve_carries_the_measures_and_the_oracle(tmp_path, predictor_check
 
 
 def test_the_general_arm_plays_other_random_worlds(tmp_path, predictor_checkpoint):
-    trainer = ActiveTrainer(_config(tmp_path, predictor_checkpoint, "general"), run=None)
-    worker = trainer.runner.workers[0]
+    trainer = ActiveTrainer.from_config(_config(tmp_path, predictor_checkpoint, "general"), run=None)
+    worker = RolloutWorker(0, trainer.worker_spec)
     worker.sample(400, 1.0)  # longer than an episode: the worlds restart with new setups
     setups = {json.dumps(s.to_list()) for s in worker.engine.simulator.setups}
     own = WorldSetup.parse(WORLD).to_list()
     assert len(setups) > 1 and json.dumps(own) not in setups
-    same = ActiveTrainer(_config(tmp_path, predictor_checkpoint, "random"), run=None).runner.workers[0]
+    same = RolloutWorker(0, ActiveTrainer.from_config(_config(tmp_path, predictor_checkpoint, "random")).worker_spec)
     assert {json.dumps(s.to_list()) for s in same.engine.simulator.setups} == {json.dumps(own)}
