@@ -62,7 +62,7 @@ def trainer_fps(method: str, seconds: float, seed: int, predictor: str, run_dir:
         ],
     )
     result = ActiveTrainer.from_config(config, run=None).train(stop=Deadline(seconds))
-    return result["frames"] / result["seconds"]
+    return result.progress.frames / result.counters.seconds
 
 
 def observer_frames_per_cpu_second(seed: int) -> float:

@@ -77,11 +77,12 @@ def _train(args) -> int:
         )
     bar.close()
     run.close()
-    result.pop("curve")
-    result["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
-    print(json.dumps(result), flush=True)
-    if result.get("reason") == "stopped":
+    line = result.to_dict()
+    line.pop("curve")
+    line["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
+    print(json.dumps(line), flush=True)
+    if result.reason == "stopped":
         from physlearn.runs import stopped_after_checkpoint
 
-        raise stopped_after_checkpoint(stop.signal_name, result["checkpoint"])
+        raise stopped_after_checkpoint(stop.signal_name, line["checkpoint"])
     return 0

@@ -223,7 +223,7 @@ def train_agent(
     trainer = ActiveTrainer.from_config(active, run, observers=[phase])
     result = trainer.train(stop=stop)
     run.close()
-    if result["reason"] == "stopped" or stop or phase.record is None:
+    if result.reason == "stopped" or stop or phase.record is None:
         raise JobStopped("agent training")
     record = phase.record
     intrinsic = {
@@ -234,8 +234,8 @@ def train_agent(
         "first_quarter": record["start"],
         "last_quarter": record["end"],
         "chunks": phase.chunks,
-        "updates": int(result["updates"]),
-        "target_copies": int(result["target_copies"]),
+        "updates": result.counters.updates,
+        "target_copies": result.counters.target_copies,
         "agent_actions": int(record["actions"]),
     }
     return trainer.agent.get_state(), intrinsic

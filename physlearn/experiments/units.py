@@ -142,14 +142,13 @@ def run_unit(task: UnitTask, stop: Any = None) -> UnitResult:
         unit.agent_checkpoint = task.agent.write(start / "agent") if task.agent is not None else ""
         run, checkpoint = prepare_run(unit, resume=(run_dir / _LATEST).exists())
         result = ActiveTrainer.from_config(unit, run, resume_from=checkpoint).train(stop=stop)
-        curve = Curve.from_dict(
-            {"method": unit.method, "world": list(unit.setup), "seed": unit.seed, **result["curve"]}
-        )
+        curve = Curve.from_dict({"method": unit.method, "world": list(unit.setup), "seed": unit.seed, **result.curve})
         finished = curve.frames[-1] >= unit.frames
         if finished:
             write_hparams(run, unit, curve)
         run.close()
-        summary = {k: v for k, v in result.items() if k in _SUMMARY_RECORDS or isinstance(v, (bool, int, float, str))}
+        flat = result.to_dict()
+        summary = {k: v for k, v in flat.items() if k in _SUMMARY_RECORDS or isinstance(v, (bool, int, float, str))}
         return UnitResult(task.name, curve, finished, summary, directory_files(run_dir))
 
 

@@ -32,6 +32,7 @@ Interruption: Ctrl-C or SIGTERM writes a last checkpoint (predictor, learner, co
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Iterable
 from concurrent.futures import Future
@@ -61,6 +62,7 @@ from physlearn.training.loop import ActorLearnerLoop, LogWindow, LoopParts, Peri
 from physlearn.training.observers import Observers, TrainingObserver
 from physlearn.training.phases import ActiveCounters, PhaseCycle, PhaseIntrinsic
 from physlearn.training.predictor import evaluate_loss
+from physlearn.training.results import ActiveResult, AgentCounts
 from physlearn.training.world_measures import WorldMeasures
 from physlearn.training.world_test_set import free_flight, world_test_set
 from physlearn.world.setups import WorldSetup
@@ -481,33 +483,33 @@ class ActiveTrainer(LoopParts):
             self.curve["oracle"] = self.measures.oracle()
         self.loop.start_workers(self.worker_spec)
 
-    def train(self, stop=None, progress=None) -> dict:
+    def train(self, stop=None, progress=None) -> ActiveResult:
+        """Run to the budget (or ``stop``, or an observer's :meth:`request_stop`); the run's result."""
         self.start()
         if not self.curve["frames"]:
             self._evaluate()
         reason = self.loop.train(self, stop, progress)
-        return {
-            "reason": reason,
-            "final_test_loss": self.curve["test_loss"][-1],
-            **self._final_measures(),
-            "curve": self.curve,
-            **self.counters.to_dict(),
-            **self.progress.to_dict(),
-            "restarts": self.runner.restarts,
-            **self.agent_counts(),
-            "behaviour": self.behaviour.rates(),
-            "intrinsic_by_loop": self.intrinsic_by_loop,
-        }
+        return ActiveResult(
+            reason=reason,
+            measures={"final_test_loss": self.curve["test_loss"][-1], **self._final_measures()},
+            curve=self.curve,
+            counters=dataclasses.replace(self.counters),
+            progress=dataclasses.replace(self.progress),
+            restarts=self.runner.restarts,
+            agent=self.agent_counts(),
+            behaviour=self.behaviour.rates(),
+            intrinsic_by_loop=self.intrinsic_by_loop,
+        )
 
-    def agent_counts(self) -> dict[str, float]:
+    def agent_counts(self) -> AgentCounts:
         """How much the RQN trained: updates, target copies, actions of agent training, and updates per such action."""
         updates, actions = self.counters.updates, self.progress.agent_actions
-        return {
-            "rqn_updates": updates,
-            "target_copies": self.counters.target_copies,
-            "agent_actions": actions,
-            "rqn_updates_per_agent_action": updates / actions if actions else 0.0,
-        }
+        return AgentCounts(
+            rqn_updates=updates,
+            target_copies=self.counters.target_copies,
+            agent_actions=actions,
+            rqn_updates_per_agent_action=updates / actions if actions else 0.0,
+        )
 
 
 __all__ = [

@@ -55,9 +55,13 @@ def test_methods_learn_on_equal_frame_budgets(tmp_path, predictor_checkpoint, me
     assert curve["method"] == method and curve["world"] == WORLD
     chunk_frames = 8 * 8 * 5  # evaluations fall on the first chunk boundary past each eval_every
     assert curve["frames"][0] == 0 and 3000 <= curve["frames"][1] < 3000 + chunk_frames and curve["frames"][-1] >= 6000
-    assert result["frames"] >= 6000 and result["agent_frames"] == 0
+    assert result.progress.frames >= 6000 and result.progress.agent_frames == 0
     assert curve["test_loss"][-1] < curve["test_loss"][0]  # an untrained predictor improves on any play
-    assert (result["updates"] > 0) == (method == "concurrent")  # only the curious agent's RQN learns
+    assert (result.counters.updates > 0) == (method == "concurrent")  # only the curious agent's RQN learns
+    # the flat record a unit's summary.json holds: every counter, the measures and the agent's counts as keys
+    flat = result.to_dict()
+    assert flat["frames"] == result.progress.frames and flat["chunks"] == result.counters.chunks
+    assert flat["final_test_loss"] == curve["test_loss"][-1] and flat["rqn_updates"] == result.agent.rqn_updates
     metrics = Run(tmp_path / method, tensorboard=False).read_metrics()
     assert any("predictor/test_loss" in m for m in metrics) and any("perf/env_frames_per_s" in m for m in metrics)
 
@@ -94,11 +98,11 @@ def test_separate_framework_alternates_agent_training_and_recording(tmp_path, pr
     )
     run, _ = prepare_run(config, resume=False)
     result = ActiveTrainer.from_config(config, run).train()
-    assert result["frames"] >= 6000
+    assert result.progress.frames >= 6000
     assert (
-        result["agent_frames"] >= 3 * 200 * 5
+        result.progress.agent_frames >= 3 * 200 * 5
     )  # three loops trained the agent on frames the predictor did not learn from
-    assert result["loops"] >= 2 and result["updates"] > 0
+    assert result.progress.loops >= 2 and result.counters.updates > 0
 
 
 def test_separate_framework_rewards_the_loss_and_refuses_the_loss_drop(tmp_path, predictor_checkpoint):
@@ -216,7 +220,7 @@ def test_infogain_trains_with_finite_non_negative_rewards_and_knowledge_columns(
     result = ActiveTrainer.from_config(config, run, observers=[Gains()]).train()
     gains = np.concatenate(gains)
     assert np.isfinite(gains).all() and gains.mean() > 0  # an entropy drop on average: the observer learns
-    assert result["updates"] > 0  # the RQN learns from the reward
+    assert result.counters.updates > 0  # the RQN learns from the reward
     curve = json.loads((tmp_path / "infogain" / CURVE_FILE).read_text())
     for column in ("entropy", "p_true", "force_accuracy", "mass_accuracy"):
         assert len(curve[column]) == len(curve["frames"])

@@ -49,12 +49,12 @@ def test_concurrent_unit_counts_its_updates_per_action_and_target_copies(tmp_pat
         and config.agent.target_update_every == defaults.agent.target_update_every
     )
     result = ActiveTrainer.from_config(config, run=None).train()
-    actions = result["agent_actions"]
-    assert actions == result["actions"] >= 12000 // FRAMES_PER_ACTION  # every action of the run trains the agent
+    actions = result.progress.agent_actions
+    assert actions == result.counters.actions >= 12000 // FRAMES_PER_ACTION  # every action of the run trains the agent
     expected = (actions - 64) * config.replay_ratio / config.agent.batch_size  # updates owed after the learn start
-    assert abs(result["rqn_updates"] - expected) <= 1 + 64 * config.replay_ratio / config.agent.batch_size
-    assert result["rqn_updates"] / actions >= 0.1
-    assert result["target_copies"] == result["rqn_updates"] // config.agent.target_update_every > 0
+    assert abs(result.agent.rqn_updates - expected) <= 1 + 64 * config.replay_ratio / config.agent.batch_size
+    assert result.agent.rqn_updates / actions >= 0.1
+    assert result.agent.target_copies == result.agent.rqn_updates // config.agent.target_update_every > 0
 
 
 def test_separate_replay_holds_only_agent_phase_transitions_with_their_reward(tmp_path, predictor_checkpoint):
@@ -79,9 +79,10 @@ def test_separate_replay_holds_only_agent_phase_transitions_with_their_reward(tm
     trainer.loop.on_chunk = on_chunk
     result = trainer.train()
     replay = trainer.replay
-    assert result["loops"] >= 2 and result["agent_actions"] == replay.transitions_added
+    assert result.progress.loops >= 2 and result.progress.agent_actions == replay.transitions_added
     assert replay.transitions_added == sum(len(r) for r in kept_rewards)
-    assert result["agent_actions"] * FRAMES_PER_ACTION == result["agent_frames"]  # no play-phase action was kept
+    # no play-phase action was kept
+    assert result.progress.agent_actions * FRAMES_PER_ACTION == result.progress.agent_frames
     # the rewards in replay are those the agent phases computed (catch/approach + the frozen predictor's loss)
     stored_rewards = np.sort(replay.rewards[replay.transition])
     assert np.allclose(stored_rewards, np.sort(np.concatenate(kept_rewards)))
@@ -90,7 +91,7 @@ def test_separate_replay_holds_only_agent_phase_transitions_with_their_reward(tm
     step = np.abs(puck_view(batch.next_states[:, 0])[..., POS] - puck_view(batch.states[:, -1])[..., POS])
     assert step.max() < 0.3  # one frame apart (pucks move at most ~0.17 m a frame), not a play phase apart
     # the intrinsic reward is recorded per loop, at its start and its end
-    loops = result["intrinsic_by_loop"]
+    loops = result.intrinsic_by_loop
     assert [r["loop"] for r in loops] == list(range(1, len(loops) + 1)) and len(loops) >= 2
     # and the agent's intrinsic return on the same probe worlds before and after each agent phase
     assert all(
@@ -112,10 +113,10 @@ def test_the_catch_row_plays_the_catch_agent_and_never_learns(tmp_path, predicto
     versions = []
     trainer.loop.on_chunk = lambda program, chunk: versions.append(chunk.version)
     result = trainer.train()
-    assert result["frames"] >= 3000 and result["rqn_updates"] == 0 and result["agent_actions"] == 0
+    assert result.progress.frames >= 3000 and result.agent.rqn_updates == 0 and result.progress.agent_actions == 0
     assert min(versions) >= 0 and len(trainer.replay) == 0
-    behaviour = result["behaviour"]
-    assert behaviour["frames"] == result["frames"] and 0 <= behaviour["holding_fraction"] <= 1
+    behaviour = result.behaviour
+    assert behaviour["frames"] == result.progress.frames and 0 <= behaviour["holding_fraction"] <= 1
 
 
 def test_extrinsic_weight_scales_catch_and_approach_in_the_rewarded_phase(tmp_path, predictor_checkpoint):

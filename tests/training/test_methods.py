@@ -62,6 +62,6 @@ def test_a_new_row_is_a_new_method(tmp_path, predictor_checkpoint, monkeypatch):
     versions = []
     trainer.loop.on_chunk = lambda program, chunk: versions.append(chunk.version)
     result = trainer.train()
-    assert result["frames"] >= 3000 and result["updates"] == 0 and result["agent_frames"] == 0
+    assert result.progress.frames >= 3000 and result.counters.updates == 0 and result.progress.agent_frames == 0
     assert min(versions) >= 0  # the agent's published weights played, though it never learnt
     assert len(trainer.replay) == 0  # nothing is kept for a learner that does not learn

@@ -120,9 +120,9 @@ def test_the_curve_carries_the_measures_and_the_oracle(tmp_path, predictor_check
     )
     assert curve["oracle"]["test_loss"] < curve["test_loss"][0]
     # The unit's summary gets the last evaluation's measures and the oracle's as flat numbers.
-    assert result["final_contact_loss"] == curve["contact_loss"][-1]
-    assert result["final_rollout_error_m_120"] == curve["rollout_error_m"]["120"][-1]
-    assert result["oracle_test_loss"] == curve["oracle"]["test_loss"]
+    assert result.measures["final_contact_loss"] == curve["contact_loss"][-1]
+    assert result.measures["final_rollout_error_m_120"] == curve["rollout_error_m"]["120"][-1]
+    assert result.measures["oracle_test_loss"] == curve["oracle"]["test_loss"]
 
 
 def test_the_general_arm_plays_other_random_worlds(tmp_path, predictor_checkpoint):
