@@ -492,7 +492,7 @@ class StopRequested:
     """Set by SIGINT/SIGTERM inside :func:`graceful_stop`; long loops poll it and checkpoint before leaving.
 
     Polling it also keeps its handlers installed (at most every :data:`REARM_INTERVAL_S`): Ray replaces the
-    SIGTERM handler whenever it connects, which :func:`~physlearn.distributed.session.init_ray` repairs, but an
+    SIGTERM handler whenever it connects, which :func:`~physlearn.ray_session.init_ray` repairs, but an
     implicit connect (the first ``ray.put`` or ``.remote`` before ``init_ray``) would otherwise leave Ray's
     abort-on-SIGTERM in place for the rest of the job.
     """
@@ -625,7 +625,7 @@ def graceful_stop() -> Iterator[StopRequested]:
 
     A second signal while stopping raises KeyboardInterrupt as usual, also after the block (the job saved, and is
     ending: exit 130, never the shell's 143 of a default handler put back). ``ray.init`` replaces the SIGTERM
-    handler; :func:`physlearn.distributed.session.init_ray` puts this one back after it, and polling the flag
+    handler; :func:`physlearn.ray_session.init_ray` puts this one back after it, and polling the flag
     re-installs it (see :class:`StopRequested`).
     """
     stop = StopRequested()

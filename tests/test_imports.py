@@ -160,12 +160,10 @@ def package_of(module: str) -> str:
     return parts[1] if len(parts) > 1 else parts[0]
 
 
-#: Package imports that still point down-to-up, each closing a package cycle (issue 22, item 4, not yet done):
-#: the SB3 curiosity wrapper in ``envs`` uses the online predictor of ``training``; the rollout workers in
-#: ``distributed`` play the ideal observer's policy from ``observer``; trial generation in ``data`` reaches Ray
-#: through ``distributed.session``. The test fails on any other package cycle, and when one of these goes away
-#: (delete it here then).
-UPWARD_IMPORTS = {("envs", "training"), ("distributed", "observer"), ("data", "distributed")}
+#: Package imports that point down-to-up, each closing a package cycle: none since issue 22 (the SB3 wrapper's
+#: predictor signal moved to ``training.predictor_reward``, Ray's session to the shared ``physlearn.ray_session``).
+#: The test fails on any package cycle; a listed one that goes away must be deleted here.
+UPWARD_IMPORTS: set[tuple[str, str]] = set()
 
 
 def package_graph() -> dict[str, set[str]]:

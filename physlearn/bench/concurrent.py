@@ -56,7 +56,6 @@ from physlearn.config import config_to_dict, load_config
 from physlearn.config_files import resolve_config_path
 from physlearn.devices import resolve_device, set_learner_threads
 from physlearn.distributed.rollout import RolloutWorker
-from physlearn.distributed.session import init_ray
 from physlearn.envs.rewards import extrinsic_reward
 from physlearn.errors import InputError
 from physlearn.experiments.config import CompareConfig
@@ -71,6 +70,7 @@ from physlearn.models.factory import (
     model_from_checkpoint,
 )
 from physlearn.models.relational import RelationalConfig
+from physlearn.ray_session import init_ray
 from physlearn.replay import FrameReplay
 from physlearn.runs import load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer

@@ -28,9 +28,9 @@ import torch
 from physlearn.bench import Deadline, print_result, print_table
 from physlearn.bench.concurrent import fresh_predictor
 from physlearn.config import load_config
-from physlearn.distributed.session import init_ray
 from physlearn.observer.play import InfoGain, hypothesis_sample
 from physlearn.observer.trials import make_trials
+from physlearn.ray_session import init_ray
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES

@@ -16,7 +16,7 @@ from physlearn.bench import print_result, print_table
 from physlearn.distributed.params import ParameterStore
 from physlearn.distributed.rollout import WorkerSpec
 from physlearn.distributed.runner import RayRunner
-from physlearn.distributed.session import init_ray
+from physlearn.ray_session import init_ray
 
 WORLDS = 64
 CHUNK = 32

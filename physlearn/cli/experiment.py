@@ -90,9 +90,9 @@ def run_stoppable(job, config, no_progress: bool, overwrite: bool = False) -> in
     """Run a staged job under a signal flag, holding its run directory's lock; 0 with the report (a stopped stage
     ends the command, see below). ``overwrite`` removes every stage first (:func:`~physlearn.experiments.stages.
     clear_job`); without it a finished stage is kept only if its config is the one asked for."""
-    from physlearn.distributed.session import in_submitted_job
     from physlearn.experiments.stages import clear_job
     from physlearn.progress import wanted
+    from physlearn.ray_session import in_submitted_job
     from physlearn.runs import RunLock, check_writable_dir, graceful_stop
 
     if in_submitted_job() and not config.root.is_absolute():

@@ -52,9 +52,9 @@ from physlearn.data.shards import (
     write_manifest,
     write_partial,
 )
-from physlearn.distributed.session import bounded_map, init_ray
 from physlearn.errors import InputError
 from physlearn.progress import ProgressBar
+from physlearn.ray_session import bounded_map, init_ray
 from physlearn.runs import LOCK_FILE, RunLock, Stopped, check_writable_dir
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES, TRIAL_FRAMES
 from physlearn.world.layout import FRAME_SIZE

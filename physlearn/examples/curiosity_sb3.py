@@ -25,12 +25,13 @@ import gymnasium as gym
 import numpy as np
 
 import physlearn  # noqa: F401  registers the env ids
-from physlearn.envs.curiosity import CuriosityReward, PredictorReward
+from physlearn.envs.curiosity import CuriosityReward
 from physlearn.envs.wrappers import FlatObservation
 from physlearn.experiments.config import CompareConfig
 from physlearn.models.factory import ModelConfig
 from physlearn.models.predictor import WorldPredictor
 from physlearn.training.active_config import ActiveConfig
+from physlearn.training.predictor_reward import PredictorReward
 
 #: The world the agent is curious about by default: the one ``physlearn train`` learns.
 DEFAULT_SETUP = ActiveConfig().setup

@@ -24,7 +24,6 @@ from typing import Any
 
 from physlearn.atomic import write_text
 from physlearn.config import config_to_dict, save_config
-from physlearn.distributed.session import init_ray
 from physlearn.evaluation.curves import Curve, world_key, write_curves
 from physlearn.evaluation.report import (
     add_unit_records,
@@ -40,6 +39,7 @@ from physlearn.experiments.units import run_units, unit_configs, unit_summaries
 from physlearn.experiments.video import record_video
 from physlearn.methods import AGENT_METHODS, CURIOUS_METHODS
 from physlearn.progress import ProgressBar
+from physlearn.ray_session import init_ray
 
 _NOTES = (
     "Frames of experience count the fresh frames each predictor trained on (one pass each); the separate "

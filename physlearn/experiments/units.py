@@ -3,7 +3,7 @@
 A unit is a :class:`UnitTask` built on the driver: its active-learning config, its starting checkpoints as bytes
 (the pre-trained predictor and catch agent) and, for a unit stopped earlier, its files so far. It runs in a
 temporary directory on whatever node executes it, as a Ray task (``parallel_units > 1``, through
-:func:`physlearn.distributed.session.bounded_map`) or in this process (``parallel_units: 1``): the same function,
+:func:`physlearn.ray_session.bounded_map`) or in this process (``parallel_units: 1``): the same function,
 :func:`run_unit`, either way. It sends back a :class:`UnitResult`: its curve, a summary and every file of its run
 directory (checkpoint, TensorBoard events with the unit's hparams, metrics). The driver writes those into
 ``<run>/units/<method>/world<k>_seed<s>/`` (:class:`UnitStore`), the curve last, so a unit counts as finished only
@@ -25,11 +25,11 @@ from torch.utils.tensorboard.summary import hparams
 from physlearn.atomic import write_bytes, write_text
 from physlearn.config import config_from_dict, config_to_dict, save_config
 from physlearn.devices import ray_gpu_request
-from physlearn.distributed.session import bounded_map
 from physlearn.evaluation.curves import Curve, curve_json, parse_curve, world_key
 from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.stages import check_made_by
 from physlearn.methods import METHOD_SPECS
+from physlearn.ray_session import bounded_map
 from physlearn.runs import CHECKPOINT_DIR, CONFIG_FILE, Run, prepare_run
 from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer
 from physlearn.userfiles import read_bytes, read_text, read_yaml

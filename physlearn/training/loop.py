@@ -43,8 +43,8 @@ from physlearn.config import config_to_dict, option
 from physlearn.distributed.params import ParameterStore
 from physlearn.distributed.rollout import Chunk, WorkerSpec
 from physlearn.distributed.runner import RayRunner, SerialRunner, WorkerPoolConfig
-from physlearn.distributed.session import init_ray
 from physlearn.envs.episodes import EpisodeEnd
+from physlearn.ray_session import init_ray
 
 #: How far apart two workers' seeds of consecutive lives are, per chunk already played.
 SEED_STRIDE_PER_CHUNK = 1000

@@ -11,8 +11,8 @@ from ray._private.runtime_env.constants import RAY_JOB_CONFIG_JSON_ENV_VAR
 
 from physlearn.cli.experiment import run_stoppable
 from physlearn.config import load_config
-from physlearn.distributed.session import SUBMITTED_JOB_ENV, in_submitted_job
 from physlearn.experiments.config import CompareConfig
+from physlearn.ray_session import SUBMITTED_JOB_ENV, in_submitted_job
 
 
 def _report_of(config, progress, stop, log) -> Path:

@@ -17,8 +17,8 @@ import time
 import ray
 from under_test import start_physlearn, subprocess_env
 
+from physlearn import ray_session as session
 from physlearn.config_files import resolve_config_path
-from physlearn.distributed import session
 from physlearn.runs import LOCK_FILE
 
 
