@@ -59,6 +59,7 @@ def test_overlapped_updates_are_the_serial_learners_updates(tmp_path, predictor_
 def test_auto_overlaps_with_ray_workers_only(tmp_path, predictor_checkpoint, ray_session):
     with_ray = ActiveTrainer.from_config(_config(tmp_path, predictor_checkpoint, "concurrent", serial=False), run=None)
     assert with_ray.overlaps
+    assert with_ray.runner is None and with_ray.store.version == -1  # built, not started: no worker, nothing published
     assert not ActiveTrainer.from_config(
         _config(tmp_path, predictor_checkpoint, "concurrent"), run=None
     ).overlaps  # serial
