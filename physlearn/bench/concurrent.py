@@ -247,7 +247,9 @@ class Player:
     def __init__(self, trainer: ActiveTrainer):
         self.trainer = trainer
         trainer.agent.publish()  # the weights the workers of a run start from
+        learner_threads = torch.get_num_threads()
         self.worker = RolloutWorker(0, trainer.worker_spec)
+        torch.set_num_threads(learner_threads)  # a worker gives its process 1 thread; here the learner's setting stands
 
     def chunk(self):
         trainer = self.trainer

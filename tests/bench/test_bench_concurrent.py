@@ -91,3 +91,21 @@ def test_the_ceiling_overlaps_the_rqn_updates_as_the_actor_learner_does():
     assert concurrent.actor_learner_overlap(concurrent.experiment_settings(None, [])) == "always"  # auto, Ray workers
     never = concurrent.experiment_settings(None, ["active.rqn_overlap=never"])
     assert concurrent.actor_learner_overlap(never) == "never"
+
+
+def test_the_ceilings_player_leaves_the_learners_threads(tmp_path: Path):
+    """The ceiling's worker plays in the learner's process: building it must not cut the learner to one thread."""
+    import torch
+
+    from physlearn.training.active import ActiveTrainer
+
+    settings = concurrent.experiment_settings(None, TINY)
+    predictor = concurrent.fresh_predictor(tmp_path, settings.model)
+    config = concurrent.bench_config(settings, predictor, tmp_path / "alone", 1, threads=2, serial=True)
+    before = torch.get_num_threads()
+    try:
+        player = concurrent.Player(ActiveTrainer.from_config(config, run=None))
+        assert torch.get_num_threads() == 2
+        assert player.chunk().n_transitions > 0
+    finally:
+        torch.set_num_threads(before)
