@@ -28,9 +28,9 @@ import torch
 from physlearn.bench import Deadline, print_result, print_table
 from physlearn.bench.concurrent import fresh_predictor
 from physlearn.config import load_config
-from physlearn.distributed.session import init_ray
 from physlearn.observer.play import InfoGain, hypothesis_sample
 from physlearn.observer.trials import make_trials
+from physlearn.ray_session import init_ray
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES
@@ -61,8 +61,8 @@ def trainer_fps(method: str, seconds: float, seed: int, predictor: str, run_dir:
             "log_every_s=1000000",
         ],
     )
-    result = ActiveTrainer(config, run=None).train(stop=Deadline(seconds))
-    return result["frames"] / result["seconds"]
+    result = ActiveTrainer.from_config(config, run=None).train(stop=Deadline(seconds))
+    return result.progress.frames / result.counters.seconds
 
 
 def observer_frames_per_cpu_second(seed: int) -> float:

@@ -68,7 +68,7 @@ def _train(args) -> int:
         config.frames, config.method, "frame", enabled=not args.no_progress and sys.stderr.isatty(), unit_scale=True
     )
     with graceful_stop() as stop:
-        trainer = ActiveTrainer(config, run, resume_from=checkpoint)
+        trainer = ActiveTrainer.from_config(config, run, resume_from=checkpoint)
         result = trainer.train(
             stop=stop,
             progress=lambda t: bar.show(
@@ -77,11 +77,12 @@ def _train(args) -> int:
         )
     bar.close()
     run.close()
-    result.pop("curve")
-    result["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
-    print(json.dumps(result), flush=True)
-    if result.get("reason") == "stopped":
+    line = result.to_dict()
+    line.pop("curve")
+    line["checkpoint"] = str(run.checkpoint_dir / "latest.pt")
+    print(json.dumps(line), flush=True)
+    if result.reason == "stopped":
         from physlearn.runs import stopped_after_checkpoint
 
-        raise stopped_after_checkpoint(stop.signal_name, result["checkpoint"])
+        raise stopped_after_checkpoint(stop.signal_name, line["checkpoint"])
     return 0

@@ -19,7 +19,6 @@ the oracle's (the true setup's run in the same replay): what knowing the world i
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -29,85 +28,16 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 from physlearn.data.shards import TrialSet
-from physlearn.data.windows import INPUT_FRAMES
 from physlearn.inference.base import WorldInference
+from physlearn.inference.measures import FRAME_CHECKPOINTS, TrialWindows, headroom, model_loss
 from physlearn.models.factory import Predictor
 from physlearn.models.oracle import trial_setups
-from physlearn.models.predictor import weighted_loss
 from physlearn.models.world_latent import setup_latent
-from physlearn.observer.hypotheses import full_space
-from physlearn.observer.replay import HypothesisWorlds
 from physlearn.observer.strategies import people
-from physlearn.world.layout import PUCKS
 from physlearn.world.setups import WorldSetup
 
-#: Frames of a world after which identification is measured (Bramley's trials are 1,800 frames, 45 s).
-FRAME_CHECKPOINTS = (30, 60, 120, 240, 600, 1800)
 #: People's conditions drawn as reference lines.
 PEOPLE_CONDITIONS = ("passive", "active", "yoked")
-
-
-@dataclass
-class TrialWindows:
-    """A trial's sampled windows: inputs (W, 5, 22) and targets (W, 16) as tensors."""
-
-    inputs: torch.Tensor
-    targets: torch.Tensor
-
-    @classmethod
-    def sample(cls, frames: np.ndarray, windows: int, seed: int) -> TrialWindows:
-        starts = np.arange(len(frames) - INPUT_FRAMES)
-        if windows and windows < len(starts):
-            starts = np.sort(np.random.default_rng(seed).choice(starts, windows, replace=False))
-        window = frames[starts[:, None] + np.arange(INPUT_FRAMES + 1)]
-        return cls(torch.from_numpy(window[:, :INPUT_FRAMES].copy()), torch.from_numpy(window[:, -1, PUCKS].copy()))
-
-
-def model_loss(model: Predictor, weights: torch.Tensor, windows: TrialWindows, z: np.ndarray) -> float:
-    """The model's mean weighted loss (as it predicts: eval mode) on ``windows`` with world ``z``."""
-    was_training = model.training
-    model.eval()
-    try:
-        with torch.no_grad():
-            pred = model(windows.inputs, torch.from_numpy(np.asarray(z, dtype=np.float32)))
-    finally:
-        model.train(was_training)
-    return float(weighted_loss(pred, windows.targets, weights))
-
-
-def headroom(frames: np.ndarray, setup: WorldSetup, windows: int, weights: torch.Tensor, seed: int) -> dict[str, float]:
-    """Prior-mixture and oracle one-step losses on ``windows`` sampled windows of a trial, and their difference
-    (:func:`headroom_of_states`)."""
-    starts = np.arange(INPUT_FRAMES - 1, len(frames) - 1)
-    if windows and windows < len(starts):
-        starts = np.sort(np.random.default_rng(seed).choice(starts, windows, replace=False))
-    return headroom_of_states(frames[starts], frames[starts + 1][:, PUCKS], setup, weights)
-
-
-def headroom_of_states(
-    states: np.ndarray, targets: np.ndarray, setup: WorldSetup, weights: torch.Tensor
-) -> dict[str, float]:
-    """Prior-mixture and oracle one-step losses from ``states`` (W, 22), each window's last input frame, to
-    ``targets`` (W, 16), the next frame's pucks; and their difference, the world-specific headroom.
-
-    Each state is replayed one frame under all 3,645 setups (:class:`~physlearn.observer.replay.HypothesisWorlds`);
-    the mixture predicts the mean of their next pucks, the oracle the true setup's.
-    """
-    space = full_space()
-    worlds = HypothesisWorlds(space)
-    truth = space.index(setup)
-    mixture, oracle = [], []
-    for state in states:
-        worlds.restart(np.asarray(state, dtype=np.float64), first=True)  # the state, and the held puck's drag after it
-        worlds.forget_contacts()
-        worlds.physics_step()
-        pucks = np.concatenate([worlds.pos, worlds.vel], axis=-1).reshape(len(space), -1)  # (H, 16): x, y, vx, vy
-        mixture.append(pucks.mean(axis=0))
-        oracle.append(pucks[truth])
-    target = torch.tensor(np.asarray(targets), dtype=torch.float32)
-    mixture_loss = float(weighted_loss(torch.tensor(np.array(mixture), dtype=torch.float32), target, weights))
-    oracle_loss = float(weighted_loss(torch.tensor(np.array(oracle), dtype=torch.float32), target, weights))
-    return {"prior_mixture": mixture_loss, "oracle": oracle_loss, "headroom": mixture_loss - oracle_loss}
 
 
 def identify_trial(

@@ -18,7 +18,7 @@ where identification is still incomplete) it measures:
   to people), beside the learner's.
 
 Once per unit it also measures ``headroom_world_specific``: the prior mixture's one-step loss minus the oracle's on
-the unit's test windows (:func:`~physlearn.evaluation.identification.headroom_of_states`): what knowing this world
+the unit's test windows (:func:`~physlearn.inference.measures.headroom_of_states`): what knowing this world
 is worth to a perfect predictor, the most any method's identification can gain.
 
 The record lives in the unit's curve (``curve["identification"]``), so it is checkpointed and resumed with it; a
@@ -40,10 +40,10 @@ import torch
 from physlearn.config import option
 from physlearn.distributed.rollout import Chunk
 from physlearn.errors import InputError
-from physlearn.evaluation.identification import FRAME_CHECKPOINTS, TrialWindows, headroom_of_states, model_loss
 from physlearn.inference.base import WorldInference
 from physlearn.inference.config import InferenceConfig
 from physlearn.inference.factory import build_inference
+from physlearn.inference.measures import FRAME_CHECKPOINTS, TrialWindows, headroom_of_states, model_loss
 from physlearn.methods import METHOD_SPECS
 from physlearn.models.world_latent import setup_latent
 from physlearn.observer.config import ObserverConfig

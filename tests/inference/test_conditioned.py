@@ -18,11 +18,12 @@ from physlearn.cli.main import main
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import load_trials
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
-from physlearn.evaluation.identification import headroom, identify_trial
+from physlearn.evaluation.identification import identify_trial
 from physlearn.evaluation.predictor import load_predictor
 from physlearn.inference.config import InferenceConfig
 from physlearn.inference.factory import build_inference
 from physlearn.inference.learned_observer import LearnedObserver
+from physlearn.inference.measures import headroom
 from physlearn.models.factory import ModelConfig, build_predictor, checkpoint_tensors, model_from_checkpoint
 from physlearn.models.oracle import trial_setups
 from physlearn.models.predictor import weighted_loss

@@ -65,10 +65,10 @@ def test_a_new_row_is_a_new_method(tmp_path, predictor_checkpoint, monkeypatch):
         ],
     )
     config = dataclasses.replace(base, method="catch", run_dir=str(tmp_path / "catch"))
-    trainer = ActiveTrainer(config, run=None)
+    trainer = ActiveTrainer.from_config(config, run=None)
     versions = []
     trainer.loop.on_chunk = lambda program, chunk: versions.append(chunk.version)
     result = trainer.train()
-    assert result["frames"] >= 3000 and result["updates"] == 0 and result["agent_frames"] == 0
+    assert result.progress.frames >= 3000 and result.counters.updates == 0 and result.progress.agent_frames == 0
     assert min(versions) >= 0  # the agent's published weights played, though it never learnt
     assert len(trainer.replay) == 0  # nothing is kept for a learner that does not learn
