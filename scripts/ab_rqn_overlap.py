@@ -43,7 +43,7 @@ def main() -> None:
         trainers = {}
         for overlap in ("always", "never"):
             config = bench_config(settings, predictor, Path(tmp) / overlap, 1, 1, serial=True)
-            trainers[overlap] = ActiveTrainer(dataclasses.replace(config, rqn_overlap=overlap), run=None)
+            trainers[overlap] = ActiveTrainer.from_config(dataclasses.replace(config, rqn_overlap=overlap), run=None)
         for trainer in trainers.values():  # past the RQN's warm-up
             warm_up(trainer)
         fps: dict[str, list[float]] = {key: [] for key in trainers}

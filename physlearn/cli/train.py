@@ -1,7 +1,7 @@
 """``physlearn train METHOD``: a pre-trained predictor keeps learning in one new world, fed by a method.
 
 Every method feeds the predictor the same budget of frames; the methods are the rows of the method table
-(:data:`physlearn.training.methods.METHOD_SPECS`), listed at the end of ``physlearn train --help``. See
+(:data:`physlearn.methods.METHOD_SPECS`), listed at the end of ``physlearn train --help``. See
 :mod:`physlearn.training.active`.
 """
 

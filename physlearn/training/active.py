@@ -1,7 +1,7 @@
 """Active learning in one new world: a pre-trained predictor keeps learning from what is played there.
 
 The methods (concurrent, separate, random, passive) are rows of
-:data:`~physlearn.training.methods.METHOD_SPECS`: who plays, the intrinsic signal it is rewarded
+:data:`~physlearn.methods.METHOD_SPECS`: who plays, the intrinsic signal it is rewarded
 with, its phases and who learns in each. On equal budgets of fresh frames (``frames``), all run on
 the one actor-learner loop (:mod:`physlearn.training.loop`), with the RQN trainer
 (:mod:`physlearn.agents.trainer`) where the agent learns. What active learning adds to the loop:

@@ -60,7 +60,7 @@ class ActiveRolloutConfig(WorkerPoolConfig):
 @dataclass
 class ActiveConfig(RQNTrainingConfig, LoopConfig):
     run_dir: str = option("runs/active", "run directory")
-    method: str = option("concurrent", "who feeds the predictor (physlearn.training.methods)", choices=METHODS)
+    method: str = option("concurrent", "who feeds the predictor (physlearn.methods)", choices=METHODS)
     setup: list[Any] = option(
         [0, 3, 0, 3, -3, 0, "B"],
         "the new world [AB, AC, AD, BC, BD, CD, heavy] (the dissertation's first experiment world)",

@@ -13,7 +13,7 @@ from physlearn.cli.main import build_parser, main
 from physlearn.cli.run import RUN_CONFIG
 from physlearn.config import read_yaml
 from physlearn.config_files import resolve_config_path
-from physlearn.training.methods import METHOD_SPECS, METHODS
+from physlearn.methods import METHOD_SPECS, METHODS
 
 #: reST inline markup the help must not show: ``literal``, `interpreted`, :role:`target`.
 RAW_MARKUP = re.compile(r"``|`[^`\n]+`|:(?:mod|class|func|meth|data|attr|ref|doc):")

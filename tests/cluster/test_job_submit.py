@@ -101,5 +101,11 @@ def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(loca
     # Every relative path would have landed in the job's working dir on the head, which Ray deletes: none did.
     working_dirs = [p for temp in local_cluster.temp_dirs for p in Path(temp).glob("session_*/runtime_resources/*")]
     assert working_dirs, "the head kept no runtime resources: the check below would pass vacuously"
-    stray = [p for w in working_dirs for p in w.rglob("*") if p.name in ("runs", "report.md", "summary.json")]
+    # (the uploaded package has a module folder physlearn/runs/ of its own: not a run's output)
+    stray = [
+        p
+        for w in working_dirs
+        for p in w.rglob("*")
+        if p.name in ("runs", "report.md", "summary.json") and "physlearn" not in p.relative_to(w).parts
+    ]
     assert not stray, stray

@@ -76,7 +76,7 @@ def test_an_encoding_replay_samples_the_same_transitions_as_the_frames_replay_en
     from physlearn.agents.dqn import DQNLearner
     from physlearn.agents.rqn import RQN_INPUT_SIZE, RQNInputs
 
-    worker = RolloutWorker(worker=0, n_worlds=8, seed=3, hidden=4, max_episode_actions=30)
+    worker = RolloutWorker(0, WorkerSpec(n_worlds=8, seed=3, hidden=4, max_episode_actions=30))
     frames, encoded = FrameReplay(1000, seed=5), FrameReplay(1000, seed=5, encoding=RQNInputs())
     for k in range(4):
         chunk = worker.sample(16, epsilon=1.0)
@@ -104,7 +104,7 @@ def test_an_encoding_replay_samples_the_same_transitions_as_the_frames_replay_en
 def test_an_encoding_replays_frames_read_back_to_float32_rounding():
     from physlearn.agents.rqn import RQNInputs
 
-    worker = RolloutWorker(worker=0, n_worlds=4, seed=1, hidden=4, max_episode_actions=30)
+    worker = RolloutWorker(0, WorkerSpec(n_worlds=4, seed=1, hidden=4, max_episode_actions=30))
     chunk = worker.sample(8, epsilon=1.0)
     replay = FrameReplay(100, seed=0, encoding=RQNInputs())
     replay.add_chunk(chunk)

@@ -8,8 +8,8 @@ from _argv import TINY_ACTIVE
 from physlearn.config import load_config
 from physlearn.config_files import resolve_config_path
 from physlearn.experiments.config import CompareConfig
+from physlearn.methods import METHOD_SPECS
 from physlearn.training.active import ActiveConfig, ActiveTrainer
-from physlearn.training.methods import METHOD_SPECS
 from physlearn.world.constants import FRAMES_PER_ACTION
 from physlearn.world.layout import POS, puck_view
 

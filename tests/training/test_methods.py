@@ -10,9 +10,8 @@ from _argv import TINY_ACTIVE
 from physlearn.config import load_config
 from physlearn.errors import InputError
 from physlearn.experimenter.rewards import REWARD_KINDS
-from physlearn.methods import EXPERIMENTER_METHODS
+from physlearn.methods import EXPERIMENTER_METHODS, METHOD_SPECS, METHODS, MethodSpec, Phase
 from physlearn.training.active import ActiveConfig, ActiveTrainer
-from physlearn.training.methods import METHOD_SPECS, METHODS, MethodSpec, Phase
 
 
 def test_every_method_is_a_row_and_declares_who_plays_and_learns():
