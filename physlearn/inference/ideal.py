@@ -11,7 +11,7 @@ import numpy as np
 from physlearn.inference.base import WorldJudgement
 from physlearn.models.world_latent import all_latents
 from physlearn.observer.config import ObserverConfig
-from physlearn.observer.posterior import Posterior, judge
+from physlearn.observer.posterior import Posterior, entropy_of, judge
 
 
 def posterior_judgement(log_post: np.ndarray, space) -> WorldJudgement:
@@ -23,6 +23,27 @@ def posterior_judgement(log_post: np.ndarray, space) -> WorldJudgement:
 def posterior_mean_latent(log_post: np.ndarray) -> np.ndarray:
     """The posterior mean (10,) of z over the 3,645 setups."""
     return (np.exp(log_post) @ all_latents()).astype(np.float32)
+
+
+class PosteriorReadings:
+    """z, uncertainty and judgement read from a posterior over the 3,645 setups, for an inference that has
+    ``log_probabilities()`` (the normalised log posterior, ``full_space`` order) and that ``space``."""
+
+    space: list
+
+    def log_probabilities(self) -> np.ndarray:
+        raise NotImplementedError
+
+    @property
+    def z(self) -> np.ndarray:
+        return posterior_mean_latent(self.log_probabilities())
+
+    def uncertainty(self) -> float:
+        """The posterior's entropy (nats)."""
+        return entropy_of(self.log_probabilities())
+
+    def judgement(self) -> WorldJudgement:
+        return posterior_judgement(self.log_probabilities(), self.space)
 
 
 class IdealObserverInference:

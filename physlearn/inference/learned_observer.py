@@ -19,19 +19,17 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from physlearn.inference.base import WorldJudgement
 from physlearn.inference.config import LearnedObserverConfig
 from physlearn.inference.history import FrameHistory
-from physlearn.inference.ideal import posterior_judgement, posterior_mean_latent
+from physlearn.inference.ideal import PosteriorReadings
 from physlearn.inference.likelihood import predict, scored_targets
 from physlearn.models.predictor import weighted_loss
 from physlearn.models.relational import RelationalPredictor
 from physlearn.models.world_latent import all_latents
 from physlearn.observer.hypotheses import full_space
-from physlearn.observer.posterior import entropy_of
 
 
-class LearnedObserver:
+class LearnedObserver(PosteriorReadings):
     """The model-likelihood posterior over setups (:class:`~physlearn.inference.base.WorldInference`)."""
 
     def __init__(self, model: RelationalPredictor, weights: torch.Tensor, config: LearnedObserverConfig | None = None):
@@ -75,13 +73,3 @@ class LearnedObserver:
         """The normalised log posterior (3645,) over the setups (``full_space`` order)."""
         log_like = -self.loss_sum / (2.0 * self.config.temperature)
         return log_like - np.logaddexp.reduce(log_like)
-
-    @property
-    def z(self) -> np.ndarray:
-        return posterior_mean_latent(self.log_probabilities())
-
-    def uncertainty(self) -> float:
-        return entropy_of(self.log_probabilities())
-
-    def judgement(self) -> WorldJudgement:
-        return posterior_judgement(self.log_probabilities(), self.space)

@@ -23,18 +23,17 @@ import numpy as np
 import torch
 
 from physlearn.data.windows import INPUT_FRAMES
-from physlearn.inference.base import WorldJudgement
 from physlearn.inference.config import SegmentConfig
 from physlearn.inference.history import FrameHistory
-from physlearn.inference.ideal import posterior_judgement, posterior_mean_latent
+from physlearn.inference.ideal import PosteriorReadings
 from physlearn.models.relational import RelationalPredictor
 from physlearn.models.world_latent import all_latents
 from physlearn.observer.hypotheses import full_space
-from physlearn.observer.posterior import Evidence, entropy_of, log_posterior_from
+from physlearn.observer.posterior import Evidence, log_posterior_from
 from physlearn.world.layout import POS, PUCKS, puck_view
 
 
-class SegmentObserver:
+class SegmentObserver(PosteriorReadings):
     """The noisy-segment posterior over setups (:class:`~physlearn.inference.base.WorldInference`)."""
 
     def __init__(self, model: RelationalPredictor, weights: torch.Tensor, config: SegmentConfig | None = None):
@@ -94,13 +93,3 @@ class SegmentObserver:
         """The normalised log posterior (3645,) over the setups (``full_space`` order)."""
         sigma = self.config.sigma
         return log_posterior_from(Evidence(self.sq_error, self.noise_dot, self.frames_scored), sigma, sigma)
-
-    @property
-    def z(self) -> np.ndarray:
-        return posterior_mean_latent(self.log_probabilities())
-
-    def uncertainty(self) -> float:
-        return entropy_of(self.log_probabilities())
-
-    def judgement(self) -> WorldJudgement:
-        return posterior_judgement(self.log_probabilities(), self.space)
