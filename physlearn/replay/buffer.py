@@ -59,17 +59,17 @@ class ReplayBatch:
 class FrameReplay:
     """The ring of observations and the transitions between them (the module's docstring has the layout).
 
-    ``frame_size``: columns of a raw state frame (22, or more where the agent's states carry a context); with an
-    ``encoding`` the ring holds the encoding's ``width`` columns instead.
+    Without an ``encoding`` it holds the raw 22-column frames; with one, the encoding's ``width`` columns (the RQN
+    trainer's :class:`~physlearn.agents.rqn.RQNInputs`, whose context columns carry the experimenter's).
     """
 
-    def __init__(self, capacity: int, seed: int = 0, encoding: Encoding | None = None, frame_size: int = FRAME_SIZE):
+    def __init__(self, capacity: int, seed: int = 0, encoding: Encoding | None = None):
         if capacity < 2:
             raise ValueError("capacity must be at least 2")
         self.capacity = int(capacity)
         #: How observations are stored (None: the raw frames); observations come in as frames either way.
         self.encoding = encoding
-        width = frame_size if encoding is None else encoding.width
+        width = FRAME_SIZE if encoding is None else encoding.width
         self.obs = np.zeros((self.capacity, FRAMES_PER_ACTION, width), dtype=np.float32)
         self.stamp = np.full(self.capacity, -1, dtype=np.int64)  # write counter of the slot's content
         self.state_slot = np.zeros(self.capacity, dtype=np.int32)
