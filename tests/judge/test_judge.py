@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 import torch
+from _fixed_z import FixedZInference
 
 from physlearn.agents.rqn import RQNetwork
 from physlearn.cli.main import main
@@ -38,30 +39,6 @@ def _starts(seed: int = 0):
     return [sample_start(rng) for _ in WORLDS]
 
 
-class TrueZReader:
-    """A reader that knows each world: its z is the true latent from its first frame on."""
-
-    def __init__(self, truth: WorldSetup):
-        self.truth = truth
-        self.frames_seen = 0
-
-    def reset(self) -> None:
-        self.frames_seen = 0
-
-    def observe(self, frames: np.ndarray) -> None:
-        self.frames_seen += len(frames)
-
-    @property
-    def z(self) -> np.ndarray:
-        return setup_latent(self.truth)
-
-    def uncertainty(self) -> float:
-        return 0.0
-
-    def judgement(self) -> WorldJudgement:
-        return WorldJudgement.from_latent(self.z)
-
-
 def test_the_policies_act_as_their_kinds_and_an_rqn_checkpoint_plays_its_network(tmp_path):
     torch.manual_seed(1)
     network = RQNetwork(8)
@@ -85,10 +62,11 @@ def test_a_learner_that_gets_the_true_z_scores_one_on_every_question():
     frames = play_trial(build_policy(AgentSpec("r", "random"), 0), WORLDS, _starts(), None, 120)
     for k, truth in enumerate(WORLDS):
         for seed in (0, 1):
-            rows = read_trial(TrueZReader(truth), frames[k], truth, trial_question(k, seed), [30, 120])
+            knows = FixedZInference(setup_latent(truth))
+            rows = read_trial(knows, frames[k], truth, trial_question(k, seed), [30, 120])
             assert [r["frame"] for r in rows] == [30, 120]
             assert all(r[s] == 1.0 for r in rows for s in ("force", "mass", "asked", "other"))
-    wrong = read_trial(TrueZReader(WORLDS[1]), frames[0], WORLDS[0], {"kind": "mass"}, [120])[0]
+    wrong = read_trial(FixedZInference(setup_latent(WORLDS[1])), frames[0], WORLDS[0], {"kind": "mass"}, [120])[0]
     assert wrong["asked"] == 0.0 and wrong["force"] < 1.0  # another world's z is scored as wrong
 
 

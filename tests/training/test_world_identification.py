@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import torch
+from _fixed_z import FixedZInference
 
 from physlearn.config import config_to_dict, load_config
 from physlearn.data.generate import DataConfig, generate
@@ -61,32 +62,6 @@ def world_trial(tmp_path_factory):
     return frames, windows.batch(np.arange(len(windows))), root
 
 
-class FixedWorld:
-    """A WorldInference that always answers one z, recording the frames seen at each judgement."""
-
-    def __init__(self, z: np.ndarray):
-        self._z = np.asarray(z, dtype=np.float32)
-        self.judged_at: list[int] = []
-        self.frames_seen = 0
-
-    def reset(self) -> None:
-        self.frames_seen = 0
-
-    def observe(self, frames: np.ndarray) -> None:
-        self.frames_seen += len(frames)
-
-    @property
-    def z(self) -> np.ndarray:
-        return self._z
-
-    def uncertainty(self) -> float:
-        return 0.0
-
-    def judgement(self) -> WorldJudgement:
-        self.judged_at.append(self.frames_seen)
-        return WorldJudgement.from_latent(self._z)
-
-
 def chunks(frames: np.ndarray, actions: int = 16, restart_at: int | None = None):
     """The trial as a rollout stream of one world: 5 opening frames, then chunks of ``actions`` actions of 5."""
     body = frames[5:]
@@ -108,7 +83,7 @@ def chunks(frames: np.ndarray, actions: int = 16, restart_at: int | None = None)
 def follow(world_trial, z, headroom_windows=0, ideal_hypotheses=0, **kwargs):
     frames, windows, _ = world_trial
     model, _ = conditioned_model()
-    inference = FixedWorld(z)
+    inference = FixedZInference(z)
     config = IdentificationConfig(
         checkpoints=CHECKPOINTS,
         regret_windows=200,
