@@ -63,7 +63,7 @@ from physlearn.training.observers import Observers, TrainingObserver
 from physlearn.training.phases import ActiveCounters, PhaseCycle, PhaseIntrinsic
 from physlearn.training.predictor import evaluate_loss
 from physlearn.training.results import ActiveResult, AgentCounts
-from physlearn.training.world_identification import for_unit
+from physlearn.training.world_identification import UnitIdentification, for_unit
 from physlearn.training.world_measures import WorldMeasures
 from physlearn.training.world_test_set import free_flight, world_test_set
 from physlearn.world.setups import WorldSetup
@@ -128,7 +128,8 @@ class ActiveTrainer(LoopParts):
             config.test_rollouts,
             config.seed,
         )
-        self._follow_world()
+        #: Made when first used (:attr:`identification`), so a resumed run builds it once, from the resumed curve.
+        self._identification: UnitIdentification | None = None
         self.loop.extra_hooks.append(
             Periodic(
                 self._evaluate,
@@ -182,11 +183,14 @@ class ActiveTrainer(LoopParts):
         self.behaviour = BehaviourCounts.from_dict(meta.get("behaviour", {}))
         self.intrinsic_by_loop = list(meta.get("intrinsic_by_loop", []))
         self._phase_updates_at_start = self.loop.counters.updates  # a resumed phase's record counts from here
-        self._follow_world()  # its record continues from the resumed curve's
 
-    def _follow_world(self) -> None:
-        """A conditioned predictor's world inferred online from one followed world, its record kept in the curve."""
-        self.identification = for_unit(self.config, self.predictor, self.test_samples, self.test_index, self.curve)
+    @property
+    def identification(self) -> UnitIdentification:
+        """A conditioned predictor's world inferred online from one followed world, its record kept in the curve
+        (a resumed run's continues from the resumed curve's)."""
+        if self._identification is None:
+            self._identification = for_unit(self.config, self.predictor, self.test_samples, self.test_index, self.curve)
+        return self._identification
 
     def save(self, name: str = "latest") -> Path | None:
         if self.run is None:
