@@ -541,9 +541,12 @@ def agent_training_section(units: Mapping[str, Sequence[Mapping[str, Any]]]) -> 
     return "\n".join(parts)
 
 
-def add_unit_records(out_dir: str | Path, units: Mapping[str, Sequence[Mapping[str, Any]]]) -> None:
-    """Add each method's per-unit RQN counts, intrinsic reward per loop and behaviour to ``summary.json``, and per
-    method the world identification where the units measured it."""
+def add_unit_records(
+    out_dir: str | Path, units: Mapping[str, Sequence[Mapping[str, Any]]], extra: Mapping[str, Any] | None = None
+) -> None:
+    """Add each method's per-unit RQN counts, intrinsic reward per loop and behaviour to ``summary.json``, per
+    method the world identification where the units measured it, and the runner's ``extra`` keys (the cross-play
+    matrix)."""
     path = Path(out_dir) / "summary.json"
     summary = json.loads(path.read_text())
     keys = ("unit", "rqn_updates", "target_copies", "agent_actions", "behaviour", "intrinsic_by_loop")
@@ -551,4 +554,5 @@ def add_unit_records(out_dir: str | Path, units: Mapping[str, Sequence[Mapping[s
     identification = identification_summary(units)  # conditioned predictors only
     if identification:
         summary["identification"] = identification
+    summary.update(extra or {})
     write_text(path, json.dumps(summary, indent=2) + "\n")

@@ -7,8 +7,10 @@ stages, in order (``docs/architecture.md`` draws them):
 1. held-out worlds and pre-training (:mod:`physlearn.experiments.pretraining`): general data, predictor, catch agent;
 2. units (:mod:`physlearn.experiments.units`): one per (method, world, seed), ``parallel_units`` at a time, their
    results filed in the driver's run directory;
-3. the video of a curious agent (:mod:`physlearn.experiments.video`);
-4. the report (:mod:`physlearn.evaluation.report`): ``curves.jsonl``, ``report.md`` with the table, verdict and
+3. the cross-play test (:mod:`physlearn.experiments.cross_play`): every learner on fresh trials of every method's
+   final play (``cross_play``; on by default);
+4. the video of a curious agent (:mod:`physlearn.experiments.video`);
+5. the report (:mod:`physlearn.evaluation.report`): ``curves.jsonl``, ``report.md`` with the table, verdict and
    figures, written last.
 
 Every stage is skipped when its output is complete, so an interrupted comparison resumes where it stopped and a
@@ -24,6 +26,7 @@ from typing import Any
 
 from physlearn.atomic import write_text
 from physlearn.config import config_to_dict, save_config
+from physlearn.evaluation.cross_play import cross_play_section, cross_play_summary
 from physlearn.evaluation.curves import Curve, world_key, write_curves
 from physlearn.evaluation.identification_report import identification_section
 from physlearn.evaluation.report import (
@@ -34,6 +37,7 @@ from physlearn.evaluation.report import (
     write_report,
 )
 from physlearn.experiments.config import CompareConfig, validate
+from physlearn.experiments.cross_play import play_columns, run_cross_play
 from physlearn.experiments.pretraining import catch_stage_note, held_out_worlds, pretrain_agent, pretrain_predictor
 from physlearn.experiments.stages import check_stop
 from physlearn.experiments.units import run_units, unit_configs, unit_summaries
@@ -75,6 +79,8 @@ def compare(config: CompareConfig, progress: bool = True, stop: Any = None, log:
     units = unit_configs(config, worlds, predictor, agent)
     log(f"stage: units ({len(units)}; finished ones are kept)")
     curves = _run_units(config, units, progress, stop)
+    log("stage: cross-play" + ("" if config.cross_play.enabled else " off (cross_play.enabled: false)"))
+    cross_rows = run_cross_play(config, worlds, units, curves, stop, log)
     log("stage: video and report")
     write_curves(root / "curves.jsonl", curves)
     video_unit = next((u for u in units if u.method in CURIOUS_METHODS), None)
@@ -86,6 +92,9 @@ def compare(config: CompareConfig, progress: bool = True, stop: Any = None, log:
             relative_section(root, curves, "relative.png", "test loss / test loss before learning"),
         )
     ]
+    cross_play = cross_play_summary(cross_rows, play_columns(config.methods)) if cross_rows else None
+    if cross_play is not None:
+        extra.append(("Cross-play", cross_play_section(cross_play, _cross_play_how(config))))
     summaries = unit_summaries(config, units)
     for heading, section in (
         ("How much the agents trained", agent_training_section(summaries)),
@@ -106,8 +115,16 @@ def compare(config: CompareConfig, progress: bool = True, stop: Any = None, log:
         video=str(video) if video else None,
         extra_sections=extra,
     )
-    add_unit_records(root, summaries)
+    add_unit_records(root, summaries, {"cross_play": cross_play} if cross_play is not None else {})
     return report
+
+
+def _cross_play_how(config: CompareConfig) -> str:
+    settings = config.cross_play
+    return (
+        f"{settings.trials} trials of {settings.frames_per_trial} frames per unit, {settings.samples or 'all'} windows "
+        "of a world's column scored; the agents' RQN at the epsilon of their last frames of experience"
+    )
 
 
 def _run_units(config: CompareConfig, units: list, progress: bool, stop: Any) -> list[Curve]:

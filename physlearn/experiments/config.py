@@ -67,6 +67,29 @@ class PretrainStageConfig:
 
 
 @dataclass
+class CrossPlayConfig:
+    """The cross-play test (docs/comparison.md, "Cross-play"): every method's final predictor scored on fresh
+    held-out trials of every method's final play in each world."""
+
+    enabled: bool = option(True, "after the units, score every learner on held-out trials of every method's play")
+    trials: int = option(
+        4,
+        "trials each unit's final policy plays in its world (a world's play column holds trials x seeds of them)",
+        min=1,
+        max=256,
+    )
+    frames_per_trial: int = option(
+        600, "frames of each cross-play trial (whole actions of 5 frames)", min=10, max=MAX_FRAMES_PER_TRIAL
+    )
+    samples: int = option(
+        2000,
+        "windows of a world's play column every learner is scored on (one fixed random sample; 0: all)",
+        min=0,
+        max=BUDGET_MAX_SAMPLES,
+    )
+
+
+@dataclass
 class CompareConfig:
     name: str = option("compare", "the run's name: it writes runs/<name>/ (unless run_dir is set)")
     run_dir: str = option("", "run directory ('' = runs/<name>)")
@@ -87,6 +110,9 @@ class CompareConfig:
     )
     video_actions: int = option(120, "actions of the curious agent's episode in the video (0: no video)", min=0)
     pretrain: PretrainStageConfig = option(PretrainStageConfig(), "pre-training of the predictor and catch agent")
+    cross_play: CrossPlayConfig = option(
+        CrossPlayConfig(), "the cross-play test: each learner on held-out trials of every method's play"
+    )
     active: ActiveConfig = option(
         ActiveConfig(
             frames=100_000,

@@ -1,0 +1,202 @@
+"""The cross-play stage: every method's final learner scored on fresh held-out trials of every method's play.
+
+The units' test set is half passive, half scripted-interactor trials, so a method whose play looks like those wins
+on it (issue 19). Here, once every unit has finished, each unit's final policy plays ``cross_play.trials`` fresh
+trials of ``cross_play.frames_per_trial`` frames in its world, with a worker seed the unit never used
+(:data:`CROSS_PLAY_SEED_OFFSET`): the passive cursor, the random agent, or the RQN of the unit's last checkpoint at
+the epsilon its last frames of experience were played with (:func:`final_epsilon`). The plays of a world's seeds
+make that world's column of a method; every unit's final predictor is then scored on one fixed sample of each
+column's windows, the trainer's own evaluation (:func:`~physlearn.training.predictor.evaluate_loss`, no latent:
+what its curve's test loss is). Only methods that play in the unit's world have a column (the ``general`` arm plays
+other worlds: a learner row, no column). :mod:`physlearn.evaluation.cross_play` turns the scores into the matrix
+and the verdict.
+
+Files, under ``<run>/cross_play/``: ``config.json`` (what made them; another config is refused),
+``plays/<method>/world<k>_seed<s>.npy`` (a unit's trials, (trials, frames, 22)) and
+``scores/<method>/world<k>_seed<s>.json`` (a learner's loss per column), each written atomically and skipped when
+present, so a stopped stage resumes where it was and a finished one (``done.json``) does nothing again.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from physlearn.atomic import write_bytes, write_text
+from physlearn.config import config_to_dict
+from physlearn.data.windows import WindowedSamples
+from physlearn.distributed.params import ParameterStore
+from physlearn.distributed.rollout import RolloutWorker, WorkerSpec
+from physlearn.evaluation.cross_play import TEST_SET_COLUMN
+from physlearn.evaluation.curves import Curve, world_key
+from physlearn.experiments.config import CompareConfig, CrossPlayConfig
+from physlearn.experiments.stages import check_made_by, check_stop, mark_stage_done, stage_done
+from physlearn.experiments.units import unit_name
+from physlearn.methods import METHOD_SPECS, MethodSpec, method_order
+from physlearn.runs import CHECKPOINT_DIR, load_checkpoint
+from physlearn.training.active_config import ActiveConfig
+from physlearn.training.builder import build_predictor_learner
+from physlearn.training.predictor import evaluate_loss
+from physlearn.userfiles import read_json
+from physlearn.world.constants import FRAMES_PER_ACTION
+
+CROSS_PLAY_DIR = "cross_play"
+#: Offset of a play's worker seed from its unit's: the unit's workers draw from the unit's seed, its test set from
+#: ``seed + TEST_SEED_OFFSET``, so no cross-play trial repeats a trial the unit played or was tested on.
+CROSS_PLAY_SEED_OFFSET = 104_729
+_CONFIG_FILE = "config.json"
+
+
+def play_columns(methods: Sequence[str]) -> list[str]:
+    """The methods with a play column: those whose row plays in the unit's own world, in display order."""
+    return [m for m in method_order(methods) if m in METHOD_SPECS and METHOD_SPECS[m].worlds == "own"]
+
+
+def final_epsilon(spec: MethodSpec, unit: ActiveConfig, counters: dict[str, Any]) -> float:
+    """The epsilon the unit's last frames of experience were played with: a phase that does not explore (the
+    separate framework's play) plays at ``separate.play_epsilon``, one that explores at the schedule's value after
+    the checkpoint's finished episodes (from its last restart)."""
+    learning = [phase for phase in spec.phases if phase.predictor_learns][-1]
+    if not learning.explores:
+        return unit.separate.play_epsilon
+    episodes = int(counters.get("episodes", 0)) - int(counters.get("epsilon_episodes_offset", 0))
+    return unit.epsilon.value(episodes)
+
+
+def play_trials(
+    unit: ActiveConfig, policy: str, trials: int, frames_per_trial: int, rqn: dict | None = None, epsilon: float = 0.0
+) -> np.ndarray:
+    """``trials`` fresh trials (trials, frames, 22) of ``policy`` in the unit's world, one batched rollout worker
+    with a seed the unit never used; ``rqn`` is the RQN's online weights where the policy is the RQN's.
+
+    A trial is the world's first observation (5 frames) and ``frames_per_trial // 5 - 1`` actions of 5 frames, one
+    episode: the episode's limit is its number of actions, so no world restarts inside it.
+    """
+    actions = max(1, frames_per_trial // FRAMES_PER_ACTION - 1)
+    spec = WorkerSpec(
+        n_worlds=trials,
+        seed=unit.seed + CROSS_PLAY_SEED_OFFSET,
+        hidden=unit.agent.hidden,
+        max_episode_actions=actions,
+        policy=policy,
+        setup=list(unit.setup),
+        end_on_catch=False,
+    )
+    worker = RolloutWorker(0, spec)
+    version, handle = -1, None
+    if rqn is not None:
+        store = ParameterStore(use_ray=False)
+        version, handle = store.publish(rqn), store.latest()[1]
+    chunk = worker.sample(actions, epsilon, version, handle)
+    if not chunk.transition.all():  # cannot happen with the limit above; a restart would splice two episodes
+        raise RuntimeError("a cross-play trial restarted inside its episode")
+    frames = chunk.frames.transpose(1, 0, 2, 3).reshape(trials, -1, chunk.frames.shape[-1])
+    return np.concatenate([chunk.initial_obs, frames], axis=1)
+
+
+def unit_play(unit: ActiveConfig, settings: CrossPlayConfig) -> np.ndarray:
+    """The unit's final policy's cross-play trials (:func:`play_trials`), its RQN and epsilon from its checkpoint."""
+    spec = METHOD_SPECS[unit.method]
+    rqn, epsilon = None, 0.0
+    if spec.policy == "rqn":
+        tensors, meta = load_checkpoint(Path(unit.run_dir) / CHECKPOINT_DIR / "latest.pt")
+        rqn = tensors["learner"]["network"]
+        epsilon = final_epsilon(spec, unit, meta.get("counters", {}))
+    return play_trials(unit, spec.policy, settings.trials, settings.frames_per_trial, rqn, epsilon)
+
+
+def scored_windows(samples: WindowedSamples, count: int, world: int, column: int) -> np.ndarray:
+    """One fixed random sample of ``count`` windows (0: all) of a world's play column, the same for every learner."""
+    n = len(samples)
+    if not count or count >= n:
+        return np.arange(n)
+    rng = np.random.default_rng(np.random.SeedSequence([CROSS_PLAY_SEED_OFFSET, world, column]))
+    return np.sort(rng.choice(n, size=count, replace=False))
+
+
+def column_losses(unit: ActiveConfig, columns: dict[str, tuple[WindowedSamples, np.ndarray]]) -> dict[str, float]:
+    """The unit's final predictor's loss on each column's scored windows."""
+    learner = build_predictor_learner(unit)
+    tensors, _ = load_checkpoint(Path(unit.run_dir) / CHECKPOINT_DIR / "latest.pt")
+    learner.set_state(tensors["predictor"])
+    return {
+        name: evaluate_loss(learner.model, samples, index, learner.weights)
+        for name, (samples, index) in columns.items()
+    }
+
+
+def _save_array(path: Path, array: np.ndarray) -> None:
+    buffer = io.BytesIO()
+    np.save(buffer, array.astype(np.float32))
+    write_bytes(path, buffer.getvalue())
+
+
+def _identity(config: CompareConfig) -> dict[str, Any]:
+    """What the stage's files depend on beyond the units (which their own stage checks)."""
+    return {"cross_play": config_to_dict(config.cross_play), "methods": list(config.methods), "seeds": config.seeds}
+
+
+def run_cross_play(
+    config: CompareConfig,
+    worlds: Sequence[list[Any]],
+    units: Sequence[ActiveConfig],
+    curves: Sequence[Curve],
+    stop: Any = None,
+    log: Callable[[str], None] = print,
+) -> list[dict[str, Any]] | None:
+    """Run (or resume) the stage over the finished ``units`` of the held-out ``worlds``; every learner's loss per
+    column as rows (``method``, ``world``, ``seed``, ``column``, ``loss``; the test-set column is each unit's curve's
+    last point), or None when the stage is off."""
+    if not config.cross_play.enabled:
+        return None
+    root = config.root / CROSS_PLAY_DIR
+    identity = _identity(config)
+    made = root / _CONFIG_FILE
+    if made.exists():
+        check_made_by(root, read_json(made, "cross-play config"), identity, "the cross-play stage")
+    else:
+        write_text(made, json.dumps(identity, indent=2) + "\n")
+    done = stage_done(root, identity)
+    began = time.perf_counter()
+    index = {world_key(w): k for k, w in enumerate(worlds)}
+    plays = play_columns(config.methods)
+    for unit in units:
+        path = root / "plays" / f"{_name(unit, index)}.npy"
+        if unit.method in plays and not path.exists():
+            check_stop(stop, "cross-play")
+            _save_array(path, unit_play(unit, config.cross_play))
+    final = {(c.method, world_key(c.world), c.seed): c.test_loss[-1] for c in curves}
+    rows = []
+    for key, k in index.items():
+        in_world = [u for u in units if world_key(u.setup) == key]
+        columns = {}
+        for c, method in enumerate(plays):
+            trials = [np.load(root / "plays" / f"{_name(u, index)}.npy") for u in in_world if u.method == method]
+            samples = WindowedSamples(np.concatenate(trials))
+            columns[method] = (samples, scored_windows(samples, config.cross_play.samples, k, c))
+        for unit in in_world:
+            path = root / "scores" / f"{_name(unit, index)}.json"
+            if path.exists():
+                losses = read_json(path, "cross-play scores")
+            else:
+                check_stop(stop, "cross-play")
+                losses = column_losses(unit, columns)
+                write_text(path, json.dumps(losses) + "\n")
+            losses[TEST_SET_COLUMN] = final[(unit.method, key, unit.seed)]
+            where = {"method": unit.method, "world": list(unit.setup), "seed": unit.seed}
+            rows.extend({**where, "column": column, "loss": loss} for column, loss in losses.items())
+    if done is None:
+        seconds = time.perf_counter() - began
+        mark_stage_done(root, {"scores": len(rows), "seconds": seconds}, identity)
+        log(f"cross-play: {len(rows)} scores in {seconds:.0f} s")
+    return rows
+
+
+def _name(unit: ActiveConfig, index: dict[str, int]) -> str:
+    return unit_name(unit.method, index[world_key(unit.setup)], unit.seed)
