@@ -4,14 +4,20 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
-from physlearn.config import load_config
+from physlearn.config import config_from_dict, load_config
+from physlearn.data.windows import WindowedSamples
 from physlearn.errors import InputError
+from physlearn.evaluation.cross_play import TEST_SET_COLUMN
 from physlearn.experiments.comparison import compare
 from physlearn.experiments.config import CompareConfig, validate
+from physlearn.experiments.cross_play import column_losses, play_columns
 from physlearn.experiments.pretraining import DISSERTATION_WORLDS, held_out_worlds
 from physlearn.methods import METHODS
+from physlearn.training.active_config import ActiveConfig
+from physlearn.userfiles import read_yaml
 from physlearn.world.setups import WorldSetup
 
 
@@ -53,6 +59,9 @@ def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_sessi
         "active.separate.frames_per_loop=750",
         "active.knowledge.hypotheses=64",
         "infogain_intrinsic.info_gain_hypotheses=16",
+        "cross_play.trials=2",
+        "cross_play.frames_per_trial=100",
+        "cross_play.samples=0",
     ]
     config = load_config(CompareConfig, None, overrides)
     report = compare(config, progress=False, log=lambda line: None)
@@ -86,7 +95,39 @@ def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_sessi
         assert (unit_dir / "checkpoints" / "latest.pt").exists() and (unit_dir / "summary.json").exists()
         events = list(unit_dir.glob("events.out.tfevents*"))
         assert any(b"_hparams_/session_start_info" in path.read_bytes() for path in events)
+    _check_cross_play(tmp_path / "cmp", summary["cross_play"], curves)
+    assert "## Cross-play" in text and "**Cross-play: on the plays they did not make" in text
     unit_curves = sorted((tmp_path / "cmp" / "units").glob("*/*/curve.json"))
     stamps = [p.stat().st_mtime_ns for p in unit_curves]
+    cross = tmp_path / "cmp" / "cross_play"
+    kept = sorted((cross / "plays").glob("*/*.npy")) + sorted((cross / "scores").glob("*/*.json"))
+    kept_stamps = [p.stat().st_mtime_ns for p in kept]
+    stopped = cross / "scores" / "catch" / "world01_seed0.json"  # as a stage stopped before this learner was scored
+    scored = stopped.read_text()
+    stopped.unlink()
+    (cross / "done.json").unlink()
     compare(config, progress=False, log=lambda line: None)  # everything done: nothing runs again
     assert [p.stat().st_mtime_ns for p in unit_curves] == stamps
+    assert [p.stat().st_mtime_ns if p != stopped else 0 for p in kept] == [  # only the missing score was made
+        s if p != stopped else 0 for p, s in zip(kept, kept_stamps)
+    ]
+    assert stopped.read_text() == scored and (cross / "done.json").exists()
+    with pytest.raises(InputError, match="cross_play.trials"):  # a finished stage made by another size is refused
+        compare(load_config(CompareConfig, None, [*overrides, "cross_play.trials=3"]), progress=False, log=print)
+
+
+def _check_cross_play(root, cross_play, curves) -> None:
+    """A row per learner, a column per play and the test set; the cells are the learners' losses on those trials."""
+    assert cross_play["learners"] == list(METHODS)
+    assert cross_play["columns"] == [*play_columns(METHODS), TEST_SET_COLUMN] and "general" not in cross_play["plays"]
+    final = {(c["method"], json.dumps(c["world"])): c["test_loss"][-1] for c in curves}
+    for world in cross_play["per_world"]:  # one seed: each cell is one learner's loss
+        for learner, cells in world["matrix"].items():
+            assert cells[TEST_SET_COLUMN] == final[(learner, json.dumps(world["world"]))]
+    trials = np.load(root / "cross_play" / "plays" / "random" / "world00_seed0.npy")
+    assert trials.shape == (2, 100, 22)
+    unit = config_from_dict(ActiveConfig, read_yaml(root / "units" / "concurrent" / "world00_seed0" / "config.yaml"))
+    samples = WindowedSamples(trials)
+    direct = column_losses(unit, {"random": (samples, np.arange(len(samples)))})["random"]
+    (world,) = [w for w in cross_play["per_world"] if w["world"] == list(DISSERTATION_WORLDS[0])]
+    assert world["matrix"]["concurrent"]["random"] == pytest.approx(direct, rel=1e-6)

@@ -1,0 +1,94 @@
+"""The cross-play test: the matrix's shape, the verdict on the plays a learner did not make, and the trials played."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from physlearn.evaluation.cross_play import TEST_SET_COLUMN, cross_play_section, cross_play_summary
+from physlearn.experiments.cross_play import final_epsilon, play_columns, play_trials
+from physlearn.methods import BASELINE, METHOD_SPECS, METHODS
+from physlearn.training.active_config import ActiveConfig
+from physlearn.world.layout import CURSOR, HELD
+
+WORLDS = [[0, 3, 0, 3, -3, 0, "B"], [0, 0, 0, 0, 0, 0, "same"], [3, -3, 0, -3, -3, 3, "A"]]
+
+
+def _rows(loss) -> list[dict]:
+    """Rows for every (learner, world, seed 0/1, column) with ``loss(learner, column, world index)``; seed 1 is 0.002
+    higher, so averaging seeds is visible."""
+    methods = ["separate", "random", "passive", "general"]
+    plays = play_columns(methods)
+    return [
+        {"method": m, "world": w, "seed": s, "column": c, "loss": loss(m, c, k) + 0.002 * s}
+        for k, w in enumerate(WORLDS)
+        for m in methods
+        for s in (0, 1)
+        for c in [*plays, TEST_SET_COLUMN]
+    ]
+
+
+def test_the_matrix_has_a_row_per_learner_and_a_column_per_play_and_the_test_set():
+    rows = _rows(lambda m, c, k: 0.1 + 0.01 * k)
+    summary = cross_play_summary(rows, play_columns(["separate", "random", "passive", "general"]))
+    # general plays other worlds: a learner row, no play column
+    assert summary["learners"] == ["separate", "random", "passive", "general"]
+    assert summary["columns"] == ["separate", "random", "passive", TEST_SET_COLUMN]
+    assert set(summary["mean"]) == set(summary["learners"])
+    assert all(set(cells) == set(summary["columns"]) for cells in summary["mean"].values())
+    assert summary["mean"]["passive"]["random"]["mean"] == pytest.approx(0.111)  # seeds, then worlds, averaged
+    assert len(summary["per_world"]) == 3 and summary["n_worlds"] == 3
+    table = cross_play_section(summary, "test")
+    assert table.count("\n| ") == len(summary["learners"])  # under the header and its rule, a row per learner
+    assert "| general | 0.111 | 0.111 | 0.111 | 0.111 |" in table
+
+
+def test_the_verdict_leaves_out_the_learners_own_play():
+    """separate is best on its own play and worst on everyone else's: with its diagonal it would beat random,
+    without it it does not."""
+
+    def loss(method, column, k):
+        if method == "separate":
+            return 0.0 + 0.001 * k if column == "separate" else 0.4 + 0.001 * k
+        return 0.3 + 0.001 * k
+
+    rows = _rows(loss)
+    plays = play_columns(["separate", "random", "passive", "general"])
+    summary = cross_play_summary(rows, plays)
+    mean = summary["mean"]
+    with_diagonal = {m: np.mean([mean[m][c]["mean"] for c in plays]) for m in ("separate", BASELINE)}
+    assert with_diagonal["separate"] < with_diagonal[BASELINE]  # the construction: the diagonal would decide
+    versus = summary["vs_random"]["separate"]["off_diagonal"]
+    assert versus["difference"]["mean"] == pytest.approx(0.1) and versus["wins"] == 0 and versus["losses"] == 3
+    assert versus["difference"]["ci"][0] > 0 and "holm_p" in versus
+    assert summary["off_diagonal"]["separate"]["mean"] == pytest.approx(0.402)
+    line = cross_play_section(summary, "test").split("**")[1]
+    assert "the lowest mean loss is separate's" not in line
+    assert "separate minus random 0.1 [" in line and "(higher; 0/3 worlds lower" in line
+
+
+def test_a_methods_final_epsilon_is_the_one_its_last_frames_of_experience_were_played_with():
+    unit = ActiveConfig()
+    counters = {"episodes": 40, "epsilon_episodes_offset": 10}
+    assert final_epsilon(METHOD_SPECS["separate"], unit, counters) == unit.separate.play_epsilon
+    assert final_epsilon(METHOD_SPECS["concurrent"], unit, counters) == unit.epsilon.value(30)
+    assert unit.epsilon.value(30) != unit.epsilon.value(40)  # the restart offset counts
+
+
+def test_play_columns_follow_the_method_table():
+    plays = play_columns(METHODS)
+    assert plays == [m for m in METHODS if METHOD_SPECS[m].worlds == "own"] and len(plays) == len(METHODS) - 1
+
+
+def test_trials_are_one_episode_each_of_the_policys_play():
+    unit = ActiveConfig(setup=WORLDS[0], seed=3)
+    passive = play_trials(unit, "passive", trials=3, frames_per_trial=100)
+    played = play_trials(unit, "random", trials=3, frames_per_trial=100)
+    assert passive.shape == played.shape == (3, 100, 22)
+    assert np.ptp(passive[..., CURSOR], axis=1).max() == 0 and not passive[..., HELD].any()  # the cursor never moves
+    assert np.ptp(played[..., CURSOR], axis=1).min() > 0.1  # every random trial moves it
+    # the same start states (one seed, one world) played two ways: the pucks start alike, then part
+    assert np.array_equal(passive[:, 0, HELD.stop :], played[:, 0, HELD.stop :])
+    assert not np.array_equal(passive[:, -1], played[:, -1])
+    again = play_trials(ActiveConfig(setup=WORLDS[0], seed=4), "passive", trials=3, frames_per_trial=100)
+    assert not np.array_equal(again[:, 0], passive[:, 0])  # another unit seed, other trials
