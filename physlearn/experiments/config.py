@@ -15,6 +15,7 @@ from physlearn.models.relational import FREE_MOTION
 from physlearn.training.active import ActiveConfig
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.knowledge import KnowledgeConfig
+from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES, TRIAL_FRAMES
 
 
 @dataclass
@@ -79,10 +80,14 @@ class CrossPlayConfig:
         max=256,
     )
     frames_per_trial: int = option(
-        600, "frames of each cross-play trial (whole actions of 5 frames)", min=10, max=MAX_FRAMES_PER_TRIAL
+        TRIAL_FRAMES,
+        "frames of each cross-play trial: 5 opening frames plus 5 per action, rounded down to whole actions (1800: "
+        "the length of a test-set trial and of a person's)",
+        min=OPENING_FRAMES + FRAMES_PER_ACTION,
+        max=MAX_FRAMES_PER_TRIAL,
     )
     samples: int = option(
-        2000,
+        5000,
         "windows of a world's play column every learner is scored on (one fixed random sample; 0: all)",
         min=0,
         max=BUDGET_MAX_SAMPLES,

@@ -44,7 +44,7 @@ from physlearn.training.active_config import ActiveConfig
 from physlearn.training.builder import build_predictor_learner
 from physlearn.training.predictor import evaluate_loss
 from physlearn.userfiles import read_json
-from physlearn.world.constants import FRAMES_PER_ACTION
+from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES
 
 CROSS_PLAY_DIR = "cross_play"
 #: Offset of a play's worker seed from its unit's: the unit's workers draw from the unit's seed, its test set from
@@ -75,10 +75,10 @@ def play_trials(
     """``trials`` fresh trials (trials, frames, 22) of ``policy`` in the unit's world, one batched rollout worker
     with a seed the unit never used; ``rqn`` is the RQN's online weights where the policy is the RQN's.
 
-    A trial is the world's first observation (5 frames) and ``frames_per_trial // 5 - 1`` actions of 5 frames, one
-    episode: the episode's limit is its number of actions, so no world restarts inside it.
+    A trial is the world's opening (5 frames) and as many whole actions of 5 frames as fit in ``frames_per_trial``,
+    one episode: the episode's limit is its number of actions, so no world restarts inside it.
     """
-    actions = max(1, frames_per_trial // FRAMES_PER_ACTION - 1)
+    actions = max(1, (frames_per_trial - OPENING_FRAMES) // FRAMES_PER_ACTION)
     spec = WorkerSpec(
         n_worlds=trials,
         seed=unit.seed + CROSS_PLAY_SEED_OFFSET,
