@@ -22,9 +22,14 @@ TINY_TRAIN = [
     "predictor.batch_size=128",
 ]
 
+#: A cross-play stage small enough for a test: each unit's final policy plays 2 trials of 100 frames, 200 windows of
+#: a world's column are scored.
+TINY_CROSS_PLAY = ["cross_play.trials=2", "cross_play.frames_per_trial=100", "cross_play.samples=200"]
+
 #: The active-learning settings of an `experiment compare` unit small enough for a test: 600 frames, evaluated
-#: every 300 on 200 windows of one test trial, chunks of 4 worlds x 4 actions.
+#: every 300 on 200 windows of one test trial, chunks of 4 worlds x 4 actions; and a tiny cross-play stage.
 TINY_UNIT = [
+    *TINY_CROSS_PLAY,
     "active.frames=600",
     "active.eval_every=300",
     "active.test_trials=1",

@@ -11,10 +11,12 @@ what its curve's test loss is). Only methods that play in the unit's world have 
 other worlds: a learner row, no column). :mod:`physlearn.evaluation.cross_play` turns the scores into the matrix
 and the verdict.
 
-Files, under ``<run>/cross_play/``: ``config.json`` (what made them; another config is refused),
-``plays/<method>/world<k>_seed<s>.npy`` (a unit's trials, (trials, frames, 22)) and
-``scores/<method>/world<k>_seed<s>.json`` (a learner's loss per column), each written atomically and skipped when
-present, so a stopped stage resumes where it was and a finished one (``done.json``) does nothing again.
+Files, under ``<run>/cross_play/``: ``config.json`` (the ``cross_play`` settings that made them; others are
+refused), ``plays/<method>/world<k>_seed<s>.npy`` (a unit's trials, (trials, frames, 22)) and
+``scores/<method>/world<k>_seed<s>.json`` (a learner's loss per column, with the plays each column was made of),
+each written atomically and skipped when present, so a stopped stage resumes where it was and a finished one
+(``done.json``) does nothing again; a score whose columns were made of other plays (methods or seeds added) is
+redone.
 """
 
 from __future__ import annotations
@@ -138,8 +140,58 @@ def _save_array(path: Path, array: np.ndarray) -> None:
 
 
 def _identity(config: CompareConfig) -> dict[str, Any]:
-    """What the stage's files depend on beyond the units (which their own stage checks)."""
-    return {"cross_play": config_to_dict(config.cross_play), "methods": list(config.methods), "seeds": config.seeds}
+    """What every play and score depends on beyond its unit (whose own stage checks it): the stage's settings.
+    Methods and seeds may change between runs: a score records which plays made its columns and is redone when they
+    differ."""
+    return {"cross_play": config_to_dict(config.cross_play)}
+
+
+class _Stage:
+    """The stage's files in ``<run>/cross_play/`` and the work each needs when it is missing."""
+
+    def __init__(self, config: CompareConfig, worlds: Sequence[list[Any]], stop: Any):
+        self.root = config.root / CROSS_PLAY_DIR
+        self.settings = config.cross_play
+        self.index = {world_key(w): k for k, w in enumerate(worlds)}
+        self.plays = play_columns(config.methods)
+        self.stop = stop
+        self.worked = False
+
+    def name(self, unit: ActiveConfig) -> str:
+        return unit_name(unit.method, self.index[world_key(unit.setup)], unit.seed)
+
+    def play(self, unit: ActiveConfig) -> Path:
+        """The unit's cross-play trials, played when missing."""
+        path = self.root / "plays" / f"{self.name(unit)}.npy"
+        if not path.exists():
+            check_stop(self.stop, "cross-play")
+            _save_array(path, unit_play(unit, self.settings))
+            self.worked = True
+        return path
+
+    def columns(self, in_world: Sequence[ActiveConfig]) -> tuple[dict[str, list[str]], dict[str, tuple]]:
+        """A world's play columns: which units' plays make each, and its windows with the scored sample."""
+        made, columns = {}, {}
+        k = self.index[world_key(in_world[0].setup)]
+        for c, method in enumerate(self.plays):
+            players = [u for u in in_world if u.method == method]
+            made[method] = [self.name(u) for u in players]
+            samples = WindowedSamples(np.concatenate([np.load(self.play(u)) for u in players]))
+            columns[method] = (samples, scored_windows(samples, self.settings.samples, k, c))
+        return made, columns
+
+    def scores(self, unit: ActiveConfig, made: dict[str, list[str]], columns: dict[str, tuple]) -> dict[str, float]:
+        """The unit's learner's loss per column, scored when missing or made from other plays."""
+        path = self.root / "scores" / f"{self.name(unit)}.json"
+        if path.exists():
+            saved = read_json(path, "cross-play scores")
+            if isinstance(saved, dict) and saved.get("columns") == made:
+                return dict(saved["losses"])
+        check_stop(self.stop, "cross-play")
+        losses = column_losses(unit, columns)
+        write_text(path, json.dumps({"columns": made, "losses": losses}) + "\n")
+        self.worked = True
+        return losses
 
 
 def run_cross_play(
@@ -155,48 +207,26 @@ def run_cross_play(
     last point), or None when the stage is off."""
     if not config.cross_play.enabled:
         return None
-    root = config.root / CROSS_PLAY_DIR
+    stage = _Stage(config, worlds, stop)
     identity = _identity(config)
-    made = root / _CONFIG_FILE
-    if made.exists():
-        check_made_by(root, read_json(made, "cross-play config"), identity, "the cross-play stage")
+    made_by = stage.root / _CONFIG_FILE
+    if made_by.exists():
+        check_made_by(stage.root, read_json(made_by, "cross-play config"), identity, "the cross-play stage")
     else:
-        write_text(made, json.dumps(identity, indent=2) + "\n")
-    done = stage_done(root, identity)
+        write_text(made_by, json.dumps(identity, indent=2) + "\n")
+    done = stage_done(stage.root, identity)
     began = time.perf_counter()
-    index = {world_key(w): k for k, w in enumerate(worlds)}
-    plays = play_columns(config.methods)
-    for unit in units:
-        path = root / "plays" / f"{_name(unit, index)}.npy"
-        if unit.method in plays and not path.exists():
-            check_stop(stop, "cross-play")
-            _save_array(path, unit_play(unit, config.cross_play))
     final = {(c.method, world_key(c.world), c.seed): c.test_loss[-1] for c in curves}
     rows = []
-    for key, k in index.items():
+    for key in stage.index:
         in_world = [u for u in units if world_key(u.setup) == key]
-        columns = {}
-        for c, method in enumerate(plays):
-            trials = [np.load(root / "plays" / f"{_name(u, index)}.npy") for u in in_world if u.method == method]
-            samples = WindowedSamples(np.concatenate(trials))
-            columns[method] = (samples, scored_windows(samples, config.cross_play.samples, k, c))
+        made, columns = stage.columns(in_world)
         for unit in in_world:
-            path = root / "scores" / f"{_name(unit, index)}.json"
-            if path.exists():
-                losses = read_json(path, "cross-play scores")
-            else:
-                check_stop(stop, "cross-play")
-                losses = column_losses(unit, columns)
-                write_text(path, json.dumps(losses) + "\n")
-            losses[TEST_SET_COLUMN] = final[(unit.method, key, unit.seed)]
+            losses = {**stage.scores(unit, made, columns), TEST_SET_COLUMN: final[(unit.method, key, unit.seed)]}
             where = {"method": unit.method, "world": list(unit.setup), "seed": unit.seed}
             rows.extend({**where, "column": column, "loss": loss} for column, loss in losses.items())
-    if done is None:
+    if done is None or stage.worked:
         seconds = time.perf_counter() - began
-        mark_stage_done(root, {"scores": len(rows), "seconds": seconds}, identity)
+        mark_stage_done(stage.root, {"scores": len(rows), "seconds": seconds}, identity)
         log(f"cross-play: {len(rows)} scores in {seconds:.0f} s")
     return rows
-
-
-def _name(unit: ActiveConfig, index: dict[str, int]) -> str:
-    return unit_name(unit.method, index[world_key(unit.setup)], unit.seed)

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import torch
+from _argv import TINY_CROSS_PLAY
 from _fixed_z import FixedZInference
 
 from physlearn.config import config_to_dict, load_config
@@ -210,6 +211,7 @@ def test_comparison_with_a_conditioned_predictor(tmp_path, conditioned_checkpoin
         "active.identification.checkpoints=[30, 60, 120, 240]",
         "active.identification.headroom_windows=20",
         "active.identification.regret_windows=200",
+        *TINY_CROSS_PLAY,
     ]
     report = compare(load_config(CompareConfig, None, overrides), progress=False, log=lambda line: None)
     for method in ("random", "passive"):
