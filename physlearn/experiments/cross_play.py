@@ -227,6 +227,7 @@ def run_cross_play(
             rows.extend({**where, "column": column, "loss": loss} for column, loss in losses.items())
     if done is None or stage.worked:
         seconds = time.perf_counter() - began
-        mark_stage_done(stage.root, {"scores": len(rows), "seconds": seconds}, identity)
-        log(f"cross-play: {len(rows)} scores in {seconds:.0f} s")
+        total = seconds + float((done or {}).get("seconds", 0.0))  # a stage redone in part adds to its time
+        mark_stage_done(stage.root, {"scores": len(rows), "seconds": total}, identity)
+        log(f"cross-play: {len(rows)} scores, {seconds:.0f} s")
     return rows
