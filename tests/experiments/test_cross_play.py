@@ -5,8 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from physlearn.config import load_config
+from physlearn.errors import InputError
 from physlearn.evaluation.cross_play import TEST_SET_COLUMN, cross_play_section, cross_play_summary
+from physlearn.evaluation.curves import Curve
+from physlearn.experiments import cross_play
+from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.cross_play import final_epsilon, play_columns, play_trials
+from physlearn.experiments.stages import JobStopped
 from physlearn.methods import BASELINE, METHOD_SPECS, METHODS
 from physlearn.training.active_config import ActiveConfig
 from physlearn.world.layout import CURSOR, HELD
@@ -92,3 +98,47 @@ def test_trials_are_one_episode_each_of_the_policys_play():
     assert not np.array_equal(passive[:, -1], played[:, -1])
     again = play_trials(ActiveConfig(setup=WORLDS[0], seed=4), "passive", trials=3, frames_per_trial=100)
     assert not np.array_equal(again[:, 0], passive[:, 0])  # another unit seed, other trials
+
+
+def test_the_stage_resumes_keeps_what_it_made_and_redoes_a_score_of_other_plays(tmp_path, monkeypatch):
+    """The stage's files with its play and score stood in for (counted): a stop makes nothing, a re-run makes
+    nothing again, a seed added plays only its units and rescores every learner, other settings are refused."""
+    made = {"plays": 0, "scores": 0}
+
+    def play(unit, settings):
+        made["plays"] += 1
+        return np.full((settings.trials, 20, 22), unit.seed, dtype=np.float32)
+
+    def losses(unit, columns):
+        made["scores"] += 1
+        return {column: float(len(samples)) for column, (samples, _) in columns.items()}
+
+    monkeypatch.setattr(cross_play, "unit_play", play)
+    monkeypatch.setattr(cross_play, "column_losses", losses)
+    methods = ["random", "passive"]
+
+    def stage(seeds: int, trials: int = 2, stop=None):
+        config = load_config(
+            CompareConfig, None, [f"run_dir={tmp_path}", f"seeds={seeds}", f"cross_play.trials={trials}"]
+        )
+        config.methods = methods
+        units = [ActiveConfig(method=m, setup=WORLDS[0], seed=s) for s in range(seeds) for m in methods]
+        curves = [Curve(u.method, WORLDS[0], u.seed, [0, 10], [1.0, 0.5 + u.seed]) for u in units]
+        return cross_play.run_cross_play(config, [WORLDS[0]], units, curves, stop, log=lambda line: None)
+
+    with pytest.raises(JobStopped):
+        stage(1, stop=True)
+    assert made == {"plays": 0, "scores": 0}
+    rows = stage(1)
+    assert made == {"plays": 2, "scores": 2} and len(rows) == 2 * 3
+    assert {r["column"]: r["loss"] for r in rows if r["method"] == "passive"} == {
+        "random": 2 * 15.0,  # 2 trials of 20 frames: 15 windows each
+        "passive": 2 * 15.0,
+        TEST_SET_COLUMN: 0.5,
+    }
+    assert stage(1) == rows and made == {"plays": 2, "scores": 2}  # finished: nothing again
+    rows = stage(2)  # a seed added: its two plays, and every learner's columns changed
+    assert made == {"plays": 4, "scores": 6} and len(rows) == 4 * 3
+    assert {r["loss"] for r in rows if r["column"] == "random"} == {4 * 15.0}
+    with pytest.raises(InputError, match="cross_play.trials"):
+        stage(2, trials=3)
