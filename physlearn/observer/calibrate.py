@@ -52,6 +52,8 @@ SETS = {
     "short_active": TrialSet("short_active", 100, 120, True, 20, (30, 60, 120)),
 }
 SIGMAS = (0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0)
+#: The inner edges of the reliability tables' confidence bins (the outer ones are 1/3 and 1).
+RELIABILITY_EDGES = (0.4, 0.5, 0.7, 0.9, 0.99)
 #: Where the short trials' posteriors are informative, for a second reliability table.
 RELIABILITY_SIGMA_SHORT = 0.3
 
@@ -135,7 +137,7 @@ def accuracy(results: list[dict], sigma: float, checkpoint: int = -1) -> dict:
     }
 
 
-def reliability(results: list[dict], sigma: float, edges=(0.4, 0.5, 0.7, 0.9, 0.99)) -> list[dict]:
+def reliability(results: list[dict], sigma: float, edges=RELIABILITY_EDGES) -> list[dict]:
     """Pair questions binned by the probability their answer (the marginal's MAP) gets: how often it is right.
 
     Each row also gives the mean probability the marginal gave the true force. A calibrated observer's
@@ -145,10 +147,21 @@ def reliability(results: list[dict], sigma: float, edges=(0.4, 0.5, 0.7, 0.9, 0.
     conf = np.concatenate([j.force_marginals.max(axis=1) for j in js])
     right = np.concatenate([j.force_correct for j in js])
     p_true = np.concatenate([j.p_true_force for j in js])
+    return confidence_bins(conf, right, p_true, edges)
+
+
+def confidence_bins(conf: np.ndarray, right: np.ndarray, p_true: np.ndarray, edges=RELIABILITY_EDGES) -> list[dict]:
+    """The rows of :func:`reliability`: every question in exactly one bin of ``[1/3, edges..., 1]``.
+
+    The bins are cut at the inner ``edges`` only: a marginal's largest value is 1/3 to 1 in exact arithmetic,
+    but its float sum can pass 1 by an ulp or two (a near-certain answer), and such a question belongs in
+    the top bin, not outside every bin.
+    """
+    bins = np.searchsorted(np.asarray(edges), conf, side="right")
     bounds = (1.0 / 3.0,) + tuple(edges) + (1.0,)
     rows = []
-    for low, high in itertools.pairwise(bounds):
-        inside = (conf >= low) & ((conf < high) if high < 1.0 else (conf <= high))
+    for k, (low, high) in enumerate(itertools.pairwise(bounds)):
+        inside = bins == k
         if inside.any():
             rows.append(
                 {

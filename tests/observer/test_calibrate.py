@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from physlearn.observer.calibrate import TrialSet, accuracy, load_set, run_set
+from physlearn.observer.calibrate import TrialSet, accuracy, confidence_bins, load_set, run_set
 from physlearn.observer.config import ObserverConfig
 from physlearn.observer.hypotheses import full_space
 from physlearn.observer.posterior import Posterior
@@ -33,3 +33,14 @@ def test_a_set_is_scored_trial_by_trial_at_its_checkpoints_and_resumes(tmp_path)
             np.testing.assert_array_equal(result["noise_dot"][c], posterior.noise_dot)
         assert (result["sq_error"][1] >= result["sq_error"][0]).all() and result["sq_error"][1].min() > 0
     assert accuracy(results, 0.5)["trials"] == 2
+
+
+def test_every_question_falls_in_one_confidence_bin_even_a_float_sum_past_one():
+    # a near-certain marginal's largest value can exceed 1 by an ulp or two; it was left out of every bin
+    conf = np.array([1.0 / 3.0, 0.39, 0.4, 0.55, 0.99, 1.0, 1.0 + 3e-15])
+    right = np.array([0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0])
+    rows = confidence_bins(conf, right, conf)
+    assert sum(row["questions"] for row in rows) == len(conf)
+    by_bin = {row["confidence"]: row["questions"] for row in rows}
+    assert by_bin == {"0.33-0.40": 2, "0.40-0.50": 1, "0.50-0.70": 1, "0.99-1.00": 3}
+    assert rows[0]["map_right"] == 0.5
