@@ -12,3 +12,10 @@ agents:
   - {name: catch, kind: catch}     # checkpoint '': a catch agent pre-trained in the run dir (catch_actions)
 catch_actions: 300000   # about a minute or two serial; 20,000 left an agent that never grabbed
 catch_minutes: 3.0
+# The learner: the perceiving one (segments through perceptual noise, sigma calibrated so that passive play gives
+# about people's passive judgements at 30 s; docs/judgements.md, "The perceiving learner"). The noise-free learners
+# (gradient, observer) name every world from 5 s of watching whatever plays, so they cannot tell agents apart.
+learner:
+  method: segments
+  segments:
+    sigma: 0.3

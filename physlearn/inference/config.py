@@ -10,6 +10,11 @@ from physlearn.observer.config import DEFAULT_SEGMENT_FRAMES, DEFAULT_SIGMA, MAX
 METHODS = ("gradient", "observer", "segments", "ideal")
 ADAPT = ("world", "world+network")
 WINDOWS = ("network", "free", "both")
+#: The perceiving learner's perceptual noise (m): the ``segments`` inference at this sigma reads passive play about
+#: as well as Bramley et al.'s passive viewers (force 0.61, mass 0.45 after one 30 s trial). Measured with
+#: scripts/calibrate_segments.py on 40 passive trials (20 worlds x 2 starts): 0.66 / 0.47 at 0.3, against 0.65 /
+#: 0.35 at 0.35 and 0.70 / 0.53 at 0.25 (docs/judgements.md, "The perceiving learner").
+PERCEIVING_SIGMA = 0.3
 
 
 @dataclass
@@ -90,3 +95,9 @@ class InferenceConfig:
     observer: LearnedObserverConfig = option(LearnedObserverConfig(), "the learned observer")
     segments: SegmentConfig = option(SegmentConfig(), "the learned observer through perceptual noise")
     ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer")
+
+
+def perceiving_learner() -> InferenceConfig:
+    """The perceiving learner: the ``segments`` inference through perceptual noise ``PERCEIVING_SIGMA``, the
+    learner that reads judgements at people's level (noise-free frames name every world from watching alone)."""
+    return InferenceConfig(method="segments", segments=SegmentConfig(sigma=PERCEIVING_SIGMA))

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from physlearn.config import option
 from physlearn.errors import InputError
-from physlearn.inference.config import InferenceConfig
+from physlearn.inference.config import InferenceConfig, perceiving_learner
 from physlearn.judge.policies import AgentSpec, check_specs
 from physlearn.observer.config import ObserverConfig
 from physlearn.world.constants import FPS, TRIAL_FRAMES
@@ -49,9 +49,15 @@ class JudgeConfig:
     predictor: str = option(
         "",
         "the learner's conditioned predictor checkpoint; '' a fresh conditioned relational model (with "
-        "learner.gradient.windows free, the default, only its exact free step is used, which has no weights)",
+        "the default segments learner or learner.gradient.windows free, only its exact free step is used, which "
+        "has no weights)",
     )
-    learner: InferenceConfig = option(InferenceConfig(), "the learner that reads z (physlearn.inference)")
+    learner: InferenceConfig = option(
+        perceiving_learner(),
+        "the learner that reads z (physlearn.inference); by default the perceiving learner (segments through "
+        "perceptual noise calibrated to people's passive judgements): the noise-free learners name every world "
+        "from 5 s of watching, so they cannot tell agents apart",
+    )
     ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer scoring the same frames")
     ideal_observer: bool = option(
         True, "score every trial's frames with the ideal observer too (about 8-13 CPU-s a trial: most of the cost)"

@@ -12,11 +12,13 @@ from _fixed_z import FixedZInference
 
 from physlearn.agents.rqn import RQNetwork
 from physlearn.cli.main import main
-from physlearn.config import load_config
+from physlearn.config import load_config, save_config
+from physlearn.config_files import resolve_config_path
 from physlearn.errors import InputError
 from physlearn.evaluation.statistics import holm
 from physlearn.experiments.stages import JobStopped
 from physlearn.inference.base import WorldJudgement
+from physlearn.inference.config import PERCEIVING_SIGMA
 from physlearn.inference.ideal import IdealObserverInference
 from physlearn.judge import run as judge_run
 from physlearn.judge.comparisons import pairwise_tests
@@ -72,7 +74,7 @@ def test_a_learner_that_gets_the_true_z_scores_one_on_every_question():
 
 def test_the_ideal_observer_judges_at_least_as_well_as_the_learner_on_the_same_frames():
     """Small sigma: the ideal observer's simulator is the world's, so at the end of the trial it knows at least what
-    the gradient learner (the free step on free-motion windows) knows."""
+    the default learner (the free step on free-motion segments, through perceptual noise) knows."""
     config = JudgeConfig()
     learner = judge_run.build_learner(config)
     ideal = IdealObserverInference(ObserverConfig(sigma=0.05))
@@ -83,6 +85,16 @@ def test_the_ideal_observer_judges_at_least_as_well_as_the_learner_on_the_same_f
         best = read_trial(ideal, frames[k], truth, question, [180])[-1]
         assert best["force"] >= mine["force"] and best["mass"] >= mine["mass"]
         assert best["force"] == 1.0 and best["mass"] == 1.0
+
+
+@pytest.mark.parametrize("name", [None, "judge", "judge_full"])
+def test_the_judges_learner_is_the_perceiving_one_and_round_trips(name, tmp_path):
+    path = name and resolve_config_path(name)
+    config = load_config(JudgeConfig, path)
+    assert (config.learner.method, config.learner.segments.sigma) == ("segments", PERCEIVING_SIGMA)
+    save_config(config, tmp_path / "config.yaml")
+    assert load_config(JudgeConfig, tmp_path / "config.yaml") == config
+    assert load_config(JudgeConfig, path, ["learner.segments.sigma=0.05"]).learner.segments.sigma == 0.05
 
 
 def _units(values: dict[str, list[float]]) -> list[dict]:
