@@ -33,7 +33,6 @@ from physlearn.inference.learned_observer import LearnedObserver
 from physlearn.inference.segments import SegmentObserver
 from physlearn.world.layout import PUCK_FIELDS
 
-
 #: The learner's inference methods (module doc).
 LEARNER_METHODS = ("observer", "segments")
 

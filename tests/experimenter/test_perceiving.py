@@ -85,4 +85,3 @@ def test_identification_progress_pays_nothing_for_frames_that_add_no_free_motion
     assert np.all(rewards[~new] == 0.0)
     assert not new[-ACTIONS // 4 :].any()  # settled: the last quarter of the actions adds nothing
     assert rewards[new].sum() > 1.0
-
