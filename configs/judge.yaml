@@ -1,11 +1,12 @@
 # Judgements at people's budget (docs/judgements.md), the small default: a few minutes on 2 cores.
 #   physlearn experiment judge
-# 2 held-out worlds x 1 seed x 3 agents, one 1,800-frame trial each; the learner reads z at 5, 10, 20 and 30 s of
-# world time (45 s lies past a 1,800-frame trial at 60 frames a second), the ideal observer the same frames.
+# 2 held-out worlds x 1 seed x 3 agents, one 2,700-frame trial each; the learner reads z at 5, 10, 20, 30 and 45 s
+# of world time, the ideal observer the same frames.
 # The full run: --config judge_full. Every key: physlearn experiment judge --print-config. Re-running resumes.
 name: judge
 worlds: 2
 seeds: 1
+trial_frames: 2700     # 45 s at 60 frames a second: people's longest reading time (1.5 times their 1,800-frame trial)
 agents:
   - {name: passive, kind: passive}
   - {name: random, kind: random}

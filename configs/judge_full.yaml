@@ -1,10 +1,11 @@
 # Judgements at people's budget (docs/judgements.md), the full scale: 20 held-out worlds x 3 seeds.
 #   physlearn experiment judge --config judge_full
-# Add agents as {name, kind: rqn|experimenter, checkpoint: PATH}. About 15 s of ideal observer per trial on one core:
-# 3 agents x 60 trials is about 45 minutes on 2 cores (--set ideal_observer=false: minutes).
+# Add agents as {name, kind: rqn|experimenter, checkpoint: PATH}. About 20 s of ideal observer per 2,700-frame trial
+# on one core: 3 agents x 60 trials is about an hour of one core (--set ideal_observer=false: minutes).
 name: judge_full
 worlds: 20
 seeds: 3
+trial_frames: 2700     # 45 s at 60 frames a second: people's longest reading time (1.5 times their 1,800-frame trial)
 agents:
   - {name: passive, kind: passive}
   - {name: random, kind: random}

@@ -92,6 +92,8 @@ def test_the_judges_learner_is_the_perceiving_one_and_round_trips(name, tmp_path
     path = name and resolve_config_path(name)
     config = load_config(JudgeConfig, path)
     assert (config.learner.method, config.learner.segments.sigma) == ("segments", PERCEIVING_SIGMA)
+    if name:  # the packaged configs read at people's last time, 45 s
+        assert config.read_frames() == [300, 600, 1200, 1800, 2700]
     save_config(config, tmp_path / "config.yaml")
     assert load_config(JudgeConfig, tmp_path / "config.yaml") == config
     assert load_config(JudgeConfig, path, ["learner.segments.sigma=0.05"]).learner.segments.sigma == 0.05
