@@ -3,7 +3,9 @@
 For each checkpoint: the one-step weighted loss and the 30-frame open-loop rollout error on held-out trials with z
 true, with z inferred by the learned observer from the trial's first 240 frames, and with z at the prior mean; the
 oracle's (our simulator with the true setup) on the same windows; their ratios; and the budget (samples seen:
-steps x batch size, from the checkpoint). Writes JSON and a plot of the ratios against the budget with power-law
+steps x batch size, from the checkpoint). The done-when margin (z true against the prior mean, the model as it
+predicts) is split too: on the free-motion windows, and on the windows of held-out worlds (trials whose setup no
+training trial of the checkpoint used). Writes JSON and a plot of the ratios against the budget with power-law
 fits extrapolated to the targets (3x and 2x the oracle).
 
     python scripts/conditioned_scaling.py --data data/ctest --out docs/images/conditioned_scaling.png \
@@ -19,15 +21,17 @@ import numpy as np
 import torch
 from matplotlib.figure import Figure
 
-from physlearn.data.shards import load_trials
+from physlearn.data.shards import load_trials, read_manifest
 from physlearn.data.windows import INPUT_FRAMES
 from physlearn.evaluation.predictor import load_predictor
 from physlearn.inference.learned_observer import LearnedObserver
 from physlearn.models.oracle import oracle_rollouts, trial_setups
 from physlearn.models.predictor import weighted_loss
+from physlearn.models.relational import contact_gate
 from physlearn.models.rollout import open_loop, position_errors, rollout_windows
 from physlearn.models.world_latent import prior_mean, setup_latents
 from physlearn.world.layout import PUCKS
+from physlearn.world.setups import WorldSetup
 
 HORIZON = 30
 TARGETS = {"loss_ratio": 3.0, "rollout_ratio": 2.0}
@@ -45,6 +49,8 @@ def measure(paths: list[str], data: str, starts: int, seed: int) -> dict:
     inputs = torch.from_numpy(window[:, :INPUT_FRAMES].copy())
     target = torch.from_numpy(window[:, INPUT_FRAMES][:, PUCKS].copy())
     oracle = oracle_rollouts(test, trial, start, HORIZON)  # (S, 30, 4, 4)
+    free = (contact_gate(inputs) == 0).all(dim=1)[:, 0]  # every puck in free motion and unheld
+    setups = trial_setups(test)
     weights = load_predictor(paths[0]).weights
     out = {
         "data": data,
@@ -53,12 +59,15 @@ def measure(paths: list[str], data: str, starts: int, seed: int) -> dict:
             "loss": float(weighted_loss(torch.from_numpy(oracle[:, 0].reshape(starts, -1)).float(), target, weights)),
             "rollout30": position_errors(torch.from_numpy(oracle), window, [HORIZON])[HORIZON],
         },
+        "free_windows": int(free.sum()),
         "models": {},
     }
     for path in paths:
         predictor = load_predictor(path)
         model, meta = predictor.model, predictor.meta
         row = {"samples": int(meta["step"]) * int(meta["batch_size"]), "train_trials": meta["train_data"]["trials"]}
+        held_out = torch.from_numpy(held_out_trials(setups, meta["train_data"]["dir"])[trial])
+        row["held_out_windows"] = int(held_out.sum())
         inferred = torch.from_numpy(inferred_latents(model, predictor.weights, test.frames)[trial])
         worlds = (
             ("true", torch.from_numpy(latents[trial])),
@@ -67,13 +76,24 @@ def measure(paths: list[str], data: str, starts: int, seed: int) -> dict:
         )
         for name, z in worlds:
             with torch.no_grad():
-                row[f"loss_{name}"] = float(weighted_loss(model(inputs, z), target, weights))
+                pred = model(inputs, z)
+            row[f"loss_{name}"] = float(weighted_loss(pred, target, weights))
+            for part, mask in (("free", free), ("held_out", held_out)):
+                row[f"loss_{name}_{part}"] = float(weighted_loss(pred[mask], target[mask], weights))
             rollout = open_loop(lambda x, z=z: model(x, z), window, HORIZON)
             row[f"rollout30_{name}"] = position_errors(rollout, window, [HORIZON])[HORIZON]
         row["loss_ratio"] = row["loss_true"] / out["oracle"]["loss"]
+        for part in ("", "_free", "_held_out"):  # the share of the prior mean's loss that z true removes
+            row[f"margin{part}"] = 1.0 - row[f"loss_true{part}"] / row[f"loss_prior{part}"]
         row["rollout_ratio"] = row["rollout30_true"] / out["oracle"]["rollout30"]
         out["models"][path] = row
     return out
+
+
+def held_out_trials(setups: list[WorldSetup], train_dir: str) -> np.ndarray:
+    """(trials,) bool: the trials whose setup no trial of the training set ``train_dir`` used."""
+    trained = {WorldSetup.parse(s) for s in read_manifest(train_dir).get("setups", [])}
+    return np.array([setup not in trained for setup in setups])
 
 
 def inferred_latents(model, weights: torch.Tensor, frames: np.ndarray) -> np.ndarray:

@@ -15,6 +15,8 @@ WORLD_SEED=${WORLD_SEED:-19}
 METHODS=${METHODS:-gradient,observer,ideal}
 FRAMES=${FRAMES:-1800}
 HEADROOM=${HEADROOM:-200}
+WINDOWS=${WINDOWS:-1000}  # the regret's windows a trial
+SET=${SET:-}  # more `--set KEY=VALUE` for identify, e.g. SET="--set segments.sigma=0.15"
 mkdir -p "$OUT"
 mapfile -t setups < <(python - "$WORLDS" "$WORLD_SEED" "$CKPT" <<'PY'
 import json, sys
@@ -43,7 +45,7 @@ for w in "${!setups[@]}"; do
         --set frames_per_trial="$FRAMES" --set interactive_fraction="$fraction" --set "setup=${setups[$w]}" --no-progress
       [ -f "$OUT/identify_$name/identification.json" ] || physlearn predictor identify "$CKPT" \
         --data "$OUT/set_$name" --out "$OUT/identify_$name" --trials 1 --methods "$METHODS" \
-        --headroom-windows "$HEADROOM" > "$OUT/identify_$name.log"
+        --headroom-windows "$HEADROOM" --windows "$WINDOWS" $SET > "$OUT/identify_$name.log"
     done
   done
 done

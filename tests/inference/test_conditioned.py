@@ -4,8 +4,8 @@ The inference tests use the default likelihood (free-motion windows by the model
 which the network does not enter: they test z's pathway and the inference, not what the network learned; a model
 this small does not yet beat the prior mean through its network (docs/conditioned.md measures that at scale).
 
-Margins were measured on this fixture (the free step's loss: 2.3e-14 with z true, 8.9e-5 with the prior mean; the
-gradient signs and the observer's p(true) were all right) and are asserted with room.
+Margins were measured on this fixture (the free step's loss: 2.3e-14 with z true, 6.1e-5 with the prior mean, on the
+Box2D-ported world; the gradient signs and the observer's p(true) were all right) and are asserted with room.
 """
 
 import json
@@ -84,9 +84,10 @@ def test_old_checkpoints_load_unconditioned():
 
 def test_z_true_beats_the_prior_mean_on_held_out_worlds(trained):
     """On the held-out trials' free-motion windows the model's z pathway (its free step with z's pair forces) with
-    z true beats the prior mean. A model this small is not yet better through its network (the free windows' loss
-    of the whole model was 6.2e-5 with z true, 6.8e-5 with the prior mean); docs/conditioned.md measures the
-    whole model's margin on all windows at the pre-training budgets."""
+    z true beats the prior mean. A model this small is not better through its network: as it predicts (eval mode),
+    its loss was 3.5e-5 with z true and 3.9e-5 with the prior mean on the free windows, and equal (margin 0.000) on
+    all windows, where the contact windows dominate; at 20,000 samples the free windows' margin shrank to 3%.
+    docs/conditioned.md ("The done-when margin") measures the whole model's margin at the pre-training budgets."""
     root, predictor = trained
     test = load_trials(root / "test")
     samples = WindowedSamples(test.frames)
