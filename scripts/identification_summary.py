@@ -1,7 +1,10 @@
 """Summarise scripts/identification.sh's sets: per method, play and frames, the mean over worlds (each world's seeds
-averaged first) with its 95% t-interval, as a markdown table; with --json, the numbers too.
+averaged first) with its 95% t-interval, as a markdown table; with --json, the numbers too; with --plot, the
+judgement curves per method and play beside people's lines. Several roots are pooled (e.g. the ideal observer run
+on a subset of the same sets apart).
 
-    python scripts/identification_summary.py runs/identification [--json runs/identification/summary.json]
+    python scripts/identification_summary.py runs/identification [runs/identification_ideal ...] \
+        [--json runs/identification/summary.json] [--plot docs/images/conditioned_judgements.png]
 """
 
 from __future__ import annotations
@@ -13,15 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from physlearn.evaluation.identification import MEASURES
+from physlearn.evaluation.identification import MEASURES, plot_accuracy
 from physlearn.evaluation.statistics import mean_interval
+from physlearn.observer.strategies import people
 
 
-def collect(root: Path) -> dict:
-    """``values[measure][method][play][frames][world]`` -> the seeds' values."""
+def collect(roots: list[Path]) -> dict:
+    """``values[measure][method][play][frames][world]`` -> the seeds' values, over every root."""
     values: dict = defaultdict(lambda: defaultdict(lambda: defaultdict(lambda: defaultdict(lambda: defaultdict(list)))))
     headroom: dict = defaultdict(list)
-    for path in sorted(root.glob("identify_*/identification.json")):
+    for path in sorted(p for root in roots for p in root.glob("identify_*/identification.json")):
         world, _seed, play = path.parent.name.removeprefix("identify_").split("_")
         result = json.loads(path.read_text())
         for trial in result["trials"]:
@@ -62,12 +66,28 @@ def table(summary: dict, measure: str) -> str:
     return "\n".join(rows)
 
 
+def plot(summary: dict, path: Path) -> None:
+    """Force and mass accuracy against frames, one curve per method and play (the ideal observer dashed)."""
+    curves = {
+        f"{method}, {play}": {
+            question: {f: s["mean"] for f, s in summary[measure][method][play].items()}
+            for question, measure in (("force", "force_accuracy"), ("mass", "mass_accuracy"))
+        }
+        for method, plays in summary["force_accuracy"].items()
+        for play in plays
+    }
+    dashed = [name for name in curves if name.startswith("ideal")]
+    title = "Judgement accuracy read from z, mean over held-out worlds"
+    plot_accuracy(curves, people()["judgement_accuracy_experiment_1"], path, title, dashed)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("root", type=Path)
+    parser.add_argument("roots", type=Path, nargs="+")
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--plot", type=Path, help="the judgement curves (.png)")
     args = parser.parse_args()
-    summary = summarise(collect(args.root))
+    summary = summarise(collect(args.roots))
     for measure in MEASURES:
         if measure in summary:
             print(f"\n{measure} (mean over worlds [95% t-interval], n worlds)\n")
@@ -77,6 +97,8 @@ def main() -> None:
         print(f"\nworld-specific headroom: {room['mean']:.3g} {room['ci']} over {room['n']} worlds")
     if args.json:
         args.json.write_text(json.dumps(summary, indent=1) + "\n")
+    if args.plot:
+        plot(summary, args.plot)
 
 
 if __name__ == "__main__":
