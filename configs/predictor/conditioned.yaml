@@ -2,7 +2,8 @@
 # (a force coefficient per pair, a log2-mass per puck), set from each training trial's true setup except on
 # prior_share of the trials (z at the prior mean: the world unknown). The free-motion rule takes the free pucks
 # when predicting (predict), with the pair forces z gives. The budget (10 x 300,000 windows) is the best measured
-# (docs/conditioned.md, "Scaling": 39 min on a busy 2-core machine, 1,600 trials x 600 frames).
+# on the earlier (Chipmunk) world (39 min on a busy 2-core machine, 1,600 trials x 600 frames); on the current
+# world the largest re-run is 5 x 200,000 (docs/conditioned.md, "Scaling"), and the ratios fall with the budget.
 run_dir: runs/conditioned
 train_data: data/train
 test_data: data/test
