@@ -26,17 +26,18 @@ active:
   test_trials: 10
   test_samples: 5000
   test_rollouts: 32
-  learn_start: 800
-  agent:
-    target_update_every: 20   # 4,800 actions a unit, 800 before learn_start: 500 updates, 25 target copies
+  rqn:
+    learn_start: 800
+    agent:
+      target_update_every: 20   # 4,800 actions a unit, 800 before learn_start: 500 updates, 25 target copies
+    epsilon:
+      start: 0.2                # a unit's 24,000 frames finish few 1,800-frame episodes, so the per-episode decay hardly acts
   predictor:
     lr: 3.0e-4
     batch_size: 256
   separate:
     agent_actions_per_loop: 15000   # ~1,800 RQN updates a phase: enough for the curiosity return to rise (README)
     frames_per_loop: 8000     # 3 loops
-  epsilon:
-    start: 0.2                # a unit's 24,000 frames finish few 1,800-frame episodes, so the per-episode decay hardly acts
   rollout:
     worlds_per_worker: 16     # each world then plays about 1,500 frames (one trial, as a person's) for the observer
     chunk_actions: 16

@@ -16,11 +16,12 @@ intrinsic:
   kind: loss_drop
   lambda_free: 1000.0             # chapter 7: loss drops are tiny, so lambda_r >= 1e3
   lambda_held: 1500.0
-epsilon:
-  start: 0.5
-  decay: 0.99
-  every_episodes: 1
-  floor: 0.05
+rqn:                              # how the RQN trains (replay, learner, exploration)
+  epsilon:
+    start: 0.5
+    decay: 0.99
+    every_episodes: 1
+    floor: 0.05
 epsilon_restart:
   below: 0.0                      # > 0 restarts epsilon when the intrinsic reward fades (chapter 7)
 rollout:

@@ -19,11 +19,12 @@ separate:
   agent_actions_per_loop: 20000
   frames_per_loop: 40000
   play_epsilon: 0.05
-epsilon:
-  start: 0.5
-  decay: 0.99
-  every_episodes: 1
-  floor: 0.05
+rqn:                              # how the RQN trains (replay, learner, exploration)
+  epsilon:
+    start: 0.5
+    decay: 0.99
+    every_episodes: 1
+    floor: 0.05
 rollout:
   workers: 1
   worlds_per_worker: 64

@@ -3,7 +3,9 @@
 A config class is a (possibly nested) dataclass whose fields carry their doc and bounds in
 ``metadata``, made with :func:`option`. :func:`load_config` reads a YAML file, applies
 ``--set section.key=value`` overrides, and checks every key and value; anything wrong raises
-:class:`~physlearn.errors.InputError` naming the key and what is allowed. Two kinds of field are bounded by
+:class:`~physlearn.errors.InputError` naming the key and what is allowed. A config class that moved keys into
+sections names them in its ``MOVED_KEYS`` (old key -> new dotted key): files, saved configs and ``--set`` written
+with the old keys load to the same values (:func:`upgrade_keys`). Two kinds of field are bounded by
 name wherever they appear: seeds (``seed``, ``*_seed``: 0 .. 2**32 - 1) and thread counts (``threads``,
 ``*_threads``: at most :data:`MAX_THREADS`), unless their option states its own bounds. :func:`save_config`
 writes the resolved config with every run.
@@ -174,6 +176,51 @@ def _merge(base: dict, update: dict) -> dict:
     return out
 
 
+#: The class attribute (a ``ClassVar``) in which a config class names its keys that moved: old key -> new dotted key.
+MOVED_KEYS_ATTRIBUTE = "MOVED_KEYS"
+
+
+def upgrade_keys(cls: type, values: Any) -> Any:
+    """``values`` (a mapping of ``cls``'s keys, as a YAML file or a run's saved ``config.yaml`` holds them) with every
+    key that moved (``cls.MOVED_KEYS``, in any nested section) written at its new place; a new mapping.
+
+    So a config written before a class was composed of sections loads to the same values, and a stage that compares a
+    run's saved config with the one asked for compares like with like. An old key given beside its new one with
+    another value is refused (which one was meant is not known).
+    """
+    if not isinstance(values, dict) or not dataclasses.is_dataclass(cls):
+        return values
+    out = dict(values)
+    for old, new in getattr(cls, MOVED_KEYS_ATTRIBUTE, {}).items():
+        if old in out:
+            _put(out, new, out.pop(old), old)
+    hints = typing.get_type_hints(cls)
+    for field in dataclasses.fields(cls):
+        if field.name in out and dataclasses.is_dataclass(hints[field.name]):
+            out[field.name] = upgrade_keys(hints[field.name], out[field.name])
+    return out
+
+
+def _put(values: dict, dotted: str, value: Any, old: str) -> None:
+    """Write ``value`` at ``dotted`` in ``values`` (sections made or copied on the way), for the old key ``old``."""
+    *sections, last = dotted.split(".")
+    cursor = values
+    for part in sections:
+        section = cursor.get(part)
+        if section is None:
+            section = {}
+        elif not isinstance(section, dict):
+            raise InputError(part, f"must be a mapping of keys (it holds {old!r}, the old name of {dotted})")
+        section = dict(section)
+        cursor[part] = section
+        cursor = section
+    if last in cursor and isinstance(cursor[last], dict) and isinstance(value, dict):
+        value = _merge(cursor[last], value)
+    elif last in cursor and cursor[last] != value:
+        raise InputError(old, f"is the old name of {dotted}, which is given too with another value; give one of them")
+    cursor[last] = value
+
+
 def parse_override(text: str) -> dict:
     """``section.key=value`` (value in YAML syntax) as a nested dict."""
     if "=" not in text:
@@ -209,9 +256,10 @@ def read_yaml(path: str | Path) -> dict:
 
 def load_config(cls: type[T], path: str | Path | None = None, overrides: Sequence[str] = ()) -> T:
     """Defaults of ``cls``, updated from the YAML at ``path`` and then from ``overrides``."""
-    values = read_yaml(path) if path is not None else {}
+    values = upgrade_keys(cls, read_yaml(path)) if path is not None else {}
     for text in overrides:
-        values = _merge(values, parse_override(text))
+        # Each source upgraded on its own, so an old key's override wins over the file's new key, as any later one.
+        values = _merge(values, upgrade_keys(cls, parse_override(text)))
     return _build(cls, values)
 
 
@@ -220,8 +268,8 @@ def config_to_dict(config: Any) -> dict:
 
 
 def config_from_dict(cls: type[T], values: dict) -> T:
-    """Rebuild a config saved with a run or a checkpoint, with the same checks."""
-    return _build(cls, values)
+    """Rebuild a config saved with a run or a checkpoint (old keys upgraded), with the same checks."""
+    return _build(cls, upgrade_keys(cls, values))
 
 
 def save_config(config: Any, path: str | Path) -> None:
@@ -234,7 +282,7 @@ def describe(cls: type, config: Any = None) -> list[str]:
     of ``cls``, as loaded), ``key = value (type, default): doc``: the values a run of it would use.
 
     A nested section's keys show the defaults of that field's own default instance (the values a config really
-    starts from), not its class's: ``ActiveConfig.epsilon`` starts at 0.5 though ``EpsilonConfig()`` starts at 0.99.
+    starts from), not its class's: ``ActiveConfig.rqn.epsilon`` starts at 0.5 though ``EpsilonConfig()`` starts at 0.99.
     The keys are the ones ``--set KEY=VALUE`` takes.
     """
     return _describe_fields(cls, None, config)

@@ -12,12 +12,31 @@ silent fall-back: a run that asked for the GPU should not quietly take ten times
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch
 
+from physlearn.config import option
 from physlearn.errors import InputError
 
 #: The values of every ``device`` config key.
 DEVICES = ("auto", "cpu", "cuda")
+#: More torch threads than this in one learner process is a typo, not a machine.
+MAX_LEARNER_THREADS = 256
+
+
+def device_option(
+    default: str = "auto",
+    doc: str = "where this process's learners compute: auto (the GPU if torch sees one), cpu or cuda; workers use "
+    "the CPU",
+) -> Any:
+    """A run config's ``device`` field: where the learners of the run's process compute (the run's, not one part's)."""
+    return option(default, doc, choices=DEVICES)
+
+
+def threads_option(default: int = 1, doc: str = "torch threads of the learner process (torch.set_num_threads)") -> Any:
+    """A run config's ``threads`` field: the torch threads of the learner process (:func:`set_learner_threads`)."""
+    return option(default, doc, min=1, max=MAX_LEARNER_THREADS)
 
 
 def resolve_device(name: str, field: str = "device") -> torch.device:

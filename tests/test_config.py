@@ -123,9 +123,9 @@ def test_describe_shows_the_defaults_a_redeclared_section_really_starts_from():
 def test_print_config_of_active_learning_shows_its_own_epsilon_and_target_copy_defaults():
     config = ActiveConfig()
     lines = describe(ActiveConfig)
-    assert config.epsilon.start == 0.5 and config.agent.target_update_every == 50
-    assert any(line.startswith("epsilon.start (float, default 0.5)") for line in lines)
-    assert any(line.startswith("agent.target_update_every (int, default 50)") for line in lines)
+    assert config.rqn.epsilon.start == 0.5 and config.rqn.agent.target_update_every == 50
+    assert any(line.startswith("rqn.epsilon.start (float, default 0.5)") for line in lines)
+    assert any(line.startswith("rqn.agent.target_update_every (int, default 50)") for line in lines)
 
 
 def test_one_thread_maximum_bounds_the_predictor_config_and_its_cli(monkeypatch, capsys):

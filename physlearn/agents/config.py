@@ -1,8 +1,9 @@
 """The RQN agent's configs: its network and learner, its exploration schedule, and how it trains from replay.
 
 :class:`RQNTrainingConfig` is the part of a run's config that the RQN trainer
-(:mod:`physlearn.agents.trainer`) reads; catch pre-training and active learning extend it with their
-own defaults.
+(:mod:`physlearn.agents.trainer`) reads: catch pre-training and the experimenter extend it, active learning holds one
+as its ``rqn`` section with its own defaults. Where the learner computes (``device``) and its threads are the run's,
+not the RQN's, so each run config declares them.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ import math
 from dataclasses import dataclass
 
 from physlearn.config import option
-from physlearn.devices import DEVICES
 
 #: Replay is allocated whole when a run starts, about 680 bytes an action (it stores the RQN's inputs, 5 x 34 float32;
 #: a 1e11-action replay asked for 60 TiB): 10 million actions are about 6.8 GB, twenty times the defaults.
@@ -70,9 +70,3 @@ class RQNTrainingConfig:
     )
     replay_ratio: float = option(4.0, "sampled transitions the RQN trains on per environment action", min=0.0)
     publish_every: int = option(20, "RQN updates between weight publishes", min=1)
-    device: str = option(
-        "auto",
-        "where this process's learners compute: auto (the GPU if torch sees one), cpu or cuda; workers use the CPU",
-        choices=DEVICES,
-    )
-    threads: int = option(1, "torch threads of the learner process (torch.set_num_threads)", min=1, max=256)

@@ -34,10 +34,12 @@ Publish = Callable[[dict], int]
 class RQNTrainer:
     """Learner + replay + updates owed + publishing, configured by an :class:`RQNTrainingConfig`."""
 
-    def __init__(self, config: RQNTrainingConfig, seed: int, publish: Publish, context: int = 0):
-        """``context``: columns each state frame carries after its 22 (:class:`~physlearn.agents.rqn.RQNetwork`)."""
+    def __init__(self, config: RQNTrainingConfig, seed: int, publish: Publish, device: str, context: int = 0):
+        """``device``: where the learner computes (the run's ``device`` key, one of
+        :data:`~physlearn.devices.DEVICES`); ``context``: columns each state frame carries after its 22
+        (:class:`~physlearn.agents.rqn.RQNetwork`)."""
         self.config = config
-        device = resolve_device(config.device)
+        device = resolve_device(device)
         self.learner = DQNLearner(config.agent, seed=seed, device=device, context=context)
         #: Stores the RQN's LSTM inputs, computed once an action rather than twice a sampled transition.
         self.replay = FrameReplay(config.replay_capacity, seed=seed, encoding=RQNInputs(context))

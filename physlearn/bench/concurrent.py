@@ -145,7 +145,7 @@ class _SteadyState(TrainingObserver):
 
     def on_chunk(self, trainer: ActiveTrainer, chunk, metrics) -> None:
         if self.first is None:
-            if trainer.replay.transitions_added >= trainer.config.learn_start:
+            if trainer.replay.transitions_added >= trainer.config.rqn.learn_start:
                 self.first = _Mark.of(trainer)
         else:
             self.last = _Mark.of(trainer)
@@ -200,16 +200,13 @@ def bench_config(settings: Settings, predictor: str, run_dir: Path, workers: int
     return dataclasses.replace(
         unit,
         run_dir=str(run_dir),
-        serial=serial,
         threads=threads,
         frames=1 << 40,
         eval_every=1 << 40,
         test_trials=1,
         test_samples=100,
-        learn_start=r.worlds_per_worker * r.chunk_actions,
-        checkpoint_every=0,
-        checkpoint_every_s=0.0,
-        log_every_s=0.0,
+        loop=dataclasses.replace(unit.loop, serial=serial, checkpoint_every=0, checkpoint_every_s=0.0, log_every_s=0.0),
+        rqn=dataclasses.replace(unit.rqn, learn_start=r.worlds_per_worker * r.chunk_actions),
         predictor=dataclasses.replace(unit.predictor, checkpoint=predictor),
         rollout=dataclasses.replace(r, workers=workers),
     )
@@ -236,7 +233,7 @@ def actor_learner(settings: Settings, predictor: str, run_dir: Path, workers: in
     return {
         "fps": (last.frames - first.frames) / wall,
         "learner_cpu": (last.cpu - first.cpu) / wall,
-        **_rqn_figures(last.updates - first.updates, config.agent.batch_size, last.actions - first.actions, wall),
+        **_rqn_figures(last.updates - first.updates, config.rqn.agent.batch_size, last.actions - first.actions, wall),
     }
 
 
@@ -258,7 +255,7 @@ class Player:
 
 def warm_up(trainer: ActiveTrainer, player: Player) -> None:
     """Process played chunks until the RQN learns (``learn_start``), its background updates settled."""
-    while trainer.replay.transitions_added < trainer.config.learn_start:
+    while trainer.replay.transitions_added < trainer.config.rqn.learn_start:
         trainer.process(player.chunk())
     trainer.settle_updates()
 
@@ -314,7 +311,7 @@ def learner_alone(settings: Settings, predictor: str, run_dir: Path, threads: in
         "fps": frames / learner_s,
         "learner_cpu": cpu_s / learner_s,
         "fps_per_cpu_s": frames / cpu_s,
-        **_rqn_figures(updates, config.agent.batch_size, actions, learner_s),
+        **_rqn_figures(updates, config.rqn.agent.batch_size, actions, learner_s),
         "profile": profile_rows(pstats.Stats(profile), PROFILED_STEPS),
     }
 
@@ -346,8 +343,8 @@ def batch_one(settings: Settings, predictor: str, seconds: float, seed: int) -> 
     model, weights = model_from_checkpoint(predictor, tensors, meta)
     device = resolve_device(unit.device)
     online = OnlinePredictor(model, weights, lr=unit.predictor.lr, batch_size=1, seed=seed, device=device)
-    learner = DQNLearner(unit.agent, seed=seed, device=device)
-    actor = RQNActor(unit.agent.hidden, seed=seed)
+    learner = DQNLearner(unit.rqn.agent, seed=seed, device=device)
+    actor = RQNActor(unit.rqn.agent.hidden, seed=seed)
     replay = FrameReplay(100_000, seed=seed)
     worlds = BatchedWorlds(1)
     worlds.reset_worlds([0], [WorldSetup.parse(unit.setup)], [sample_start(rng)])
@@ -391,9 +388,9 @@ def run(args) -> int:
     r = unit.rollout
     print(
         f"bench concurrent: {settings.name}'s {METHOD} unit, {seconds:g} s per variant; {describe(settings.model)},"
-        f" batch {unit.predictor.batch_size}; RQN hidden {unit.agent.hidden} batch"
-        f" {unit.agent.batch_size}, replay_ratio {unit.replay_ratio:g}"
-        f" ({unit.replay_ratio / unit.agent.batch_size:.3g} updates per action); {r.worlds_per_worker} worlds x"
+        f" batch {unit.predictor.batch_size}; RQN hidden {unit.rqn.agent.hidden} batch"
+        f" {unit.rqn.agent.batch_size}, replay_ratio {unit.rqn.replay_ratio:g}"
+        f" ({unit.rqn.replay_ratio / unit.rqn.agent.batch_size:.3g} updates per action); {r.worlds_per_worker} worlds x"
         f" {r.chunk_actions} actions per chunk; RQN updates overlapping the predictor step:"
         f" {overlaps}; learner on {device}; load average {load_before:.1f}"
     )
@@ -446,8 +443,8 @@ def run(args) -> int:
             "predictor_hidden": settings.model.hidden,
             "predictor_width": settings.model.relational.width,
             "predictor_batch": unit.predictor.batch_size,
-            "rqn_batch": unit.agent.batch_size,
-            "replay_ratio": unit.replay_ratio,
+            "rqn_batch": unit.rqn.agent.batch_size,
+            "replay_ratio": unit.rqn.replay_ratio,
             "rqn_overlap": overlaps,
             "fps": round(main["fps"], 1),
             "ceiling_fps": round(ceiling, 1),

@@ -56,9 +56,9 @@ def trainer_fps(method: str, seconds: float, seed: int, predictor: str, run_dir:
             "eval_every=1000000000",
             "test_trials=1",
             "test_samples=100",
-            "learn_start=1000",
-            "checkpoint_every_s=0",
-            "log_every_s=1000000",
+            "rqn.learn_start=1000",
+            "loop.checkpoint_every_s=0",
+            "loop.log_every_s=1000000",
         ],
     )
     result = ActiveTrainer.from_config(config, run=None).train(stop=Deadline(seconds))

@@ -3,7 +3,7 @@
 What the actor-learner loop pays per RQN update, alone: a minibatch sampled from a filled
 :class:`~physlearn.replay.FrameReplay` and one :meth:`~physlearn.agents.dqn.DQNLearner.update_from_batch` on it,
 with the RQN and learner of the experiment config's concurrent unit (``--config``, default ``compare``; its
-``active.agent``: hidden size, batch size, Double DQN, Huber, clip). At the agent's batch size this is what caps
+``active.rqn.agent``: hidden size, batch size, Double DQN, Huber, clip). At the agent's batch size this is what caps
 ``physlearn bench concurrent``'s learner; batch 1 is the dissertation's update (one transition per action, the
 batch-size-one loop's). Three things are measured beside it, in the same rounds:
 
@@ -100,7 +100,7 @@ class TimedUpdates:
 
 def run(args) -> int:
     seconds = args.seconds if args.seconds is not None else 6.0
-    agent = experiment_settings(args.config, args.overrides).unit.agent
+    agent = experiment_settings(args.config, args.overrides).unit.rqn.agent
     gemms = rqn_update_gemms(agent.batch_size, agent.hidden, agent.double)
     previous = torch.get_num_threads()
     torch.set_num_threads(1)

@@ -52,7 +52,7 @@ def _config(args):
     from physlearn.config import load_config
     from physlearn.training.active_config import ActiveConfig
 
-    overrides = [f"method={args.method}"] + list(args.overrides) + (["serial=true"] if args.serial else [])
+    overrides = [f"method={args.method}"] + list(args.overrides) + (["loop.serial=true"] if args.serial else [])
     return load_config(ActiveConfig, args.config, overrides)
 
 

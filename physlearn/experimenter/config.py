@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from physlearn.agents.config import AgentConfig, EpsilonConfig, RQNTrainingConfig
 from physlearn.config import option
+from physlearn.devices import device_option, threads_option
 from physlearn.errors import InputError
 from physlearn.experimenter.learner import LearnerConfig
 from physlearn.experimenter.noisy_tv import NoisyTVConfig
@@ -48,7 +49,8 @@ class ExperimenterConfig(RQNTrainingConfig):
     replay_capacity: int = option(100_000, "replay size in actions", min=2, max=10_000_000)
     learn_start: int = option(2000, "transitions in replay before the RQN trains", min=1, max=10_000_000)
     replay_ratio: float = option(8.0, "sampled transitions the RQN trains on per action", min=0.0)
-    device: str = option("cpu", "where the RQN learner computes: auto, cpu or cuda", choices=("auto", "cpu", "cuda"))
+    device: str = device_option("cpu", "where the RQN learner computes: auto, cpu or cuda")
+    threads: int = threads_option()
     learner: LearnerConfig = option(LearnerConfig(), "the frozen learner whose z is inferred online")
     reward: RewardConfig = option(RewardConfig(), "what the experimenter is rewarded by")
     noisy_tv: NoisyTVConfig = option(NoisyTVConfig(), "the noisy-TV world variant (one puck kicked every frame)")

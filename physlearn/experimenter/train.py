@@ -46,7 +46,9 @@ class ExperimenterTrainer:
         self.run = run
         self.rng = np.random.default_rng(config.seed)
         self.learner = load_learner(config.learner)
-        self.agent = RQNTrainer(config, config.seed, publish=lambda weights: 0, context=CONTEXT_SIZE)
+        self.agent = RQNTrainer(
+            config, config.seed, publish=lambda weights: 0, device=config.device, context=CONTEXT_SIZE
+        )
         self.episode = EpisodeBatch(config.worlds, max_actions=None, rng=self.rng)
         install(self.episode, config.noisy_tv)
         self.worlds = ExperimenterWorlds(self.learner, config.worlds, config.episode_actions)

@@ -3,6 +3,7 @@ every unit's active-learning settings."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -93,8 +94,7 @@ class CompareConfig:
             eval_every=10_000,
             test_trials=10,
             test_samples=10_000,
-            log_every_s=10.0,
-            checkpoint_every_s=30.0,
+            loop=dataclasses.replace(ActiveConfig().loop, log_every_s=10.0, checkpoint_every_s=30.0),
             knowledge=KnowledgeConfig(worlds=2),
         ),
         "every unit's settings (method, setup, seed and run_dir are set per unit)",

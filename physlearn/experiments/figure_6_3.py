@@ -54,6 +54,7 @@ from physlearn.models.factory import CHECKPOINT_FORMAT, checkpoint_tensors, mode
 from physlearn.runs import Run, load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
+from physlearn.training.loop import LoopConfig
 from physlearn.training.observers import TrainingObserver
 from physlearn.training.predictor import evaluate_loss, train_epoch
 from physlearn.training.world_identification import IdentificationConfig, UnitIdentification
@@ -164,7 +165,7 @@ def _compare_config(config: Figure63Config) -> CompareConfig:
         parallel_units=1,
         pretrain=dataclasses.replace(config.pretrain),
     )
-    cmp.active.agent.hidden = config.agent_hidden
+    cmp.active.rqn.agent.hidden = config.agent_hidden
     return cmp
 
 
@@ -206,24 +207,21 @@ def train_agent(
         setup=list(world),
         seed=seed,
         run_dir=str(run_dir),
-        serial=True,
         agent_checkpoint=agent,
         test_trials=1,
         test_samples=100,
         test_dir=str(test_dir or ""),  # the unit's own test set, not a new one per loop
         test_rollouts=0,
         oracle=False,
-        log_every=256,
-        log_every_s=0.0,
-        checkpoint_every_s=0.0,
-        learn_start=max(config.agent_batch, min(2000, config.agent_actions // 4)),
         intrinsic=dataclasses.replace(config.intrinsic),
     )
+    active.loop = LoopConfig(serial=True, log_every=256, log_every_s=0.0, checkpoint_every_s=0.0)
     active.identification.enabled = False  # the agent phase trains no predictor (chains infer z when they continue)
-    active.agent.hidden = config.agent_hidden
-    active.agent.batch_size = config.agent_batch
-    active.agent.target_update_every = config.target_update_every
-    active.replay_ratio = config.replay_ratio
+    active.rqn.learn_start = max(config.agent_batch, min(2000, config.agent_actions // 4))
+    active.rqn.agent.hidden = config.agent_hidden
+    active.rqn.agent.batch_size = config.agent_batch
+    active.rqn.agent.target_update_every = config.target_update_every
+    active.rqn.replay_ratio = config.replay_ratio
     active.predictor.checkpoint = predictor
     active.separate.agent_actions_per_loop = config.agent_actions
     active.rollout.worlds_per_worker = config.agent_worlds

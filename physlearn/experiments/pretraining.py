@@ -66,7 +66,8 @@ def catch_stage_config(config: CompareConfig) -> dict[str, Any]:
     return {
         "pretrain": {k: getattr(p, k) for k in _CATCH_KEYS},
         "world_seed": config.world_seed,
-        "active": {"agent": {"hidden": config.active.agent.hidden}},
+        # The marker's key from before ``active`` had an ``rqn`` section, kept so finished stages are still found.
+        "active": {"agent": {"hidden": config.active.rqn.agent.hidden}},
     }
 
 
@@ -177,7 +178,7 @@ def pretrain_agent(config: CompareConfig, progress: bool, stop: Any = None) -> s
             log_every_s=10.0,
             serial=config.serial,
         )
-        catch.agent.hidden = config.active.agent.hidden
+        catch.agent.hidden = config.active.rqn.agent.hidden
         catch.rollout.worlds_per_worker = p.catch_worlds
         run, checkpoint = prepare_run(catch, resume=latest.exists())
         bar = ProgressBar(p.catch_actions, "catch pre-training", "action", enabled=progress)

@@ -23,7 +23,7 @@ from typing import Any
 from torch.utils.tensorboard.summary import hparams
 
 from physlearn.atomic import write_bytes, write_text
-from physlearn.config import config_from_dict, config_to_dict, save_config
+from physlearn.config import config_from_dict, config_to_dict, save_config, upgrade_keys
 from physlearn.devices import ray_gpu_request
 from physlearn.evaluation.curves import Curve, curve_json, parse_curve, world_key
 from physlearn.experiments.config import CompareConfig
@@ -120,7 +120,7 @@ def unit_configs(config: CompareConfig, worlds: Sequence[list[Any]], predictor: 
                     setup=list(world),
                     seed=seed,
                     run_dir=str(config.root / UNITS_DIR / unit_name(method, k, seed)),
-                    serial=serial,
+                    loop=dataclasses.replace(config.active.loop, serial=serial),
                     agent_checkpoint=agent,
                     predictor=dataclasses.replace(config.active.predictor, checkpoint=predictor),
                 )
@@ -199,11 +199,13 @@ class UnitStore:
         """Refuse a finished unit that an earlier run made with another config (its ``config.yaml``).
 
         A unit stopped before its budget is resumed with the config asked for (a larger budget continues it), as
-        a stopped stage is; only a finished one would be reported as the config's result.
+        a stopped stage is; only a finished one would be reported as the config's result. A ``config.yaml`` written
+        before :class:`ActiveConfig` was composed of sections has its old keys read at their new places, so an
+        unchanged config is the same config.
         """
         path = Path(unit.run_dir) / CONFIG_FILE
         if path.exists():
-            made = read_yaml(path, "unit config")
+            made = upgrade_keys(ActiveConfig, read_yaml(path, "unit config"))
             check_made_by(path.parent, made, config_to_dict(unit), "this unit")
 
     def finished(self, unit: ActiveConfig) -> Curve | None:

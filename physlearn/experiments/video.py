@@ -24,7 +24,7 @@ def record_video(unit: ActiveConfig, actions: int, path: Path) -> Path | None:
     if actions <= 0 or not checkpoint.exists():
         return None
     tensors, _ = load_checkpoint(checkpoint)
-    actor = RQNActor(unit.agent.hidden, seed=unit.seed)
+    actor = RQNActor(unit.rqn.agent.hidden, seed=unit.seed)
     if "learner" in tensors:
         actor.network.load_state_dict(tensors["learner"]["network"])
     frames = record_frames(actor, unit.setup, None, actions, VIDEO_EPSILON, unit.seed)

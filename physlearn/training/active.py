@@ -92,13 +92,15 @@ class ActiveTrainer(LoopParts):
         self.predictor = parts.predictor
         # The agent's trainer publishes its weights wherever the agent plays, and trains where a phase says so.
         self.agent = parts.agent
-        self.loop = ActorLearnerLoop(config, config.rollout, run, trainer=self.agent, store=parts.store)
+        self.loop = ActorLearnerLoop(
+            config.loop, config.rollout, config.seed, run, trainer=self.agent, store=parts.store
+        )
         #: What the rollout workers are; they start when the run trains (:meth:`train`).
         self.worker_spec = parts.worker
         self.observers = Observers(observers)
         #: Whether the RQN's updates overlap the next chunk's predictor step (``rqn_overlap``; :meth:`process`).
         self.overlaps = self.agent is not None and (
-            config.rqn_overlap == "always" or (config.rqn_overlap == "auto" and not config.serial)
+            config.rqn_overlap == "always" or (config.rqn_overlap == "auto" and not config.loop.serial)
         )
         #: The updates running in the background since the last chunk (:meth:`settle_updates` waits for them).
         self._paying: Future | None = None
@@ -232,7 +234,7 @@ class ActiveTrainer(LoopParts):
     def epsilon(self) -> float:
         if not self.phases.current.explores:
             return self.config.separate.play_epsilon
-        return self.config.epsilon.value(self.counters.episodes - self.progress.epsilon_episodes_offset)
+        return self.config.rqn.epsilon.value(self.counters.episodes - self.progress.epsilon_episodes_offset)
 
     def test_loss(self, index: np.ndarray | None = None) -> float:
         return evaluate_loss(
@@ -454,7 +456,7 @@ class ActiveTrainer(LoopParts):
         self._low_intrinsic_chunks = self._low_intrinsic_chunks + 1 if intrinsic < r.below else 0
         if self._low_intrinsic_chunks >= r.patience_chunks and self.epsilon() < r.to:
             # Restart the schedule at `to`: shift the episode count back to where it gave `to`.
-            self.progress.epsilon_episodes_offset = self.counters.episodes - self.config.epsilon.episodes_for(r.to)
+            self.progress.epsilon_episodes_offset = self.counters.episodes - self.config.rqn.epsilon.episodes_for(r.to)
             self.progress.epsilon_restarts += 1
             self._low_intrinsic_chunks = 0
 

@@ -1,12 +1,24 @@
-"""The config of active learning in one new world (:mod:`physlearn.training.active`)."""
+"""The config of active learning in one new world (:mod:`physlearn.training.active`).
+
+:class:`ActiveConfig` is composed of its parts' own configs, each with the defaults of active learning set where it
+is composed: ``loop`` (:class:`~physlearn.training.loop.LoopConfig`, what the actor-learner loop reads), ``rqn``
+(:class:`~physlearn.agents.config.RQNTrainingConfig`, what the RQN trainer reads), ``rollout`` (the worker pool),
+``predictor``, ``intrinsic`` and the others. The run's own keys (``seed``, ``run_dir``, ``device``, ``threads``,
+the method, world and budget) stay at the top.
+
+Before this composition the loop's and the RQN's keys were top-level keys (``seed`` and ``run_dir`` still are):
+:data:`MOVED_KEYS` maps each to its section, so configs, saved ``config.yaml`` files and ``--set`` written with the
+old keys load to the same values (:func:`physlearn.config.upgrade_keys`).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
-from physlearn.agents.config import MAX_REPLAY_CAPACITY, AgentConfig, EpsilonConfig, RQNTrainingConfig
+from physlearn.agents.config import AgentConfig, EpsilonConfig, RQNTrainingConfig
 from physlearn.config import BUDGET_MAX_FRAMES, option
+from physlearn.devices import device_option, threads_option
 from physlearn.distributed.runner import WorkerPoolConfig
 from physlearn.methods import METHODS
 from physlearn.training.intrinsic import IntrinsicConfig
@@ -49,7 +61,8 @@ class EpsilonRestartConfig:
 
 @dataclass
 class ActiveRolloutConfig(WorkerPoolConfig):
-    chunk_actions: int = option(16, "actions of every world per worker call", min=1, max=10000)
+    """The worker pool with the episode length of active learning (a trial)."""
+
     episode_actions: int = option(
         (TRIAL_FRAMES - OPENING_FRAMES) // FRAMES_PER_ACTION,
         "actions per episode (a trial of 1800 frames); a world then restarts from a new start state",
@@ -57,8 +70,21 @@ class ActiveRolloutConfig(WorkerPoolConfig):
     )
 
 
+#: The keys that moved into the ``loop`` and ``rqn`` sections: old top-level key -> new dotted key.
+MOVED_KEYS: dict[str, str] = {
+    **{key: f"loop.{key}" for key in ("serial", "log_every", "log_every_s", "checkpoint_every", "checkpoint_every_s")},
+    **{
+        key: f"rqn.{key}"
+        for key in ("agent", "epsilon", "replay_capacity", "learn_start", "replay_ratio", "publish_every")
+    },
+}
+
+
 @dataclass
-class ActiveConfig(RQNTrainingConfig, LoopConfig):
+class ActiveConfig:
+    MOVED_KEYS: ClassVar[dict[str, str]] = MOVED_KEYS
+
+    seed: int = option(0, "random seed of everything")
     run_dir: str = option("runs/active", "run directory")
     method: str = option("concurrent", "who feeds the predictor (physlearn.methods)", choices=METHODS)
     setup: list[Any] = option(
@@ -79,36 +105,31 @@ class ActiveConfig(RQNTrainingConfig, LoopConfig):
     agent_checkpoint: str = option(
         "", "pre-trained catch agent (`physlearn agent pretrain-catch`); '' starts the RQN from scratch"
     )
+    device: str = device_option()
+    threads: int = threads_option(doc="torch threads of the learner (the predictor's and the RQN's)")
+    loop: LoopConfig = option(
+        LoopConfig(log_every=20_000, log_every_s=5.0, checkpoint_every_s=60.0),
+        "the actor-learner loop: workers in this process or on Ray, metric lines and checkpoints",
+    )
+    rqn: RQNTrainingConfig = option(
+        RQNTrainingConfig(
+            agent=AgentConfig(target_update_every=50),
+            epsilon=EpsilonConfig(start=0.5, decay=0.99, every_episodes=1, floor=0.05),
+            replay_capacity=200_000,
+            learn_start=2_000,
+            replay_ratio=64.0,
+            publish_every=10,
+        ),
+        "how the RQN trains from replay while it plays: a target copy every 50 updates (tens of copies in a unit of "
+        "100,000 frames); replay_ratio 64 at batch 512 is one update per 8 actions, all worlds together",
+    )
     predictor: OnlinePredictorConfig = option(OnlinePredictorConfig(), "the predictor in the new world")
     intrinsic: IntrinsicConfig = option(IntrinsicConfig(), "intrinsic reward (concurrent: loss drop; separate: loss)")
-    epsilon: EpsilonConfig = option(
-        EpsilonConfig(start=0.5, decay=0.99, every_episodes=1, floor=0.05),
-        "exploration schedule over finished episodes",
-    )
     epsilon_restart: EpsilonRestartConfig = option(
         EpsilonRestartConfig(), "chapter 7: restart epsilon when the intrinsic reward fades"
     )
     separate: SeparateConfig = option(SeparateConfig(), "the separate framework's loops")
-    rollout: ActiveRolloutConfig = option(ActiveRolloutConfig(), "rollout workers")
-    replay_capacity: int = option(200_000, "replay size in actions", min=2, max=MAX_REPLAY_CAPACITY)
-    learn_start: int = option(
-        2_000, "transitions added to replay before the RQN trains", min=1, max=MAX_REPLAY_CAPACITY
-    )
-    agent: AgentConfig = option(
-        AgentConfig(target_update_every=50),
-        "the RQN and its learner (a target copy every 50 updates: tens of copies in a unit of 100,000 frames)",
-    )
-    replay_ratio: float = option(
-        64.0,
-        "sampled transitions the RQN trains on per action of agent training (64 at batch 512: one update per 8 "
-        "actions, all worlds together)",
-        min=0.0,
-    )
-    publish_every: int = option(10, "RQN updates between weight publishes", min=1)
-    log_every: int = option(20_000, "environment actions (all worlds) between metric lines", min=1)
-    log_every_s: float = option(5.0, "cap: a metric line at least this often in seconds (0: no cap)", min=0.0)
-    checkpoint_every_s: float = option(60.0, "cap: a checkpoint at least this often in seconds (0: no cap)", min=0.0)
-    threads: int = option(1, "torch threads of the learner", min=1)
+    rollout: ActiveRolloutConfig = option(ActiveRolloutConfig(chunk_actions=16), "rollout workers")
     rqn_overlap: str = option(
         "auto",
         "the RQN's updates for one chunk run in a thread of their own while the predictor learns from the next "

@@ -85,7 +85,7 @@ def build_rqn_learner(config: ActiveConfig, method: MethodSpec, store: Parameter
     """The RQN trainer where the agent plays (from ``agent_checkpoint`` if given), publishing to ``store``."""
     if method.player != "agent":
         return None
-    agent = RQNTrainer(config, config.seed, store.publish)
+    agent = RQNTrainer(config.rqn, config.seed, store.publish, config.device)
     if config.agent_checkpoint:
         agent.load_agent(config.agent_checkpoint)
     return agent
@@ -107,7 +107,7 @@ def build_worker_spec(config: ActiveConfig, method: MethodSpec, intrinsic: Intri
     return WorkerSpec(
         n_worlds=r.worlds_per_worker,
         seed=config.seed,
-        hidden=config.agent.hidden,
+        hidden=config.rqn.agent.hidden,
         max_episode_actions=r.episode_actions,
         policy=method.policy,
         setup=list(config.setup) if method.worlds == "own" else None,
@@ -125,7 +125,7 @@ def build_active(config: ActiveConfig, run_root: str | Path | None = None) -> Ac
     intrinsic = method_intrinsic(config, method)
     torch.manual_seed(config.seed)  # the predictor's and the RQN's construction draw from it
     predictor = build_predictor_learner(config)
-    store = ParameterStore(use_ray=not config.serial)
+    store = ParameterStore(use_ray=not config.loop.serial)
     agent = build_rqn_learner(config, method, store)
     test_set = build_test_set(config, world_test_directory(config, run_root))
     worker = build_worker_spec(config, method, intrinsic)

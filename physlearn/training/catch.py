@@ -21,7 +21,7 @@ import numpy as np
 from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.trainer import RQNTrainer
 from physlearn.config import BUDGET_MAX_ACTIONS, load_config, option
-from physlearn.devices import set_learner_threads
+from physlearn.devices import device_option, set_learner_threads, threads_option
 from physlearn.distributed.rollout import Chunk, WorkerSpec
 from physlearn.distributed.runner import WorkerPoolConfig
 from physlearn.training.loop import ActorLearnerLoop, LogWindow, LoopConfig, LoopParts
@@ -38,7 +38,10 @@ class RolloutConfig(WorkerPoolConfig):
 
 @dataclass
 class CatchConfig(RQNTrainingConfig, LoopConfig):
+    seed: int = option(0, "random seed of everything")
     run_dir: str = option("runs/catch", "run directory")
+    device: str = device_option()
+    threads: int = threads_option()
     total_actions: int = option(
         5_000_000,
         "budget: environment actions (all worlds); one seed then gives the same agent on any machine",
@@ -60,8 +63,8 @@ class CatchTrainer(LoopParts):
         set_learner_threads(config.threads)
         self.config = config
         self.run = run
-        self.loop = ActorLearnerLoop(config, config.rollout, run)
-        self.agent = RQNTrainer(config, config.seed, self.loop.store.publish)
+        self.loop = ActorLearnerLoop(config, config.rollout, config.seed, run)
+        self.agent = RQNTrainer(config, config.seed, self.loop.store.publish, config.device)
         self.loop.trainer = self.agent
         self.loop.on_chunk = on_chunk
         if resume_from is not None:

@@ -52,10 +52,10 @@ SEED_STRIDE_PER_CHUNK = 1000
 
 @dataclass
 class LoopConfig:
-    """The loop's own settings, shared by catch pre-training and active learning."""
+    """The loop's own settings: where the workers run and how often it logs and checkpoints. Catch pre-training
+    extends it; active learning holds one as its ``loop`` section (with its own defaults). The run's seed and
+    directory are the run config's own."""
 
-    seed: int = option(0, "random seed of everything")
-    run_dir: str = option("runs/run", "run directory")
     serial: bool = option(False, "run the workers in this process without Ray")
     log_every: int = option(50_000, "environment actions (all worlds) between metric lines", min=1)
     log_every_s: float = option(10.0, "cap: a metric line at least this often in seconds (0: no cap)", min=0.0)
@@ -214,12 +214,15 @@ class ActorLearnerLoop:
         self,
         config: LoopConfig,
         pool: WorkerPoolConfig,
+        seed: int,
         run=None,
         trainer: RQNTrainer | None = None,
         store: ParameterStore | None = None,
     ):
+        """``seed``: the run's; each worker's seed is drawn from it (moved on by the chunks already played)."""
         self.config = config
         self.pool = pool
+        self.seed = seed
         self.run = run
         self.counters = RunCounters()
         #: The trainer's weights for the workers (a builder may make it first, for the trainer to publish to).
@@ -241,7 +244,7 @@ class ActorLearnerLoop:
         if self.trainer is not None:
             self.store.version = self.counters.version - 1
             self.trainer.publish()
-        spec = spec.reseeded(self.config.seed + SEED_STRIDE_PER_CHUNK * self.counters.chunks)
+        spec = spec.reseeded(self.seed + SEED_STRIDE_PER_CHUNK * self.counters.chunks)
         if self.config.serial:
             self.runner = SerialRunner(self.pool.workers, spec)
         else:

@@ -120,9 +120,8 @@ def test_the_trainer_learns_a_reward_attached_to_the_action_that_earned_it():
         agent=AgentConfig(hidden=8, gamma=0.5, lr=3e-3, batch_size=64),
         learn_start=1,
         replay_ratio=16.0,
-        device="cpu",
     )
-    trainer = RQNTrainer(config, seed=0, publish=lambda weights: 0)
+    trainer = RQNTrainer(config, seed=0, publish=lambda weights: 0, device="cpu")
     worker = RolloutWorker(0, WorkerSpec(n_worlds=8, seed=1, hidden=8, max_episode_actions=40))
     for _ in range(12):
         chunk = worker.sample(16, epsilon=1.0)

@@ -24,7 +24,7 @@ TINY = [
 def test_settings_come_from_the_experiment_config():
     settings = concurrent.experiment_settings(None, ["active.replay_ratio=51.2"])
     assert settings.unit.method == "concurrent"
-    assert settings.unit.replay_ratio == 51.2  # the override reaches the unit
+    assert settings.unit.rqn.replay_ratio == 51.2  # the override reaches the unit
     assert settings.model.kind == "relational"  # configs/compare.yaml pre-trains the relational model, not the default
     assert settings.model.relational.free_motion == "none"  # the network alone, unless the config asks for the rule
     with_rule = concurrent.experiment_settings(None, ["pretrain.free_motion=predict"], width=16)

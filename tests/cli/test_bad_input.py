@@ -574,8 +574,8 @@ def test_an_os_error_naming_no_file_is_an_internal_error_with_its_traceback(tmp_
     "argv, key",
     [
         (["agent", "pretrain-catch", "--set", "replay_capacity=100000000000"], "replay_capacity"),
-        (["train", "random", "--set", "replay_capacity=100000000000"], "replay_capacity"),
-        (["experiment", "compare", "--set", "active.replay_capacity=20000000"], "active.replay_capacity"),
+        (["train", "random", "--set", "rqn.replay_capacity=100000000000"], "rqn.replay_capacity"),
+        (["experiment", "compare", "--set", "active.replay_capacity=20000000"], "active.rqn.replay_capacity"),
         (["experiment", "compare", "--set", "pretrain.train_trials=10000000"], "pretrain.train_trials"),
         (["predictor", "pretrain", "--set", "model.hidden=100000"], "model.hidden"),
         (["predictor", "pretrain", "--set", "batch_size=10000000"], "batch_size"),

@@ -64,16 +64,17 @@ def test_print_config_applies_config_then_set(capsys, tmp_path, command, config_
 
 
 def test_print_config_reaches_nested_keys_and_shows_their_own_defaults(capsys):
-    """The comparison's active section redeclares the RQN trainer's epsilon and agent sections with other defaults."""
+    """The comparison's active section composes the RQN trainer's config with other defaults; a --set of the key's
+    old top-level path (before the composition) sets the same value."""
     run_yaml = str(resolve_config_path("run"))
     lines = printed(capsys, "experiment", "compare", "--config", run_yaml, "--set", "active.epsilon.start=0.3")
-    start, every = CompareConfig().active.epsilon.start, CompareConfig().active.agent.target_update_every
+    start, every = CompareConfig().active.rqn.epsilon.start, CompareConfig().active.rqn.agent.target_update_every
     assert (start, every) == (0.5, 50)
-    assert lines["active.epsilon.start"].startswith(f"active.epsilon.start = 0.3 (float, default {start!r})")
+    assert lines["active.rqn.epsilon.start"].startswith(f"active.rqn.epsilon.start = 0.3 (float, default {start!r})")
     run = load_config(CompareConfig, resolve_config_path("run"))
     assert lines["methods"].startswith(f"methods = {run.methods!r} (")
-    assert lines["active.agent.target_update_every"].startswith(
-        f"active.agent.target_update_every = {run.active.agent.target_update_every!r} (int, default {every!r})"
+    assert lines["active.rqn.agent.target_update_every"].startswith(
+        f"active.rqn.agent.target_update_every = {run.active.rqn.agent.target_update_every!r} (int, default {every!r})"
     )
 
 

@@ -29,32 +29,34 @@ def test_defaults_make_an_update_per_ten_actions_and_copy_the_target_twenty_time
     """Counts implied by the defaults of every unit of `physlearn experiment compare` and `physlearn run`."""
     for name in ("compare", "run"):
         config = load_config(CompareConfig, resolve_config_path(name), [])
-        active = config.active
-        updates_per_action = active.replay_ratio / active.agent.batch_size
-        assert active.agent.batch_size == 512 and updates_per_action >= 0.1, name
-        concurrent_actions = active.frames // FRAMES_PER_ACTION - active.learn_start
-        assert concurrent_actions * updates_per_action / active.agent.target_update_every >= 20, name
+        active, rqn = config.active, config.active.rqn
+        updates_per_action = rqn.replay_ratio / rqn.agent.batch_size
+        assert rqn.agent.batch_size == 512 and updates_per_action >= 0.1, name
+        concurrent_actions = active.frames // FRAMES_PER_ACTION - rqn.learn_start
+        assert concurrent_actions * updates_per_action / rqn.agent.target_update_every >= 20, name
         loops = active.frames // active.separate.frames_per_loop
-        separate_actions = loops * active.separate.agent_actions_per_loop - active.learn_start
-        assert separate_actions * updates_per_action / active.agent.target_update_every >= 20, name
+        separate_actions = loops * active.separate.agent_actions_per_loop - rqn.learn_start
+        assert separate_actions * updates_per_action / rqn.agent.target_update_every >= 20, name
         assert "catch" in config.methods, name  # the reader sees what curiosity changed
 
 
 def test_concurrent_unit_counts_its_updates_per_action_and_target_copies(tmp_path, predictor_checkpoint):
     # The defaults' replay ratio, batch and target period; a learn start of one chunk so a tiny run trains.
-    config = _config(tmp_path, predictor_checkpoint, "concurrent", "frames=12000", "eval_every=6000", "learn_start=64")
-    defaults = ActiveConfig()
+    config = _config(
+        tmp_path, predictor_checkpoint, "concurrent", "frames=12000", "eval_every=6000", "rqn.learn_start=64"
+    )
+    rqn, defaults = config.rqn, ActiveConfig().rqn
     assert (
-        config.replay_ratio == defaults.replay_ratio
-        and config.agent.target_update_every == defaults.agent.target_update_every
+        rqn.replay_ratio == defaults.replay_ratio
+        and rqn.agent.target_update_every == defaults.agent.target_update_every
     )
     result = ActiveTrainer.from_config(config, run=None).train()
     actions = result.progress.agent_actions
     assert actions == result.counters.actions >= 12000 // FRAMES_PER_ACTION  # every action of the run trains the agent
-    expected = (actions - 64) * config.replay_ratio / config.agent.batch_size  # updates owed after the learn start
-    assert abs(result.agent.rqn_updates - expected) <= 1 + 64 * config.replay_ratio / config.agent.batch_size
+    expected = (actions - 64) * rqn.replay_ratio / rqn.agent.batch_size  # updates owed after the learn start
+    assert abs(result.agent.rqn_updates - expected) <= 1 + 64 * rqn.replay_ratio / rqn.agent.batch_size
     assert result.agent.rqn_updates / actions >= 0.1
-    assert result.agent.target_copies == result.agent.rqn_updates // config.agent.target_update_every > 0
+    assert result.agent.target_copies == result.agent.rqn_updates // rqn.agent.target_update_every > 0
 
 
 def test_separate_replay_holds_only_agent_phase_transitions_with_their_reward(tmp_path, predictor_checkpoint):
