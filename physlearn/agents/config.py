@@ -68,5 +68,10 @@ class RQNTrainingConfig:
     learn_start: int = option(
         10_000, "transitions added to replay before the RQN trains", min=1, max=MAX_REPLAY_CAPACITY
     )
-    replay_ratio: float = option(4.0, "sampled transitions the RQN trains on per environment action", min=0.0)
+    replay_ratio: float = option(
+        4.0,
+        "sampled transitions the RQN trains on per action it learns from (all worlds; in the separate framework only "
+        "its agent phases' actions)",
+        min=0.0,
+    )
     publish_every: int = option(20, "RQN updates between weight publishes", min=1)

@@ -58,7 +58,7 @@ def register(subparsers) -> None:
     add_config_options(
         parser,
         config_help="concurrent, rqn: the experiment config whose concurrent unit is measured (default compare)",
-        example="active.replay_ratio=51.2",
+        example="active.rqn.replay_ratio=51.2",
         progress=False,
         overwrite=False,
     )
