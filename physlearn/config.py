@@ -180,29 +180,31 @@ def _merge(base: dict, update: dict) -> dict:
 MOVED_KEYS_ATTRIBUTE = "MOVED_KEYS"
 
 
-def upgrade_keys(cls: type, values: Any) -> Any:
+def upgrade_keys(cls: type, values: Any, prefix: str = "") -> Any:
     """``values`` (a mapping of ``cls``'s keys, as a YAML file or a run's saved ``config.yaml`` holds them) with every
     key that moved (``cls.MOVED_KEYS``, in any nested section) written at its new place; a new mapping.
 
     So a config written before a class was composed of sections loads to the same values, and a stage that compares a
     run's saved config with the one asked for compares like with like. An old key given beside its new one with
-    another value is refused (which one was meant is not known).
+    another value is refused (which one was meant is not known); ``prefix`` is the section's dotted path, for the
+    message.
     """
     if not isinstance(values, dict) or not dataclasses.is_dataclass(cls):
         return values
     out = dict(values)
     for old, new in getattr(cls, MOVED_KEYS_ATTRIBUTE, {}).items():
         if old in out:
-            _put(out, new, out.pop(old), old)
+            _put(out, new, out.pop(old), prefix, old)
     hints = typing.get_type_hints(cls)
     for field in dataclasses.fields(cls):
         if field.name in out and dataclasses.is_dataclass(hints[field.name]):
-            out[field.name] = upgrade_keys(hints[field.name], out[field.name])
+            out[field.name] = upgrade_keys(hints[field.name], out[field.name], f"{prefix}{field.name}.")
     return out
 
 
-def _put(values: dict, dotted: str, value: Any, old: str) -> None:
-    """Write ``value`` at ``dotted`` in ``values`` (sections made or copied on the way), for the old key ``old``."""
+def _put(values: dict, dotted: str, value: Any, prefix: str, old: str) -> None:
+    """Write ``value`` (given as the old key ``old``) at ``dotted`` in ``values`` (the section at ``prefix``), making
+    or copying the sections on the way; a value already there is kept only where it agrees."""
     *sections, last = dotted.split(".")
     cursor = values
     for part in sections:
@@ -210,15 +212,27 @@ def _put(values: dict, dotted: str, value: Any, old: str) -> None:
         if section is None:
             section = {}
         elif not isinstance(section, dict):
-            raise InputError(part, f"must be a mapping of keys (it holds {old!r}, the old name of {dotted})")
+            raise InputError(
+                f"{prefix}{part}", f"must be a mapping of keys (its key {last!r} is also given as {old!r})"
+            )
         section = dict(section)
         cursor[part] = section
         cursor = section
-    if last in cursor and isinstance(cursor[last], dict) and isinstance(value, dict):
-        value = _merge(cursor[last], value)
-    elif last in cursor and cursor[last] != value:
-        raise InputError(old, f"is the old name of {dotted}, which is given too with another value; give one of them")
-    cursor[last] = value
+    if last in cursor and _disagree(cursor[last], value):
+        raise InputError(
+            f"{prefix}{old}",
+            f"is the old name of {prefix}{dotted}, which is given too with another value; give one of them",
+        )
+    cursor[last] = (
+        _merge(cursor[last], value) if isinstance(cursor.get(last), dict) and isinstance(value, dict) else value
+    )
+
+
+def _disagree(given: Any, value: Any) -> bool:
+    """Whether two values given for one key differ somewhere (two sections only where both set a key)."""
+    if isinstance(given, dict) and isinstance(value, dict):
+        return any(_disagree(given[k], value[k]) for k in given.keys() & value.keys())
+    return given != value
 
 
 def parse_override(text: str) -> dict:

@@ -92,6 +92,15 @@ def test_an_old_key_beside_its_new_one_with_another_value_is_refused(tmp_path):
         load_config(ActiveConfig, both)
     same = _write(tmp_path, "same.yaml", "serial: true\nloop: {serial: true}\n")
     assert load_config(ActiveConfig, same).loop.serial
+    # Two halves of one section agree: both kept. A comparison's active section names the key by its whole path.
+    halves = _write(tmp_path, "halves.yaml", "agent: {hidden: 9}\nrqn: {agent: {lr: 0.01}}\n")
+    assert (
+        load_config(ActiveConfig, halves).rqn.agent.hidden == 9
+        and load_config(ActiveConfig, halves).rqn.agent.lr == 0.01
+    )
+    nested = _write(tmp_path, "nested.yaml", "active: {agent: {hidden: 9}, rqn: {agent: {hidden: 8}}}\n")
+    with pytest.raises(InputError, match=r"active\.agent: is the old name of active\.rqn\.agent"):
+        load_config(CompareConfig, nested)
 
 
 def test_a_finished_unit_s_old_config_yaml_is_the_same_config_and_a_changed_one_is_refused(tmp_path):
