@@ -22,7 +22,7 @@ from pathlib import Path
 import torch
 
 from physlearn.models.factory import ModelConfig
-from physlearn.models.predictor import WorldPredictor, weighted_loss
+from physlearn.models.lstm import WorldPredictor, weighted_loss
 from physlearn.models.relational import RelationalConfig, RelationalPredictor
 
 BATCH = 256

@@ -21,11 +21,11 @@ from matplotlib.figure import Figure
 
 from physlearn.data.shards import load_trials
 from physlearn.data.windows import INPUT_FRAMES
-from physlearn.evaluation.predictor import load_predictor
+from physlearn.evaluation.predictor_table import load_predictor
 from physlearn.inference.learned_observer import LearnedObserver
+from physlearn.models.lstm import weighted_loss
+from physlearn.models.open_loop import open_loop, position_errors, rollout_windows
 from physlearn.models.oracle import oracle_rollouts, trial_setups
-from physlearn.models.predictor import weighted_loss
-from physlearn.models.rollout import open_loop, position_errors, rollout_windows
 from physlearn.models.world_latent import prior_mean, setup_latents
 from physlearn.world.layout import PUCKS
 

@@ -20,7 +20,7 @@ import torch
 
 from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples
-from physlearn.evaluation.predictor import load_predictor
+from physlearn.evaluation.predictor_table import load_predictor
 from physlearn.models.baselines import constant_velocity
 from physlearn.models.relational import (
     FREE_DAMPING_FACTOR,

@@ -26,7 +26,7 @@ def make_predictor_checkpoint(directory, hidden: int = 8) -> str:
 
     from physlearn.config import config_to_dict
     from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, checkpoint_tensors
-    from physlearn.models.predictor import WorldPredictor
+    from physlearn.models.lstm import WorldPredictor
     from physlearn.runs import save_checkpoint
 
     torch.manual_seed(0)

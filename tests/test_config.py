@@ -13,7 +13,7 @@ from physlearn.cli.main import main
 from physlearn.config import describe, load_config, option, read_yaml
 from physlearn.errors import InputError
 from physlearn.training.active_config import ActiveConfig
-from physlearn.training.predictor import PretrainConfig
+from physlearn.training.pretrain_predictor import PretrainConfig
 
 
 @dataclass

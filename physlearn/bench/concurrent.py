@@ -55,7 +55,7 @@ from physlearn.bench import print_result, print_table
 from physlearn.config import config_to_dict, load_config
 from physlearn.config_files import resolve_config_path
 from physlearn.devices import resolve_device, set_learner_threads
-from physlearn.distributed.rollout import RolloutWorker
+from physlearn.distributed.workers import RolloutWorker
 from physlearn.envs.rewards import extrinsic_reward
 from physlearn.errors import InputError
 from physlearn.experiments.config import CompareConfig

@@ -18,7 +18,7 @@ import torch
 from physlearn.bench import print_result, print_table
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
 from physlearn.models.factory import ModelConfig, build_predictor, describe
-from physlearn.models.predictor import weighted_loss
+from physlearn.models.lstm import weighted_loss
 from physlearn.world.layout import FRAME_SIZE
 
 BATCHES = (1, 1024)

@@ -14,8 +14,8 @@ from physlearn.agents.config import AgentConfig
 from physlearn.agents.dqn import DQNLearner
 from physlearn.bench import print_result, print_table
 from physlearn.distributed.params import ParameterStore
-from physlearn.distributed.rollout import WorkerSpec
 from physlearn.distributed.runner import RayRunner
+from physlearn.distributed.workers import WorkerSpec
 from physlearn.ray_session import init_ray
 
 WORLDS = 64

@@ -67,7 +67,7 @@ def _identify(args) -> int:
     from physlearn.data.shards import load_trials
     from physlearn.errors import InputError
     from physlearn.evaluation.identification import identify, plot_judgements
-    from physlearn.evaluation.predictor import load_predictor
+    from physlearn.evaluation.predictor_table import load_predictor
     from physlearn.inference.config import InferenceConfig
     from physlearn.inference.factory import build_inference
     from physlearn.models.oracle import trial_setups

@@ -33,7 +33,7 @@ def register(subparsers) -> None:
     pre.add_argument("--resume", action="store_true", help="continue from the run directory's latest checkpoint")
     add_print_config(pre, _pretrain_config)
     pre.set_defaults(handler=_pretrain)
-    add_config_keys_to_help(pre, "physlearn.training.predictor:PretrainConfig")
+    add_config_keys_to_help(pre, "physlearn.training.pretrain_predictor:PretrainConfig")
 
     ev = sub.add_parser(
         "evaluate",
@@ -56,14 +56,14 @@ def register(subparsers) -> None:
 
 def _pretrain_config(args):
     from physlearn.config import load_config
-    from physlearn.training.predictor import PretrainConfig
+    from physlearn.training.pretrain_predictor import PretrainConfig
 
     return load_config(PretrainConfig, args.config, args.overrides)
 
 
 def _pretrain(args) -> int:
     from physlearn.progress import wanted
-    from physlearn.training.predictor import pretrain
+    from physlearn.training.pretrain_predictor import pretrain
 
     config = _pretrain_config(args)
     result = pretrain(config, resume=args.resume, progress=wanted(args.no_progress), overwrite=args.overwrite)
@@ -88,7 +88,7 @@ def _evaluate(args) -> int:
     from physlearn.data.shards import load_trials
     from physlearn.data.windows import INPUT_FRAMES
     from physlearn.errors import InputError
-    from physlearn.evaluation.predictor import (
+    from physlearn.evaluation.predictor_table import (
         HORIZONS,
         compute_test_losses,
         difference_table,

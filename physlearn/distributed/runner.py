@@ -3,7 +3,7 @@
 Both expose the same two calls, so the training loop does not know which it has:
 
 - ``submit(worker, n_actions, epsilon, version, handle)`` asks a worker for a chunk;
-- ``collect()`` returns a finished :class:`~physlearn.distributed.rollout.Chunk` (blocking until
+- ``collect()`` returns a finished :class:`~physlearn.distributed.workers.Chunk` (blocking until
   one is ready), with ``worker`` set.
 
 The Ray runner keeps one request in flight per worker, so workers simulate while the learner
@@ -23,7 +23,7 @@ import torch
 from ray.exceptions import RayActorError
 
 from physlearn.config import option
-from physlearn.distributed.rollout import Chunk, RolloutWorker, WorkerSpec
+from physlearn.distributed.workers import Chunk, RolloutWorker, WorkerSpec
 
 
 @dataclass

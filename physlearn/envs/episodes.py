@@ -1,6 +1,6 @@
 """The episode engine: every loop that steps an agent through the simulator goes through :class:`EpisodeBatch`.
 
-Rollout workers (:mod:`physlearn.distributed.rollout`), catch evaluation
+Rollout workers (:mod:`physlearn.distributed.workers`), catch evaluation
 (:mod:`physlearn.evaluation.catch`), the comparison's video (:func:`record_frames`) and both
 gymnasium envs step worlds here, so there is one opening, one episode end and one reward path.
 An :class:`EpisodeBatch` holds M worlds of one :class:`~physlearn.world.simulator.BatchedWorlds`

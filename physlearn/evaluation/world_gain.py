@@ -32,9 +32,9 @@ from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import MANIFEST, TrialSet, load_trials
 from physlearn.data.windows import WindowedSamples
 from physlearn.errors import InputError
-from physlearn.evaluation.predictor import load_predictor
+from physlearn.evaluation.predictor_table import load_predictor
 from physlearn.evaluation.statistics import mean_interval
-from physlearn.models.predictor import weighted_loss
+from physlearn.models.lstm import weighted_loss
 from physlearn.training.intrinsic import OnlinePredictor
 from physlearn.world.constants import TRIAL_FRAMES
 from physlearn.world.setups import WorldSetup, all_setups

@@ -29,7 +29,7 @@ from physlearn.envs.curiosity import CuriosityReward
 from physlearn.envs.wrappers import FlatObservation
 from physlearn.experiments.config import CompareConfig
 from physlearn.models.factory import ModelConfig
-from physlearn.models.predictor import WorldPredictor
+from physlearn.models.lstm import WorldPredictor
 from physlearn.training.active_config import ActiveConfig
 from physlearn.training.predictor_reward import PredictorReward
 

@@ -61,7 +61,7 @@ class FrozenLearner:
 def load_learner(config: LearnerConfig) -> FrozenLearner:
     """The learner ``config`` names, its network frozen (eval mode, no gradients)."""
     if config.checkpoint:
-        from physlearn.evaluation.predictor import load_predictor
+        from physlearn.evaluation.predictor_table import load_predictor
 
         loaded = load_predictor(config.checkpoint)
         if not getattr(loaded.model, "conditioned", False):

@@ -33,7 +33,7 @@ from physlearn.data.windows import INPUT_FRAMES
 from physlearn.experimenter.learner import FrozenLearner
 from physlearn.experimenter.questions import MASS, QUESTIONS, question_entropy
 from physlearn.inference.likelihood import predict, scored_targets
-from physlearn.models.predictor import weighted_loss
+from physlearn.models.lstm import weighted_loss
 from physlearn.models.world_latent import MASSES
 from physlearn.observer.config import ObserverConfig
 from physlearn.observer.play import hypothesis_sample

@@ -10,8 +10,8 @@ Per (world, seed), for ``loops`` loops (chapter 7 asks for more than the dissert
    ``record_epsilon``), and the random agent as many, in the world (new start states);
 3. **continued training**: a copy of the *active* chain's predictor continues on the agent's recording, a copy of
    the *random* chain's on the random recording, for ``epochs`` epochs (lr, batch as the dissertation's 1e-4 and
-   20 by default) with the one predictor trainer (:func:`physlearn.training.predictor.train_epoch`), tested on the
-   world's held-out test set every ``test_every`` epochs (with the contact loss and rollout errors of
+   20 by default) with the one predictor trainer (:func:`physlearn.training.pretrain_predictor.train_epoch`), tested
+   on the world's held-out test set every ``test_every`` epochs (with the contact loss and rollout errors of
    :mod:`physlearn.training.world_measures`);
 4. the next loop's agent trains against the active chain's predictor.
 
@@ -56,7 +56,7 @@ from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
 from physlearn.training.loop import LoopConfig
 from physlearn.training.observers import TrainingObserver
-from physlearn.training.predictor import evaluate_loss, train_epoch
+from physlearn.training.pretrain_predictor import evaluate_loss, train_epoch
 from physlearn.training.world_identification import IdentificationConfig, UnitIdentification
 from physlearn.training.world_measures import WorldMeasures
 from physlearn.training.world_test_set import world_test_set

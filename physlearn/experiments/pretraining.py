@@ -21,7 +21,7 @@ from physlearn.experiments.stages import JobStopped, check_made_by, check_stop, 
 from physlearn.progress import ProgressBar
 from physlearn.runs import Run, prepare_run
 from physlearn.training.catch import CatchConfig, CatchTrainer
-from physlearn.training.predictor import PretrainConfig, pretrain
+from physlearn.training.pretrain_predictor import PretrainConfig, pretrain
 from physlearn.userfiles import read_json
 from physlearn.world.setups import WorldSetup, all_setups
 

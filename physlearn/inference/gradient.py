@@ -27,7 +27,7 @@ from physlearn.inference.base import WorldJudgement
 from physlearn.inference.config import GradientConfig
 from physlearn.inference.history import FrameHistory
 from physlearn.inference.likelihood import predict, scored_targets
-from physlearn.models.predictor import weighted_loss
+from physlearn.models.lstm import weighted_loss
 from physlearn.models.relational import RelationalPredictor
 from physlearn.models.world_latent import FORCES, LATENT_SIZE, MASSES, prior_mean
 

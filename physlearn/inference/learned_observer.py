@@ -23,7 +23,7 @@ from physlearn.inference.config import LearnedObserverConfig
 from physlearn.inference.history import FrameHistory
 from physlearn.inference.ideal import PosteriorReadings
 from physlearn.inference.likelihood import predict, scored_targets
-from physlearn.models.predictor import weighted_loss
+from physlearn.models.lstm import weighted_loss
 from physlearn.models.relational import RelationalPredictor
 from physlearn.models.world_latent import all_latents
 from physlearn.observer.hypotheses import full_space

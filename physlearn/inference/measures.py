@@ -15,7 +15,7 @@ import torch
 
 from physlearn.data.windows import INPUT_FRAMES
 from physlearn.models.factory import Predictor
-from physlearn.models.predictor import weighted_loss
+from physlearn.models.lstm import weighted_loss
 from physlearn.observer.hypotheses import full_space
 from physlearn.observer.replay import HypothesisWorlds
 from physlearn.world.layout import PUCKS

@@ -28,7 +28,7 @@ import torch
 
 from physlearn.atomic import write_bytes
 from physlearn.config import save_config
-from physlearn.evaluation.predictor import load_predictor
+from physlearn.evaluation.predictor_table import load_predictor
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
 from physlearn.experiments.pretraining import held_out_worlds, pretrain_agent
 from physlearn.experiments.stages import check_stop, mark_stage_done, stage_done

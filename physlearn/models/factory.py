@@ -1,6 +1,6 @@
 """The world predictor a config names, built fresh or rebuilt from a checkpoint.
 
-It sits above every model kind (:mod:`physlearn.models.predictor`'s LSTMs and the relational model), so the
+It sits above every model kind (:mod:`physlearn.models.lstm`'s LSTMs and the relational model), so the
 models themselves never import one another. A checkpoint stores the state dict together with the loss
 weights of the training set, so a model and the loss it was trained for travel together; its format name
 stays ``physlearn.predictor`` so checkpoints written before this module existed still load.
@@ -15,7 +15,7 @@ import torch
 from physlearn.config import config_from_dict
 from physlearn.errors import InputError
 from physlearn.models.config import KINDS, ModelConfig
-from physlearn.models.predictor import WorldPredictor
+from physlearn.models.lstm import WorldPredictor
 from physlearn.models.relational import RelationalPredictor
 from physlearn.world.layout import PUCK_FIELDS
 

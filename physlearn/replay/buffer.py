@@ -29,7 +29,7 @@ from physlearn.world.constants import FRAMES_PER_ACTION
 from physlearn.world.layout import FRAME_SIZE
 
 if TYPE_CHECKING:  # the chunk's module imports the agents, which import this one
-    from physlearn.distributed.rollout import Chunk
+    from physlearn.distributed.workers import Chunk
 
 
 class Encoding(Protocol):
@@ -155,7 +155,7 @@ class FrameReplay:
         self._last[stream] = (slots, stamps)
 
     def add_chunk(self, chunk: Chunk) -> None:
-        """A worker's chunk (:class:`~physlearn.distributed.rollout.Chunk`), on the stream of its worker's life.
+        """A worker's chunk (:class:`~physlearn.distributed.workers.Chunk`), on the stream of its worker's life.
 
         Its frames are encoded in one call (one per action would pay the encoding's fixed cost per action)."""
         if chunk.initial_obs is not None:

@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from physlearn.devices import set_learner_threads
-from physlearn.distributed.rollout import Chunk
+from physlearn.distributed.workers import Chunk
 from physlearn.envs.behaviour import BehaviourCounts, chunk_behaviour
 from physlearn.errors import InputError
 from physlearn.methods import METHODS, Phase
@@ -61,7 +61,7 @@ from physlearn.training.knowledge import KNOWLEDGE_COLUMNS, KnowledgeTracker
 from physlearn.training.loop import ActorLearnerLoop, LogWindow, LoopParts, Periodic
 from physlearn.training.observers import Observers, TrainingObserver
 from physlearn.training.phases import ActiveCounters, PhaseCycle, PhaseIntrinsic
-from physlearn.training.predictor import evaluate_loss
+from physlearn.training.pretrain_predictor import evaluate_loss
 from physlearn.training.results import ActiveResult, AgentCounts
 from physlearn.training.world_identification import UnitIdentification, for_unit
 from physlearn.training.world_measures import WorldMeasures

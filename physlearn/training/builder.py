@@ -21,7 +21,7 @@ from physlearn.agents.trainer import RQNTrainer
 from physlearn.data.windows import WindowedSamples
 from physlearn.devices import resolve_device
 from physlearn.distributed.params import ParameterStore
-from physlearn.distributed.rollout import WorkerSpec
+from physlearn.distributed.workers import WorkerSpec
 from physlearn.errors import InputError
 from physlearn.methods import METHOD_SPECS, MethodSpec
 from physlearn.models.factory import model_from_checkpoint

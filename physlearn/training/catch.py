@@ -22,8 +22,8 @@ from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.trainer import RQNTrainer
 from physlearn.config import BUDGET_MAX_ACTIONS, load_config, option
 from physlearn.devices import device_option, set_learner_threads, threads_option
-from physlearn.distributed.rollout import Chunk, WorkerSpec
 from physlearn.distributed.runner import WorkerPoolConfig
+from physlearn.distributed.workers import Chunk, WorkerSpec
 from physlearn.training.loop import ActorLearnerLoop, LogWindow, LoopConfig, LoopParts
 
 CHECKPOINT_KIND = "catch-agent"

@@ -25,7 +25,7 @@ from physlearn.config import option
 from physlearn.data.windows import INPUT_FRAMES
 from physlearn.devices import cpu_copy
 from physlearn.envs.rewards import is_holding
-from physlearn.models.predictor import WorldPredictor, weighted_loss
+from physlearn.models.lstm import WorldPredictor, weighted_loss
 from physlearn.observer.config import ObserverConfig
 from physlearn.world.constants import FRAMES_PER_ACTION
 from physlearn.world.layout import PUCKS

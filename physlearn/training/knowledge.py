@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physlearn.config import option
-from physlearn.distributed.rollout import Chunk
+from physlearn.distributed.workers import Chunk
 from physlearn.observer.config import ObserverConfig
 from physlearn.observer.play import TrialsObserver, hypothesis_sample
 from physlearn.observer.strategies import tally

@@ -41,8 +41,8 @@ import numpy as np
 from physlearn.agents.trainer import RQNTrainer
 from physlearn.config import config_to_dict, option
 from physlearn.distributed.params import ParameterStore
-from physlearn.distributed.rollout import Chunk, WorkerSpec
 from physlearn.distributed.runner import RayRunner, SerialRunner, WorkerPoolConfig
+from physlearn.distributed.workers import Chunk, WorkerSpec
 from physlearn.envs.episodes import EpisodeEnd
 from physlearn.ray_session import init_ray
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from physlearn.distributed.rollout import Chunk
+from physlearn.distributed.workers import Chunk
 from physlearn.methods import Phase
 
 

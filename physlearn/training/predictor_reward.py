@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from physlearn.models.predictor import WorldPredictor
+from physlearn.models.lstm import WorldPredictor
 from physlearn.training.intrinsic import IntrinsicConfig, OnlinePredictor, action_windows, intrinsic_rewards
 from physlearn.world.constants import FRAMES_PER_ACTION
 

@@ -38,7 +38,7 @@ import numpy as np
 import torch
 
 from physlearn.config import option
-from physlearn.distributed.rollout import Chunk
+from physlearn.distributed.workers import Chunk
 from physlearn.errors import InputError
 from physlearn.inference.base import WorldInference
 from physlearn.inference.config import InferenceConfig

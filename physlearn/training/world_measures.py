@@ -8,7 +8,7 @@ records, at each evaluation:
   :data:`CONTACT_DISTANCE` (2 x 0.25 + 0.01 m) of each other in any of the window's 6 frames (5 inputs and the
   target), held puck or not: collisions are where masses show;
 * the **open-loop rollout error** at 30, 60 and 120 frames (metres; cursor and held columns from the data,
-  :mod:`physlearn.models.rollout`), from :data:`ROLLOUT_STARTS` fixed starts in the world's test trials: over
+  :mod:`physlearn.models.open_loop`), from :data:`ROLLOUT_STARTS` fixed starts in the world's test trials: over
   many frames forces and masses add up;
 
 and once per world the **oracle** (:class:`SimulatorOracle`): our simulator with the world's true setup, started
@@ -29,9 +29,9 @@ import torch
 
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
 from physlearn.models.factory import Predictor
+from physlearn.models.lstm import weighted_loss
+from physlearn.models.open_loop import StepFn, open_loop, position_errors, rollout_starts, rollout_windows
 from physlearn.models.oracle import ORACLE_WORLDS
-from physlearn.models.predictor import weighted_loss
-from physlearn.models.rollout import StepFn, open_loop, position_errors, rollout_starts, rollout_windows
 from physlearn.world.constants import N_PUCKS, PUCK_RADIUS
 from physlearn.world.layout import POS, PUCK_FIELDS, PUCKS, VEL, puck_view
 from physlearn.world.setups import WorldSetup

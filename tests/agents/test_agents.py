@@ -7,7 +7,7 @@ from physlearn.agents.config import RQNTrainingConfig
 from physlearn.agents.dqn import DQNLearner, load_learner_checkpoint
 from physlearn.agents.rqn import RQN_INPUT_SIZE, input_scaling, reach_features
 from physlearn.agents.trainer import RQNTrainer
-from physlearn.distributed.rollout import RolloutWorker, WorkerSpec
+from physlearn.distributed.workers import RolloutWorker, WorkerSpec
 from physlearn.errors import InputError
 from physlearn.replay import ReplayBatch
 from physlearn.runs import save_checkpoint

@@ -11,7 +11,7 @@ from physlearn.cli.main import main
 from physlearn.devices import cpu_copy, ray_gpu_request, resolve_device
 from physlearn.errors import InputError
 from physlearn.models.factory import ModelConfig
-from physlearn.models.predictor import WorldPredictor
+from physlearn.models.lstm import WorldPredictor
 from physlearn.runs import Run
 from physlearn.training.catch import CatchTrainer, load_catch_config
 from physlearn.training.intrinsic import OnlinePredictor

@@ -63,7 +63,7 @@ def test_actor_learner_is_measured_past_the_warm_up_at_the_configs_ratio(ray_ses
 
 def test_the_predictor_kind_and_width_can_be_chosen(tmp_path: Path):
     """``--kind relational --width 16`` measures a relational predictor; bad kinds are bad input."""
-    from physlearn.evaluation.predictor import load_predictor
+    from physlearn.evaluation.predictor_table import load_predictor
     from physlearn.models.relational import RelationalPredictor
 
     settings = concurrent.experiment_settings(None, TINY, kind="relational", width=16)

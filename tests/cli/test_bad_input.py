@@ -16,7 +16,7 @@ from physlearn.config import config_to_dict
 from physlearn.config_files import CONFIG_DIR
 from physlearn.data.shards import shard_bytes
 from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, checkpoint_tensors
-from physlearn.models.predictor import WorldPredictor
+from physlearn.models.lstm import WorldPredictor
 from physlearn.runs import save_checkpoint
 
 SPEC = {

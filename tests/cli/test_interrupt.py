@@ -20,7 +20,7 @@ from physlearn.config_files import CONFIG_DIR
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import MANIFEST, PARTIAL
 from physlearn.runs import load_checkpoint
-from physlearn.training.predictor import PretrainConfig, pretrain
+from physlearn.training.pretrain_predictor import PretrainConfig, pretrain
 
 #: The subprocesses import the physlearn these tests import (the checkout or an installed wheel), and run in a
 #: directory of their own: every path they get is absolute, and they must not depend on the checkout.

@@ -18,7 +18,7 @@ from physlearn.experiments.figure_6_3 import Figure63Config
 from physlearn.judge.config import JudgeConfig
 from physlearn.training.active_config import ActiveConfig
 from physlearn.training.catch import CatchConfig
-from physlearn.training.predictor import PretrainConfig
+from physlearn.training.pretrain_predictor import PretrainConfig
 
 #: Each config-driven command, the config class it loads, and the packaged config it starts from without --config.
 COMMANDS = [

@@ -13,7 +13,7 @@ import torch
 import physlearn  # noqa: F401  registers the env ids
 from physlearn.envs.curiosity import CuriosityReward
 from physlearn.models.factory import ModelConfig
-from physlearn.models.predictor import WorldPredictor, weighted_loss
+from physlearn.models.lstm import WorldPredictor, weighted_loss
 from physlearn.training.predictor_reward import PredictorReward
 from physlearn.world.layout import HELD, PUCKS
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from physlearn.agents.random_agent import RandomAgent
-from physlearn.distributed.rollout import RolloutWorker, WorkerSpec, worker_seeds
+from physlearn.distributed.workers import RolloutWorker, WorkerSpec, worker_seeds
 from physlearn.envs import PuckWorldEnv
 from physlearn.envs.episodes import EpisodeBatch, record_frames
 from physlearn.evaluation.catch import play_catch_episodes

@@ -5,9 +5,9 @@ import pytest
 import torch
 
 from physlearn.data.shards import TrialSet
-from physlearn.evaluation.predictor import LoadedPredictor, compute_test_losses, rollout_errors, table_6_1
+from physlearn.evaluation.predictor_table import LoadedPredictor, compute_test_losses, rollout_errors, table_6_1
 from physlearn.models.factory import ModelConfig
-from physlearn.models.predictor import WorldPredictor
+from physlearn.models.lstm import WorldPredictor
 from physlearn.world.constants import DT, FREE_DAMPING
 from physlearn.world.layout import POS, VEL, puck_view
 
@@ -67,7 +67,7 @@ def test_oracle_follows_the_simulator(tmp_path):
     on one step (collisions, forces and drags are all in it) and in rollouts, and scored in the tables."""
     from physlearn.data.generate import DataConfig, generate
     from physlearn.data.shards import load_trials
-    from physlearn.evaluation.predictor import rollout_table
+    from physlearn.evaluation.predictor_table import rollout_table
 
     config = DataConfig(
         name="t",

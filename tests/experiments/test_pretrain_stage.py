@@ -2,7 +2,7 @@
 
 from physlearn.config import load_config
 from physlearn.config_files import resolve_config_path
-from physlearn.evaluation.predictor import load_predictor
+from physlearn.evaluation.predictor_table import load_predictor
 from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.pretraining import pretrain_predictor
 from physlearn.models.relational import RelationalPredictor

@@ -19,18 +19,18 @@ from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import load_trials
 from physlearn.data.windows import INPUT_FRAMES, WindowedSamples
 from physlearn.evaluation.identification import identify_trial
-from physlearn.evaluation.predictor import load_predictor
+from physlearn.evaluation.predictor_table import load_predictor
 from physlearn.inference.config import InferenceConfig
 from physlearn.inference.factory import build_inference
 from physlearn.inference.learned_observer import LearnedObserver
 from physlearn.inference.measures import headroom
 from physlearn.models.factory import ModelConfig, build_predictor, checkpoint_tensors, model_from_checkpoint
+from physlearn.models.lstm import weighted_loss
 from physlearn.models.oracle import trial_setups
-from physlearn.models.predictor import weighted_loss
 from physlearn.models.relational import RelationalConfig, contact_gate
 from physlearn.models.world_latent import FORCES, all_latents, prior_mean, setup_latent, setup_latents
 from physlearn.observer.hypotheses import full_space
-from physlearn.training.predictor import PretrainConfig, pretrain
+from physlearn.training.pretrain_predictor import PretrainConfig, pretrain
 from physlearn.world.layout import held_so_far
 from physlearn.world.setups import WorldSetup
 

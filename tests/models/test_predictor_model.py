@@ -7,7 +7,7 @@ import torch
 from physlearn.errors import InputError
 from physlearn.models.baselines import constant_velocity, constant_velocity_step, infinite_inertia, random_frames
 from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, checkpoint_tensors, model_from_checkpoint
-from physlearn.models.predictor import WorldPredictor, weighted_loss
+from physlearn.models.lstm import WorldPredictor, weighted_loss
 from physlearn.world.constants import DT, FREE_DAMPING
 from physlearn.world.layout import POS, PUCKS, VEL, puck_view
 

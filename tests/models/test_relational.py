@@ -17,7 +17,7 @@ from physlearn.models.factory import (
     checkpoint_tensors,
     model_from_checkpoint,
 )
-from physlearn.models.predictor import WorldPredictor, weighted_loss
+from physlearn.models.lstm import WorldPredictor, weighted_loss
 from physlearn.models.relational import (
     EDGE_FEATURES,
     EDGES,
@@ -224,8 +224,8 @@ def test_pretrain_by_config_fits_the_normalisers_and_resumes(tmp_path):
     """``model.kind: relational`` flows through pre-training: normalisers fitted on the training windows,
     a checkpoint that loads as a relational predictor, and a resume that continues it."""
     from physlearn.data.generate import DataConfig, generate
-    from physlearn.evaluation.predictor import load_predictor
-    from physlearn.training.predictor import PretrainConfig, pretrain
+    from physlearn.evaluation.predictor_table import load_predictor
+    from physlearn.training.pretrain_predictor import PretrainConfig, pretrain
 
     for name, seed in (("train", 1), ("test", 2)):
         generate(

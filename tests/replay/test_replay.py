@@ -1,6 +1,6 @@
 import numpy as np
 
-from physlearn.distributed.rollout import RolloutWorker, WorkerSpec
+from physlearn.distributed.workers import RolloutWorker, WorkerSpec
 from physlearn.replay import FrameReplay
 
 

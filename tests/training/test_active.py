@@ -15,7 +15,7 @@ from _argv import TINY_TRAIN, set_args
 from under_test import subprocess_env
 
 from physlearn.config import load_config
-from physlearn.distributed.rollout import RolloutWorker
+from physlearn.distributed.workers import RolloutWorker
 from physlearn.errors import InputError
 from physlearn.runs import Run, load_checkpoint, prepare_run
 from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer

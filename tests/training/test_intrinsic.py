@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from physlearn.models.factory import ModelConfig
-from physlearn.models.predictor import WorldPredictor
+from physlearn.models.lstm import WorldPredictor
 from physlearn.training.intrinsic import (
     IntrinsicConfig,
     OnlinePredictor,

@@ -9,7 +9,7 @@ from physlearn.data.shards import load_trials
 from physlearn.data.windows import loss_weights
 from physlearn.errors import InputError
 from physlearn.runs import Run, load_checkpoint
-from physlearn.training.predictor import PretrainConfig, pretrain
+from physlearn.training.pretrain_predictor import PretrainConfig, pretrain
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +80,7 @@ def test_resume_needs_a_checkpoint_and_the_same_model(tiny_sets, tmp_path):
 def test_a_stop_request_checkpoints_and_resume_finishes(tiny_sets, tmp_path, monkeypatch):
     import contextlib
 
-    import physlearn.training.predictor as training
+    import physlearn.training.pretrain_predictor as training
 
     class StopAfter:
         """Truthy from the 10th check on (4 checks per epoch of 2 steps): a Ctrl-C in the third epoch."""
@@ -121,7 +121,7 @@ def _assert_identical(a, b):
 def test_a_stop_within_an_epoch_resumes_to_bit_identical_weights(tiny_sets, tmp_path, monkeypatch):
     import contextlib
 
-    import physlearn.training.predictor as training
+    import physlearn.training.pretrain_predictor as training
 
     class StopAt:
         """Truthy from the given check on: checks are the epoch loop's test plus one per step."""

@@ -9,7 +9,7 @@ import copy
 import pytest
 import torch
 
-from physlearn.distributed.rollout import RolloutWorker
+from physlearn.distributed.workers import RolloutWorker
 from physlearn.runs import load_checkpoint, prepare_run
 from physlearn.training.active import ActiveTrainer
 from tests.training.test_active import _config

@@ -17,7 +17,7 @@ from physlearn.data.shards import load_trials
 from physlearn.data.windows import WindowedSamples
 from physlearn.evaluation.conditioned_rows import Z_INFERRED, Z_PRIOR, Z_TRUE, row_key
 from physlearn.evaluation.identification_report import identification_section, identification_summary
-from physlearn.evaluation.predictor import LoadedPredictor, compute_test_losses, table_6_1
+from physlearn.evaluation.predictor_table import LoadedPredictor, compute_test_losses, table_6_1
 from physlearn.experiments.comparison import compare
 from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.figure_6_3 import ACTIVE, RANDOM, Figure63Config, figure_6_3

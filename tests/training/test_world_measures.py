@@ -10,7 +10,7 @@ from _contact_windows import contact_windows as pressed_pairs
 
 from physlearn.config import load_config
 from physlearn.data.windows import INPUT_FRAMES
-from physlearn.distributed.rollout import RolloutWorker
+from physlearn.distributed.workers import RolloutWorker
 from physlearn.models.baselines import infinite_inertia
 from physlearn.runs import prepare_run
 from physlearn.training.active import CURVE_FILE, ActiveConfig, ActiveTrainer

@@ -41,8 +41,8 @@ from physlearn.models.factory import (
     checkpoint_tensors,
     model_from_checkpoint,
 )
+from physlearn.models.lstm import weighted_loss
 from physlearn.models.oracle import trial_setups
-from physlearn.models.predictor import weighted_loss
 from physlearn.models.world_latent import prior_mean, setup_latents
 from physlearn.progress import ProgressBar
 from physlearn.runs import graceful_stop, load_checkpoint, prepare_run

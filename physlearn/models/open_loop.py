@@ -1,5 +1,5 @@
 """Open-loop rollouts of a one-step predictor, and their position error: shared by Table 6.1's rollout table
-(:mod:`physlearn.evaluation.predictor`) and the active-learning curve's rollout measure
+(:mod:`physlearn.evaluation.predictor_table`) and the active-learning curve's rollout measure
 (:mod:`physlearn.training.world_measures`).
 
 From a window of 5 true frames, predict the next frame's pucks, append it (the cursor and held columns taken from

@@ -36,9 +36,9 @@ from physlearn.models.baselines import (
     random_frames,
 )
 from physlearn.models.factory import Predictor, model_from_checkpoint
+from physlearn.models.lstm import weighted_loss
+from physlearn.models.open_loop import open_loop, rollout_starts, rollout_windows, start_position_errors
 from physlearn.models.oracle import oracle_rollouts, trial_setups
-from physlearn.models.predictor import weighted_loss
-from physlearn.models.rollout import open_loop, rollout_starts, rollout_windows, start_position_errors
 from physlearn.runs import load_checkpoint
 from physlearn.world.layout import puck_view
 

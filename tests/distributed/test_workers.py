@@ -3,8 +3,8 @@ import numpy as np
 from physlearn.agents.config import AgentConfig
 from physlearn.agents.dqn import DQNLearner
 from physlearn.distributed.params import ParameterStore
-from physlearn.distributed.rollout import RolloutWorker, WorkerSpec
 from physlearn.distributed.runner import RayRunner, SerialRunner
+from physlearn.distributed.workers import RolloutWorker, WorkerSpec
 from physlearn.envs.rewards import CATCH_REWARD
 from physlearn.world.layout import HELD
 
