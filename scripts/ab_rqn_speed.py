@@ -30,7 +30,7 @@ def main() -> None:
     parser.add_argument("overrides", nargs="*")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    agent = experiment_settings(None, args.overrides).unit.agent
+    agent = experiment_settings(None, args.overrides).unit.rqn.agent
     replays = {"frames": filled_replay(args.seed), "encoded": filled_replay(args.seed, RQNInputs())}
     batches = (agent.batch_size, 2 * agent.batch_size)
     variants = {

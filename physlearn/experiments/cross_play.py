@@ -6,7 +6,7 @@ trials of ``cross_play.frames_per_trial`` frames in its world, with a worker see
 (:data:`CROSS_PLAY_SEED_OFFSET`): the passive cursor, the random agent, or the RQN of the unit's last checkpoint at
 the epsilon its last frames of experience were played with (:func:`final_epsilon`). The plays of a world's seeds
 make that world's column of a method; every unit's final predictor is then scored on one fixed sample of each
-column's windows, the trainer's own evaluation (:func:`~physlearn.training.predictor.evaluate_loss`, no latent:
+column's windows, the trainer's own evaluation (:func:`~physlearn.training.pretrain_predictor.evaluate_loss`, no latent:
 what its curve's test loss is). Only methods that play in the unit's world have a column (the ``general`` arm plays
 other worlds: a learner row, no column). :mod:`physlearn.evaluation.cross_play` turns the scores into the matrix
 and the verdict.
@@ -34,7 +34,7 @@ from physlearn.atomic import write_bytes, write_text
 from physlearn.config import config_to_dict
 from physlearn.data.windows import WindowedSamples
 from physlearn.distributed.params import ParameterStore
-from physlearn.distributed.rollout import RolloutWorker, WorkerSpec
+from physlearn.distributed.workers import RolloutWorker, WorkerSpec
 from physlearn.evaluation.cross_play import TEST_SET_COLUMN
 from physlearn.evaluation.curves import Curve, world_key
 from physlearn.experiments.config import CompareConfig, CrossPlayConfig
@@ -44,7 +44,7 @@ from physlearn.methods import METHOD_SPECS, MethodSpec, method_order
 from physlearn.runs import CHECKPOINT_DIR, load_checkpoint
 from physlearn.training.active_config import ActiveConfig
 from physlearn.training.builder import build_predictor_learner
-from physlearn.training.predictor import evaluate_loss
+from physlearn.training.pretrain_predictor import evaluate_loss
 from physlearn.userfiles import read_json
 from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES
 
@@ -68,7 +68,7 @@ def final_epsilon(spec: MethodSpec, unit: ActiveConfig, counters: dict[str, Any]
     if not learning.explores:
         return unit.separate.play_epsilon
     episodes = int(counters.get("episodes", 0)) - int(counters.get("epsilon_episodes_offset", 0))
-    return unit.epsilon.value(episodes)
+    return unit.rqn.epsilon.value(episodes)
 
 
 def play_trials(
@@ -84,7 +84,7 @@ def play_trials(
     spec = WorkerSpec(
         n_worlds=trials,
         seed=unit.seed + CROSS_PLAY_SEED_OFFSET,
-        hidden=unit.agent.hidden,
+        hidden=unit.rqn.agent.hidden,
         max_episode_actions=actions,
         policy=policy,
         setup=list(unit.setup),

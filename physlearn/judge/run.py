@@ -74,7 +74,7 @@ def catch_checkpoint(config: JudgeConfig, progress: bool, stop: Any) -> str:
         serial=True,
         pretrain=PretrainStageConfig(catch_actions=config.catch_actions, catch_minutes=config.catch_minutes),
     )
-    compare.active.agent.hidden = config.catch_hidden
+    compare.active.rqn.agent.hidden = config.catch_hidden
     return pretrain_agent(compare, progress, stop)
 
 

@@ -77,8 +77,8 @@ def test_a_methods_final_epsilon_is_the_one_its_last_frames_of_experience_were_p
     unit = ActiveConfig()
     counters = {"episodes": 40, "epsilon_episodes_offset": 10}
     assert final_epsilon(METHOD_SPECS["separate"], unit, counters) == unit.separate.play_epsilon
-    assert final_epsilon(METHOD_SPECS["concurrent"], unit, counters) == unit.epsilon.value(30)
-    assert unit.epsilon.value(30) != unit.epsilon.value(40)  # the restart offset counts
+    assert final_epsilon(METHOD_SPECS["concurrent"], unit, counters) == unit.rqn.epsilon.value(30)
+    assert unit.rqn.epsilon.value(30) != unit.rqn.epsilon.value(40)  # the restart offset counts
 
 
 def test_play_columns_follow_the_method_table():
