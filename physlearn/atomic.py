@@ -8,11 +8,14 @@ data shards and manifests all go through it.
 
 from __future__ import annotations
 
+import io
 import os
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+
+import numpy as np
 
 
 def _default_mode() -> int:
@@ -53,6 +56,13 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
     with atomic_output(path) as temp:
         temp.write_bytes(data)
     return Path(path)
+
+
+def write_npy(path: str | Path, array: np.ndarray) -> Path:
+    """Write ``array`` to ``path`` atomically as a ``.npy`` file (``np.load`` reads it back); returns ``path``."""
+    buffer = io.BytesIO()
+    np.save(buffer, array)
+    return write_bytes(path, buffer.getvalue())
 
 
 def write_text(path: str | Path, text: str) -> Path:

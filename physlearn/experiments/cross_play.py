@@ -21,7 +21,6 @@ redone.
 
 from __future__ import annotations
 
-import io
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -30,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from physlearn.atomic import write_bytes, write_text
+from physlearn.atomic import write_npy, write_text
 from physlearn.config import config_to_dict
 from physlearn.data.windows import WindowedSamples
 from physlearn.distributed.params import ParameterStore
@@ -133,12 +132,6 @@ def column_losses(unit: ActiveConfig, columns: dict[str, tuple[WindowedSamples, 
     }
 
 
-def _save_array(path: Path, array: np.ndarray) -> None:
-    buffer = io.BytesIO()
-    np.save(buffer, array.astype(np.float32))
-    write_bytes(path, buffer.getvalue())
-
-
 def _identity(config: CompareConfig) -> dict[str, Any]:
     """What every play and score depends on beyond its unit (whose own stage checks it): the stage's settings.
     Methods and seeds may change between runs: a score records which plays made its columns and is redone when they
@@ -165,7 +158,7 @@ class _Stage:
         path = self.root / "plays" / f"{self.name(unit)}.npy"
         if not path.exists():
             check_stop(self.stop, "cross-play")
-            _save_array(path, unit_play(unit, self.settings))
+            write_npy(path, unit_play(unit, self.settings).astype(np.float32))
             self.worked = True
         return path
 

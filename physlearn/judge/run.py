@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from physlearn.atomic import write_bytes
+from physlearn.atomic import write_npy
 from physlearn.config import save_config
 from physlearn.evaluation.predictor_table import load_predictor
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
@@ -83,12 +83,6 @@ def world_start(config: JudgeConfig, world_index: int, seed: int):
     return sample_start(np.random.default_rng(np.random.SeedSequence([config.world_seed, seed, world_index])))
 
 
-def _save_frames(path: Path, frames: np.ndarray) -> None:
-    buffer = io.BytesIO()
-    np.save(buffer, frames)
-    write_bytes(path, buffer.getvalue())
-
-
 def _load_frames(path: Path) -> np.ndarray:
     return np.load(io.BytesIO(read_bytes(path, "trial frames")))
 
@@ -112,7 +106,7 @@ def play_stage(
         policy = build_policy(spec, seed, f"agents.{spec.name}", checkpoint)
         frames = play_trial(policy, setups, starts, questions, config.trial_frames)
         directory.mkdir(parents=True, exist_ok=True)
-        _save_frames(directory / FRAMES_FILE, frames)
+        write_npy(directory / FRAMES_FILE, frames)
         mark_stage_done(directory, {"frames": FRAMES_FILE}, identity)
     return _load_frames(directory / FRAMES_FILE), identity
 
