@@ -114,11 +114,8 @@ def unit_play(unit: ActiveConfig, settings: CrossPlayConfig) -> np.ndarray:
 
 def scored_windows(samples: WindowedSamples, count: int, world: int, column: int) -> np.ndarray:
     """One fixed random sample of ``count`` windows (0: all) of a world's play column, the same for every learner."""
-    n = len(samples)
-    if not count or count >= n:
-        return np.arange(n)
     rng = np.random.default_rng(np.random.SeedSequence([CROSS_PLAY_SEED_OFFSET, world, column]))
-    return np.sort(rng.choice(n, size=count, replace=False))
+    return np.sort(samples.epoch_order(rng, count))
 
 
 def column_losses(unit: ActiveConfig, columns: dict[str, tuple[WindowedSamples, np.ndarray]]) -> dict[str, float]:
