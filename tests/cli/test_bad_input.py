@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from one_line import one_line_exit_2
 
 from physlearn.cli.main import main
 from physlearn.config import config_to_dict
@@ -18,6 +19,9 @@ from physlearn.data.shards import shard_bytes
 from physlearn.models.factory import CHECKPOINT_FORMAT, ModelConfig, checkpoint_tensors
 from physlearn.models.lstm import WorldPredictor
 from physlearn.runs import save_checkpoint
+from physlearn.world.constants import FRAMES_PER_ACTION, OPENING_FRAMES
+from physlearn.world.layout import FRAME_SIZE
+from physlearn.world.trials import MAX_REPLAY_VALUES
 
 SPEC = {
     "setup": [3, 0, -3, 0, 0, 3, "A"],
@@ -62,18 +66,6 @@ def files(tmp_path_factory, generate_set):
         next(model.parameters()).fill_(float("nan"))
     save_checkpoint(root / "nan", checkpoint_tensors(model, torch.full((4,), 0.25)), meta)
     return root
-
-
-def _one_line_exit_2(argv, capsys, *expected):
-    capsys.readouterr()
-    assert main([str(a) for a in argv]) == 2
-    captured = capsys.readouterr()
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    for text in expected:
-        assert text in lines[0], lines[0]
-    assert "Traceback" not in captured.err
-    return captured
 
 
 def _copy_set(files, tmp_path, edit=None, frames=None) -> Path:
@@ -139,7 +131,7 @@ def test_bytes_that_are_not_utf8(files, tmp_path, capsys, target):
         save_checkpoint(tmp_path / "ck", {"model": {}}, {})
         (tmp_path / "ck.json").write_bytes(NON_UTF8)
         argv, bad = ["predictor", "evaluate", tmp_path / "ck.pt", "--data", files / "set"], tmp_path / "ck.json"
-    _one_line_exit_2(argv, capsys, str(bad), "not UTF-8")
+    one_line_exit_2(argv, capsys, str(bad), "not UTF-8")
     assert not (tmp_path / "out").exists()
 
 
@@ -158,7 +150,7 @@ def test_deeply_nested_json(files, tmp_path, capsys, target, depth):
         save_checkpoint(tmp_path / "ck", {"model": {}}, {})
         (tmp_path / "ck.json").write_text(deep)
         argv = ["predictor", "evaluate", tmp_path / "ck.pt", "--data", files / "set"]
-    _one_line_exit_2(argv, capsys, "nested too deeply" if depth > 10_000 else "")
+    one_line_exit_2(argv, capsys, "nested too deeply" if depth > 10_000 else "")
 
 
 @pytest.mark.parametrize(
@@ -185,7 +177,7 @@ def test_deeply_nested_json(files, tmp_path, capsys, target, depth):
     ],
 )
 def test_output_paths_that_cannot_be_written(files, capsys, make_argv, expected):
-    captured = _one_line_exit_2(make_argv(files), capsys, expected)
+    captured = one_line_exit_2(make_argv(files), capsys, expected)
     assert captured.out == ""  # refused before any work (evaluate prints its tables only after the check)
 
 
@@ -206,7 +198,7 @@ def test_output_paths_that_cannot_be_written(files, capsys, make_argv, expected)
     ],
 )
 def test_negative_seeds(files, tmp_path, capsys, make_argv, expected):
-    _one_line_exit_2(make_argv(files, tmp_path), capsys, expected)
+    one_line_exit_2(make_argv(files, tmp_path), capsys, expected)
     assert not (tmp_path / "o").exists() and not (tmp_path / "r").exists() and not (tmp_path / "c").exists()
 
 
@@ -241,7 +233,7 @@ def test_negative_seeds(files, tmp_path, capsys, make_argv, expected):
     ],
 )
 def test_numbers_too_large_for_their_use(files, tmp_path, capsys, make_argv, expected):
-    _one_line_exit_2(make_argv(files, tmp_path), capsys, expected)
+    one_line_exit_2(make_argv(files, tmp_path), capsys, expected)
     assert not (tmp_path / "o").exists() and not (tmp_path / "r").exists()
 
 
@@ -257,26 +249,26 @@ def test_numbers_too_large_for_their_use(files, tmp_path, capsys, make_argv, exp
     ],
 )
 def test_manifest_fields_of_the_wrong_type(files, tmp_path, capsys, edit, expected):
-    _one_line_exit_2(["data", "inspect", _copy_set(files, tmp_path, edit)], capsys, expected)
+    one_line_exit_2(["data", "inspect", _copy_set(files, tmp_path, edit)], capsys, expected)
 
 
 @pytest.mark.parametrize("name", ["../set/shard_00000.npz", "/etc/hostname", "sub/shard_00000.npz", "..", ""])
 def test_shard_entries_must_stay_inside_the_set(files, tmp_path, capsys, name):
     data = _copy_set(files, tmp_path, lambda m: m["shards"][0].__setitem__("file", name))
-    _one_line_exit_2(["data", "inspect", data], capsys, "shards[0].file must name a file inside the set")
+    one_line_exit_2(["data", "inspect", data], capsys, "shards[0].file must name a file inside the set")
 
 
 @pytest.mark.parametrize("bench", ["sim", "predictor"])
 @pytest.mark.parametrize("seconds", ["0", "-1", "nan", "inf", "1e9", "abc"])
 def test_bench_seconds_must_be_a_positive_time(capsys, bench, seconds):
-    _one_line_exit_2(["bench", bench, "--seconds", seconds], capsys, "--seconds")
+    one_line_exit_2(["bench", bench, "--seconds", seconds], capsys, "--seconds")
 
 
 @pytest.mark.parametrize("fps", ["0.001", "0.5", "0", "-3", "61", "nan"])
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_render_fps_outside_1_to_60(files, tmp_path, capsys, fps, suffix):
     out = tmp_path / f"video{suffix}"
-    _one_line_exit_2(["render", files / "spec.json", "--out", out, "--fps", fps], capsys, "--fps")
+    one_line_exit_2(["render", files / "spec.json", "--out", out, "--fps", fps], capsys, "--fps")
     assert not out.exists()
 
 
@@ -293,7 +285,7 @@ def test_evaluation_data_too_short_for_a_window(files, tmp_path, capsys, frames)
         data_manifest["shards"][1]["sha256"] = hashlib.sha256(payload).hexdigest()
         data_manifest["frames_per_trial"] = frames
         (data / "manifest.json").write_text(json.dumps(data_manifest))
-    captured = _one_line_exit_2(
+    captured = one_line_exit_2(
         ["predictor", "evaluate", files / "good.pt", "--data", data, "--json", tmp_path / "e.json"], capsys, "too short"
     )
     assert captured.out == "" and not (tmp_path / "e.json").exists()
@@ -301,7 +293,7 @@ def test_evaluation_data_too_short_for_a_window(files, tmp_path, capsys, frames)
 
 @pytest.mark.parametrize("rollouts", ["1000000000", "65537", "0", "-4"])
 def test_rollout_counts_that_cannot_fit(files, capsys, rollouts):
-    captured = _one_line_exit_2(
+    captured = one_line_exit_2(
         ["predictor", "evaluate", files / "good.pt", "--data", files / "set", "--rollouts", rollouts],
         capsys,
         "rollouts",
@@ -311,7 +303,7 @@ def test_rollout_counts_that_cannot_fit(files, capsys, rollouts):
 
 @pytest.mark.parametrize("key", [".trials", "trials.", "model..hidden", " .x"])
 def test_set_keys_with_an_empty_part_are_named(files, tmp_path, capsys, key):
-    _one_line_exit_2(_pretrain(files, tmp_path / "r", "--set", f"{key}=5"), capsys, repr(key), "empty part")
+    one_line_exit_2(_pretrain(files, tmp_path / "r", "--set", f"{key}=5"), capsys, repr(key), "empty part")
     assert not (tmp_path / "r").exists()
 
 
@@ -322,7 +314,7 @@ def test_duplicate_yaml_keys_are_refused(tmp_path, capsys, text):
     config = tmp_path / "dup.yaml"
     config.write_text(text)
     command = ["predictor", "pretrain"] if "model" in text else ["data", "generate", "--out", tmp_path / "o"]
-    _one_line_exit_2([*command, "--config", config], capsys, str(config), "duplicate key")
+    one_line_exit_2([*command, "--config", config], capsys, str(config), "duplicate key")
 
 
 @pytest.mark.parametrize(
@@ -358,7 +350,7 @@ def test_nan_in_data_is_refused_where_it_enters(files, tmp_path, capsys, value, 
         ],
         "evaluate data": ["predictor", "evaluate", files / "good.pt", "--data", data],
     }[where]
-    _one_line_exit_2(argv, capsys, "shard_00000.npz", "NaN or infinite", "trial 1, frame 7, column 9")
+    one_line_exit_2(argv, capsys, "shard_00000.npz", "NaN or infinite", "trial 1, frame 7, column 9")
     assert not (tmp_path / "r").exists()
 
 
@@ -376,8 +368,13 @@ def test_nan_weights_are_refused_where_they_enter(files, tmp_path, capsys, comma
             "--set",
             f"predictor.checkpoint={files / 'nan.pt'}",
         ]
-    captured = _one_line_exit_2(argv, capsys, "nan.pt", "NaN or infinite")
+    captured = one_line_exit_2(argv, capsys, "nan.pt", "NaN or infinite")
     assert captured.out == ""
+
+
+#: The fewest actions whose replay holds more than MAX_REPLAY_VALUES numbers (2.4 million: a 40-million-action file
+#: took 37 s to write and read for the same one line).
+JUST_TOO_MANY_ACTIONS = (MAX_REPLAY_VALUES // FRAME_SIZE - OPENING_FRAMES) // FRAMES_PER_ACTION + 1
 
 
 def _spec_with_speed(speed):
@@ -391,13 +388,13 @@ def _spec_with_speed(speed):
         (_spec_with_speed(1e6), "maximum start speed"),
         (_spec_with_speed(100.001), "maximum start speed"),
         ([SPEC] * 16385, "at most 16384"),
-        ({**SPEC, "actions": [0] * 40_000_000}, "too long to replay"),
+        ({**SPEC, "actions": [0] * JUST_TOO_MANY_ACTIONS}, "too long to replay"),
     ],
 )
 def test_physical_limits_of_specs(tmp_path, capsys, content, expected):
     spec = tmp_path / "spec.json"
     spec.write_text(json.dumps(content))
-    _one_line_exit_2(["simulate", spec, "--out", tmp_path / "f.npy"], capsys, expected)
+    one_line_exit_2(["simulate", spec, "--out", tmp_path / "f.npy"], capsys, expected)
     assert not (tmp_path / "f.npy").exists()
 
 
@@ -418,7 +415,7 @@ NO_FORCE_SETUPS = "[" + ",".join(f"[0,0,0,0,0,0,{h}]" for h in "ABCD") + ",[0,0,
     ],
 )
 def test_a_data_config_whose_exclusions_leave_no_setup_errors(tmp_path, capsys, overrides, expected):
-    _one_line_exit_2(_generate(tmp_path / "o", *overrides), capsys, expected)
+    one_line_exit_2(_generate(tmp_path / "o", *overrides), capsys, expected)
     assert not (tmp_path / "o").exists()
 
 
@@ -465,7 +462,7 @@ def test_frames_no_world_makes_are_refused_where_they_enter(files, tmp_path, cap
         with np.load(files / "set" / "shard_00000.npz") as npz:
             np.save(tmp_path / "frames.npy", edit(npz["frames"]))
         argv = ["observe", tmp_path / "frames.npy", "--out", tmp_path / "post.json"]
-        _one_line_exit_2(argv, capsys, "frames.npy[1][7]", expected)
+        one_line_exit_2(argv, capsys, "frames.npy[1][7]", expected)
         assert not (tmp_path / "post.json").exists()
         return
     data = _copy_set(files, tmp_path, frames=edit)
@@ -475,7 +472,7 @@ def test_frames_no_world_makes_are_refused_where_they_enter(files, tmp_path, cap
         "evaluate data": ["predictor", "evaluate", files / "good.pt", "--data", data],
         "observe set": ["observe", data, "--out", tmp_path / "post.json"],
     }[where]
-    _one_line_exit_2(argv, capsys, "shard_00000.npz: trial[1][7]", expected)
+    one_line_exit_2(argv, capsys, "shard_00000.npz: trial[1][7]", expected)
     assert not (tmp_path / "r").exists() and not (tmp_path / "post.json").exists()
 
 
@@ -488,7 +485,7 @@ def test_frames_no_world_makes_are_refused_where_they_enter(files, tmp_path, cap
 )
 def test_frames_files_must_be_real_and_hold_a_trial(tmp_path, capsys, array, expected):
     np.save(tmp_path / "frames.npy", array)
-    _one_line_exit_2(["observe", tmp_path / "frames.npy"], capsys, "frames.npy", expected)
+    one_line_exit_2(["observe", tmp_path / "frames.npy"], capsys, "frames.npy", expected)
 
 
 @pytest.mark.parametrize(
@@ -511,25 +508,25 @@ def test_frames_files_must_be_real_and_hold_a_trial(tmp_path, capsys, array, exp
     ],
 )
 def test_cli_numbers_outside_their_range(capsys, argv, expected):
-    _one_line_exit_2(argv, capsys, expected)
+    one_line_exit_2(argv, capsys, expected)
 
 
 def test_an_empty_method_list_is_refused_before_anything_is_written(tmp_path, capsys):
     run_dir = tmp_path / "cmp"
     argv = ["experiment", "compare", "--no-progress", "--set", f"run_dir={run_dir}", "--set", "methods=[]"]
-    _one_line_exit_2(argv, capsys, "methods: is empty")
+    one_line_exit_2(argv, capsys, "methods: is empty")
     assert not run_dir.exists()
 
 
 def test_checkpoint_paths_are_named_as_given(files, tmp_path, capsys):
     (tmp_path / "loop.pt").symlink_to(tmp_path / "loop.pt")
-    _one_line_exit_2(["agent", "evaluate-catch", tmp_path / "loop.pt"], capsys, "loop.pt", "symbolic link")
+    one_line_exit_2(["agent", "evaluate-catch", tmp_path / "loop.pt"], capsys, "loop.pt", "symbolic link")
     (tmp_path / "empty.json").write_text("{}")
-    _one_line_exit_2(["agent", "evaluate-catch", tmp_path / "empty.json"], capsys, "empty.json: is not a checkpoint")
+    one_line_exit_2(["agent", "evaluate-catch", tmp_path / "empty.json"], capsys, "empty.json: is not a checkpoint")
     actor_weights = {"network": {"head.weight": torch.zeros(6, 8)}}
     save_checkpoint(tmp_path / "agent", actor_weights, {"hidden": 8, "step": 0})
     argv = ["predictor", "evaluate", tmp_path / "agent.pt", "--data", files / "set"]
-    _one_line_exit_2(argv, capsys, "agent.pt: is an RQN agent's checkpoint")
+    one_line_exit_2(argv, capsys, "agent.pt: is an RQN agent's checkpoint")
 
 
 def test_a_full_disk_names_the_file_and_keeps_what_was_written(files, tmp_path, capsys, monkeypatch):
@@ -546,7 +543,7 @@ def test_a_full_disk_names_the_file_and_keeps_what_was_written(files, tmp_path, 
 
     out = tmp_path / "set"
     monkeypatch.setattr(Path, "write_bytes", full_on_the_second_shard)
-    _one_line_exit_2(_generate(out), capsys, f"{out / 'shard_00001.npz'}: No space left on device", "are kept")
+    one_line_exit_2(_generate(out), capsys, f"{out / 'shard_00001.npz'}: No space left on device", "are kept")
     assert json.loads((out / "partial.json").read_text())["shards"].keys() == {"0"}
     monkeypatch.undo()
     assert main([str(a) for a in _generate(out)]) == 0  # the same command finishes the set, to the same bytes
@@ -592,5 +589,5 @@ def test_an_os_error_naming_no_file_is_an_internal_error_with_its_traceback(tmp_
 )
 def test_keys_whose_memory_or_time_grows_are_bounded(tmp_path, capsys, argv, key):
     run_dir = tmp_path / "run"
-    _one_line_exit_2([*argv, "--set", f"run_dir={run_dir}"], capsys, f"{key}: ", "is above the maximum")
+    one_line_exit_2([*argv, "--set", f"run_dir={run_dir}"], capsys, f"{key}: ", "is above the maximum")
     assert not run_dir.exists()

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 import torch
 from _argv import TINY_TRAIN, set_args
+from one_line import one_line_exit_2
 from under_test import subprocess_env
 
 from physlearn.config_files import CONFIG_DIR
@@ -84,8 +85,15 @@ def unbroken_set(tmp_path_factory, generate_set):
     return _set_files(generate_set(CONFIG_DIR / "data" / "train.yaml", out, *DATA, "--set", "workers=0"))
 
 
-@pytest.mark.parametrize("mode, sig", [("ray", signal.SIGTERM), ("ray", signal.SIGINT), ("serial", signal.SIGTERM)])
-def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path, unbroken_set, mode, sig):
+#: (mode stopped in, signal, workers of the re-run): the set stopped under Ray by SIGINT is finished serially, which
+#: also shows the bytes do not depend on the mode (and saves a Ray start; the SIGTERM case resumes under Ray).
+STOPS = [("ray", signal.SIGTERM, "2"), ("ray", signal.SIGINT, "0"), ("serial", signal.SIGTERM, "0")]
+
+
+@pytest.mark.parametrize("mode, sig, resume_workers", STOPS)
+def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(
+    tmp_path, capsys, unbroken_set, mode, sig, resume_workers
+):
     out = tmp_path / "set"
     workers = "2" if mode == "ray" else "0"
     proc = _start(*_generate_args(out, "--set", f"workers={workers}"))
@@ -95,18 +103,13 @@ def test_data_generate_stops_on_a_signal_and_resumes_to_the_same_bytes(tmp_path,
     assert proc.returncode == 0, err[-2000:]
     assert "stopped:" in err and "partial set" in err and "Traceback" not in err
     assert not (out / MANIFEST).exists() and 1 <= _shards_recorded(out) < N_TRIALS
-    inspect = _run("data", "inspect", str(out), timeout=None)
-    assert (
-        inspect.returncode == 2
-        and "is a partial trial set" in inspect.stderr
-        and len(inspect.stderr.strip().splitlines()) == 1
-    )
-    again = _run(*_generate_args(out, "--set", f"workers={workers}"))
+    one_line_exit_2(["data", "inspect", out], capsys, "is a partial trial set")
+    again = _run(*_generate_args(out, "--set", f"workers={resume_workers}"))
     assert again.returncode == 0, again.stderr[-2000:]
     assert _set_files(out) == unbroken_set
 
 
-def test_data_generate_killed_with_sigkill_resumes_to_the_same_bytes(tmp_path, unbroken_set):
+def test_data_generate_killed_with_sigkill_resumes_to_the_same_bytes(tmp_path, capsys, unbroken_set):
     out = tmp_path / "set"
     proc = _start(*_generate_args(out, "--set", "workers=0"))
     _wait_for(lambda: _shards_recorded(out) >= 2, proc)
@@ -118,8 +121,7 @@ def test_data_generate_killed_with_sigkill_resumes_to_the_same_bytes(tmp_path, u
     assert again.returncode == 0, again.stderr[-2000:]
     assert _set_files(out) == unbroken_set
     assert all(unbroken_set[name] == data for name, data in kept.items())
-    other = _run(*_generate_args(out), timeout=None)
-    assert other.returncode == 2 and "already holds a complete trial set" in other.stderr
+    one_line_exit_2(_generate_args(out), capsys, "already holds a complete trial set")
 
 
 @pytest.fixture(scope="module")
@@ -134,22 +136,28 @@ def pretrain_sets(tmp_path_factory):
     return root
 
 
+#: The pre-training run the signals stop: one epoch of 4,000 single-sample steps, so a signal 1 s in lands inside it.
+PRETRAIN = {"epochs": 1, "batch_size": 1, "epoch_samples": 4000, "test_samples": 200, "checkpoint_steps": 0}
+
+
 def _pretrain_args(root: Path, run: Path) -> list[str]:
-    keys = {
-        "run_dir": run,
-        "train_data": root / "train",
-        "test_data": root / "test",
-        "epochs": 1,
-        "batch_size": 1,
-        "epoch_samples": 4000,
-        "test_samples": 200,
-        "checkpoint_steps": 0,
-    }
+    keys = {"run_dir": run, "train_data": root / "train", "test_data": root / "test", **PRETRAIN}
     return [arg for key, value in keys.items() for arg in ("--set", f"{key}={value}")]
 
 
+@pytest.fixture(scope="module")
+def straight_weights(tmp_path_factory, pretrain_sets) -> dict:
+    """The weights an unbroken run of ``PRETRAIN`` ends with (run once here, for every signal)."""
+    run_dir = tmp_path_factory.mktemp("straight")
+    data = {"train_data": str(pretrain_sets / "train"), "test_data": str(pretrain_sets / "test")}
+    pretrain(PretrainConfig(run_dir=str(run_dir), **data, **PRETRAIN), progress=False)
+    return load_checkpoint(run_dir / "checkpoints" / "epoch_0001.pt")[0]["model"]
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_exactly(tmp_path, pretrain_sets, sig):
+def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_exactly(
+    tmp_path, pretrain_sets, straight_weights, sig
+):
     run = tmp_path / "run"
     proc = _start("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--no-progress")
     _wait_for(lambda: (run / "config.yaml").exists(), proc)  # written when training begins
@@ -160,23 +168,11 @@ def test_predictor_pretrain_stopped_in_its_first_epoch_checkpoints_and_resumes_e
     assert out.startswith("stopped early: 0 epochs") and "checkpoint None" not in out
     assert "physlearn predictor: stopped: on a signal; checkpoint " in err.strip().splitlines()[-1]
     _, meta = load_checkpoint(run / "checkpoints" / "latest.pt")
-    assert meta["epoch"] == 0 and 0 < meta["within_epoch"]["steps"] < 4000
+    assert meta["epoch"] == 0 and 0 < meta["within_epoch"]["steps"] < PRETRAIN["epoch_samples"]
     resumed = _run("predictor", "pretrain", *_pretrain_args(pretrain_sets, run), "--resume", "--no-progress")
     assert resumed.returncode == 0, resumed.stderr[-2000:]
-    config = PretrainConfig(
-        run_dir=str(tmp_path / "straight"),
-        train_data=str(pretrain_sets / "train"),
-        test_data=str(pretrain_sets / "test"),
-        epochs=1,
-        batch_size=1,
-        epoch_samples=4000,
-        test_samples=200,
-        checkpoint_steps=0,
-    )
-    pretrain(config, progress=False)
     broken, _ = load_checkpoint(run / "checkpoints" / "epoch_0001.pt")
-    straight, _ = load_checkpoint(tmp_path / "straight" / "checkpoints" / "epoch_0001.pt")
-    assert all(torch.equal(broken["model"][key], straight["model"][key]) for key in straight["model"])
+    assert all(torch.equal(broken["model"][key], straight_weights[key]) for key in straight_weights)
 
 
 # -- the loops' commands in Ray mode (their code is the training loop's; the mechanism is init_ray and the stop flag)
