@@ -85,7 +85,7 @@ def _host_port(address: str) -> tuple[str, int] | None:
 def wait_for_address(address: str, where: str) -> None:
     """Wait (bounded, signals honoured) until something listens at ``address``; else an InputError naming it."""
     from physlearn.errors import InputError
-    from physlearn.runs import Stopped, raise_if_stopped_at_start
+    from physlearn.runs import Stopped, raise_if_stop_requested
 
     target = _host_port(address)
     if target is None:
@@ -106,7 +106,7 @@ def wait_for_address(address: str, where: str) -> None:
             signal.signal(sig, stop_waiting)
     deadline = time.monotonic() + timeout
     try:
-        raise_if_stopped_at_start()
+        raise_if_stop_requested(f"while waiting for the Ray cluster at {address}")
         while True:
             try:
                 socket.create_connection(target, timeout=min(1.0, timeout)).close()

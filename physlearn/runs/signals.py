@@ -155,6 +155,23 @@ def stop_at_once() -> Iterator[None]:
             signal.signal(sig, old)
 
 
+#: The flags of the :func:`graceful_stop` blocks now open (innermost last), for :func:`raise_if_stop_requested`.
+_listening: list[StopRequested] = []
+
+
+def raise_if_stop_requested(during: str) -> None:
+    """:class:`Stopped` if a signal came before a wait for something outside (a Ray cluster's address) began.
+
+    Its handler is installed only when the wait starts; a signal between the job's :func:`graceful_stop` and then
+    only set the job's flag, and the wait ran its whole timeout with the command not ending (seen in a loaded CI run:
+    600 s of waiting for an address nobody served, after a SIGTERM).
+    """
+    raise_if_stopped_at_start()
+    requested = next((stop for stop in reversed(_listening) if stop.requested), None)
+    if requested is not None:
+        raise Stopped(f"by {requested.signal_name} {during}")
+
+
 @contextmanager
 def graceful_stop() -> Iterator[StopRequested]:
     """Turn Ctrl-C and SIGTERM into a flag, so a job can write a last checkpoint and exit cleanly.
@@ -179,8 +196,10 @@ def graceful_stop() -> Iterator[StopRequested]:
     previous = _install(handler)
     if previous:
         stop._handler = handler
+    _listening.append(stop)
     try:
         yield stop
     finally:
+        _listening.remove(stop)
         for sig, old in previous.items():
             signal.signal(sig, _interrupt if stop.requested else old)

@@ -14,12 +14,13 @@ import subprocess
 import sys
 import time
 
+import pytest
 import ray
 from under_test import start_physlearn, subprocess_env
 
 from physlearn import ray_session as session
 from physlearn.config_files import resolve_config_path
-from physlearn.runs import LOCK_FILE
+from physlearn.runs import LOCK_FILE, Stopped, graceful_stop
 
 
 def _unused_port() -> int:
@@ -64,6 +65,24 @@ def test_a_signal_while_waiting_for_a_cluster_stops_at_once_and_leaves_no_lock(t
     assert proc.returncode == 0, err
     assert "stopped: by SIGTERM" in err.strip().splitlines()[-1] and "Traceback" not in err
     assert not (run_dir / LOCK_FILE).exists()
+
+
+def test_a_stop_requested_before_the_wait_begins_ends_it_at_once(monkeypatch):
+    """The signal the test above sends can come before the wait (the imports and set-up took over 6 s at a load of 9):
+    the job's flag is set then, and the wait must not outlast it (it ran its whole timeout)."""
+    monkeypatch.setenv(session.CONNECT_TIMEOUT_ENV, "30")
+    handlers = {sig: signal.getsignal(sig) for sig in session.STOP_SIGNALS}
+    try:
+        with graceful_stop() as stop:
+            signal.raise_signal(signal.SIGTERM)  # the job's handler: the flag only
+            assert stop.requested
+            started = time.monotonic()
+            with pytest.raises(Stopped, match="by SIGTERM while waiting for the Ray cluster"):
+                session.wait_for_address(f"127.0.0.1:{_unused_port()}", "address")
+            assert time.monotonic() - started < 5
+    finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
 
 
 def test_without_an_address_the_runtime_is_private(monkeypatch):
