@@ -35,6 +35,11 @@ def test_unknown_method_is_named():
     assert err.value.field == "methods[1]"
 
 
+#: Each unit's frame budget: evaluated at 0, half-way and the end, two loops of the separate method (1,500 frames,
+#: as before, took 44 s against 38 s side by side; the stages' fixed costs are most of the test's time).
+UNIT_FRAMES = 750
+
+
 def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_session, tmp_path, predictor_checkpoint):
     overrides = [
         f"run_dir={tmp_path / 'cmp'}",
@@ -46,8 +51,8 @@ def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_sessi
         "pretrain.catch_minutes=0.05",
         "pretrain.catch_worlds=8",
         "active.agent.hidden=22",
-        "active.frames=1500",
-        "active.eval_every=750",
+        f"active.frames={UNIT_FRAMES}",
+        f"active.eval_every={UNIT_FRAMES // 2}",
         "active.test_trials=1",
         "active.test_samples=300",
         "active.learn_start=50",
@@ -56,7 +61,7 @@ def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_sessi
         "active.rollout.worlds_per_worker=8",
         "active.rollout.chunk_actions=4",
         "active.separate.agent_actions_per_loop=64",
-        "active.separate.frames_per_loop=750",
+        f"active.separate.frames_per_loop={UNIT_FRAMES // 2}",
         "active.knowledge.hypotheses=64",
         "infogain_intrinsic.info_gain_hypotheses=16",
         "cross_play.trials=2",
@@ -77,7 +82,7 @@ def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_sessi
     summary = json.loads((tmp_path / "cmp" / "summary.json").read_text())
     units = summary["units"]
     assert set(units) == set(METHODS) and all(len(rows) == 2 for rows in units.values())
-    assert all(row["behaviour"]["frames"] >= 1500 for rows in units.values() for row in rows)
+    assert all(row["behaviour"]["frames"] >= UNIT_FRAMES for rows in units.values() for row in rows)
     assert all(row["rqn_updates"] > 0 and row["target_copies"] >= 0 for row in units["concurrent"])
     assert set(summary["knowledge"]) == {"entropy", "p_true", "force_accuracy", "mass_accuracy"}
     assert set(summary["knowledge"]["force_accuracy"]) == set(METHODS)
@@ -88,7 +93,7 @@ def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_sessi
     assert len(curves) == 2 * len(METHODS) and {tuple(c["world"]) for c in curves} == {
         tuple(w) for w in DISSERTATION_WORLDS
     }
-    assert all(c["frames"][-1] >= 1500 for c in curves)
+    assert all(c["frames"][-1] >= UNIT_FRAMES for c in curves)
     unit_dirs = sorted((tmp_path / "cmp" / "units").glob("*/*"))
     assert len(unit_dirs) == 2 * len(METHODS)
     for unit_dir in unit_dirs:  # every unit's files came back from its Ray task to the driver's run directory
