@@ -54,7 +54,6 @@ from physlearn.models.factory import CHECKPOINT_FORMAT, checkpoint_tensors, mode
 from physlearn.runs import Run, load_checkpoint, save_checkpoint
 from physlearn.training.active import ActiveConfig, ActiveTrainer
 from physlearn.training.intrinsic import IntrinsicConfig
-from physlearn.training.loop import LoopConfig
 from physlearn.training.observers import TrainingObserver
 from physlearn.training.pretrain_predictor import evaluate_loss, train_epoch
 from physlearn.training.world_identification import IdentificationConfig, UnitIdentification
@@ -215,7 +214,8 @@ def train_agent(
         oracle=False,
         intrinsic=dataclasses.replace(config.intrinsic),
     )
-    active.loop = LoopConfig(serial=True, log_every=256, log_every_s=0.0, checkpoint_every_s=0.0)
+    # replace, not a fresh LoopConfig: any later change of ActiveConfig's loop defaults carries over here too
+    active.loop = dataclasses.replace(active.loop, serial=True, log_every=256, log_every_s=0.0, checkpoint_every_s=0.0)
     active.identification.enabled = False  # the agent phase trains no predictor (chains infer z when they continue)
     active.rqn.learn_start = max(config.agent_batch, min(2000, config.agent_actions // 4))
     active.rqn.agent.hidden = config.agent_hidden
