@@ -2,11 +2,14 @@
 
 Passive and random agents play one trial in each of ``--worlds`` worlds per seed, drawn as the judge draws its
 held-out worlds but with another ``--world-seed`` (so the judge's own worlds are not the calibration set). The
-segments observer reads each trial once: its evidence (squared error and noise term per setup, the ideal
-observer's sufficient statistics) does not depend on sigma, so every sigma of the grid is scored from one pass.
-Prints, per play and sigma, the force and mass accuracy at each reading time, and writes them as JSON.
+segments observer reads each trial once: its evidence (:meth:`SegmentObserver.evidence`: the segments' squared
+error and noise term per setup, the ideal observer's sufficient statistics, and the perceived collisions' sums)
+does not depend on sigma, so every sigma of the grid is scored from one pass. ``--collisions`` and ``--held`` set
+the observer's two flags (docs/perceiving.md); ``--collision-scales`` scores the collisions with that multiple of
+the positions' sigma too (1: one perceptual noise). Prints, per play, sigma and scale, the force and mass accuracy
+at each reading time, with the frames scored and collisions read per trial, and writes them as JSON.
 
-    python scripts/calibrate_segments.py --worlds 20 --seeds 2 --out /tmp/w9/noisy/calibration.json
+    python scripts/calibrate_segments.py --worlds 20 --seeds 2 --collisions --held --out /tmp/w10/calibration.json
 """
 
 from __future__ import annotations
@@ -20,29 +23,40 @@ import numpy as np
 import torch
 
 from physlearn.experiments.pretraining import held_out_worlds
-from physlearn.inference.config import InferenceConfig
+from physlearn.inference.config import InferenceConfig, SegmentConfig
 from physlearn.inference.ideal import posterior_judgement
+from physlearn.inference.segments import SegmentEvidence
 from physlearn.judge.config import JudgeConfig
 from physlearn.judge.judging import trial_question
 from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy
 from physlearn.judge.run import build_learner, world_start
-from physlearn.observer.posterior import Evidence, log_posterior_from
+from physlearn.observer.posterior import log_posterior_from
 from physlearn.world.setups import WorldSetup
 
 SIGMAS = (0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5)
 READ_FRAMES = (300, 600, 1200, 1800, 2700)
 
 
-def evidence_at(observer, frames: np.ndarray) -> list[Evidence]:
+def evidence_at(observer, frames: np.ndarray) -> list[SegmentEvidence]:
     """The observer's evidence after each of READ_FRAMES frames of ``frames``."""
     observer.reset()
     snapshots, seen = [], 0
     for frame in READ_FRAMES:
         observer.observe(frames[seen:frame])
         seen = frame
-        snapshots.append(Evidence(observer.sq_error.copy(), observer.noise_dot.copy(), observer.frames_scored))
+        snapshots.append(observer.evidence())
     return snapshots
+
+
+def log_posterior(evidence: SegmentEvidence, sigma: float, collision_scale: float) -> np.ndarray:
+    """The posterior with the positions seen through ``sigma`` and the collisions through ``collision_scale``
+    times it (1: :meth:`SegmentEvidence.log_posterior`)."""
+    if collision_scale == 1.0 or not evidence.collisions.collisions:
+        return evidence.log_posterior(sigma)
+    log_like = log_posterior_from(evidence.positions, sigma, sigma)
+    log_like = log_like + evidence.collisions.log_likelihood(sigma * collision_scale)
+    return log_like - np.logaddexp.reduce(log_like)
 
 
 def main() -> None:
@@ -51,19 +65,33 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--world-seed", type=int, default=7)
     parser.add_argument("--plays", default="passive,random")
+    parser.add_argument("--collisions", action="store_true", help="read collisions through the noise")
+    parser.add_argument("--held", action="store_true", help="segments go on while a puck is held")
+    parser.add_argument("--collision-scales", default="1", help="comma-separated multiples of sigma for collisions")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     torch.set_num_threads(1)
+    scales = [float(x) for x in args.collision_scales.split(",")]
     config = JudgeConfig(world_seed=args.world_seed, trial_frames=max(READ_FRAMES))
-    config.learner = InferenceConfig(method="segments")
+    config.learner = InferenceConfig(
+        method="segments", segments=SegmentConfig(collisions=args.collisions, held=args.held)
+    )
     observer = build_learner(config)
     worlds = held_out_worlds(args.worlds, args.world_seed)
     setups = [WorldSetup.parse(w) for w in worlds]
-    results: dict = {"sigmas": list(SIGMAS), "read_frames": list(READ_FRAMES), "worlds": worlds, "plays": {}}
+    results: dict = {
+        "sigmas": list(SIGMAS),
+        "collision_scales": scales,
+        "read_frames": list(READ_FRAMES),
+        "collisions": args.collisions,
+        "held": args.held,
+        "worlds": worlds,
+        "plays": {},
+    }
     for play in args.plays.split(","):
-        scores = np.zeros((len(SIGMAS), len(READ_FRAMES), 2))
-        scored_frames = np.zeros(len(READ_FRAMES))
-        trials, start = 0, time.time()
+        scores = np.zeros((len(scales), len(SIGMAS), len(READ_FRAMES), 2))
+        scored_frames, collisions = np.zeros(len(READ_FRAMES)), np.zeros(len(READ_FRAMES))
+        trials, start, cpu = 0, time.time(), time.process_time()
         for seed in range(args.seeds):
             starts = [world_start(config, k, seed) for k in range(len(worlds))]
             questions = [trial_question(k, seed) for k in range(len(worlds))]
@@ -71,23 +99,42 @@ def main() -> None:
             frames = play_trial(policy, setups, starts, questions, config.trial_frames)
             for k, truth in enumerate(setups):
                 for r, evidence in enumerate(evidence_at(observer, frames[k])):
-                    scored_frames[r] += evidence.frames_scored
-                    for s, sigma in enumerate(SIGMAS):
-                        judged = posterior_judgement(log_posterior_from(evidence, sigma, sigma), observer.space)
-                        scores[s, r] = scores[s, r] + judged.score(truth)
+                    scored_frames[r] += evidence.positions.frames_scored
+                    collisions[r] += evidence.collisions.collisions
+                    for c, scale in enumerate(scales):
+                        for s, sigma in enumerate(SIGMAS):
+                            judged = posterior_judgement(log_posterior(evidence, sigma, scale), observer.space)
+                            scores[c, s, r] = scores[c, s, r] + judged.score(truth)
                 trials += 1
         scores /= trials
         results["plays"][play] = {
             "trials": trials,
             "seconds": time.time() - start,
+            "cpu_seconds": time.process_time() - cpu,
             "frames_scored": (scored_frames / trials).tolist(),
-            "force": {str(s): scores[i, :, 0].tolist() for i, s in enumerate(SIGMAS)},
-            "mass": {str(s): scores[i, :, 1].tolist() for i, s in enumerate(SIGMAS)},
+            "collisions_read": (collisions / trials).tolist(),
+            "force": {
+                f"{s}x{scale}": scores[c, i, :, 0].tolist()
+                for c, scale in enumerate(scales)
+                for i, s in enumerate(SIGMAS)
+            },
+            "mass": {
+                f"{s}x{scale}": scores[c, i, :, 1].tolist()
+                for c, scale in enumerate(scales)
+                for i, s in enumerate(SIGMAS)
+            },
         }
-        print(f"{play}: {trials} trials in {time.time() - start:.0f} s; frames scored {scored_frames / trials}")
-        for i, sigma in enumerate(SIGMAS):
-            cells = " ".join(f"{f}:{scores[i, r, 0]:.2f}/{scores[i, r, 1]:.2f}" for r, f in enumerate(READ_FRAMES))
-            print(f"  sigma {sigma}: {cells}")
+        print(
+            f"{play}: {trials} trials in {time.time() - start:.0f} s ({time.process_time() - cpu:.0f} CPU s); "
+            f"per trial at {list(READ_FRAMES)}: frames scored {scored_frames / trials}, collisions read "
+            f"{collisions / trials}"
+        )
+        for c, scale in enumerate(scales):
+            for i, sigma in enumerate(SIGMAS):
+                cells = " ".join(
+                    f"{f}:{scores[c, i, r, 0]:.2f}/{scores[c, i, r, 1]:.2f}" for r, f in enumerate(READ_FRAMES)
+                )
+                print(f"  sigma {sigma} (collisions x{scale}): {cells}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=1))
     print(f"wrote {args.out}")

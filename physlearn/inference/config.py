@@ -72,6 +72,19 @@ class SegmentConfig:
         min=1,
     )
     seed: int = option(0, "seed of the perceptual noise", min=0, max=2**32 - 1)
+    collisions: bool = option(
+        False,
+        "read clean two-puck collisions through the noise: each puck's velocity before and after from a line "
+        "through its seen positions, the masses scored by the momentum balance (physlearn.inference.collisions)",
+    )
+    collision_frames: int = option(
+        DEFAULT_SEGMENT_FRAMES, "collisions: the most free frames each velocity's line is fitted over", min=3
+    )
+    held: bool = option(
+        False,
+        "a segment goes on while a puck is held: the held puck moves as seen, the others by the free step, and only "
+        "those others are scored (a wall or puck contact still ends it)",
+    )
 
 
 @dataclass

@@ -6,7 +6,7 @@ import numpy as np
 import torch
 
 from physlearn.data.windows import INPUT_FRAMES
-from physlearn.models.relational import contact_gate
+from physlearn.models.relational import contact_gate, surface_gate
 from physlearn.observer.posterior import check_frames
 from physlearn.world.constants import N_PUCKS
 from physlearn.world.layout import PUCKS, held_so_far
@@ -19,6 +19,9 @@ class FrameHistory:
         self.frames = np.zeros((0, 0), dtype=np.float32)
         #: Per frame index: whether the window ending there is free motion (every puck free and unheld).
         self.free = np.zeros(0, dtype=bool)
+        #: Per frame index: whether the window ending there touches nothing (no puck near a wall or a puck), held
+        #: pucks or not: free motion for every puck that is not held.
+        self.untouched = np.zeros(0, dtype=bool)
         #: Per frame (T, 4): the pucks held in it or before, which move with the held damping from then on.
         self.held_so_far = np.zeros((0, N_PUCKS), dtype=bool)
 
@@ -31,12 +34,13 @@ class FrameHistory:
         before = len(self.frames)
         self.frames = new if before == 0 else np.concatenate([self.frames, new])
         targets = np.arange(max(before, INPUT_FRAMES), len(self.frames))
-        free = np.zeros(len(self.frames), dtype=bool)
-        free[: len(self.free)] = self.free
+        free, untouched = (np.zeros(len(self.frames), dtype=bool) for _ in range(2))
+        free[: len(self.free)], untouched[: len(self.untouched)] = self.free, self.untouched
         if len(targets):
-            inputs, _ = self.windows(targets)
-            free[targets] = (contact_gate(torch.from_numpy(inputs)) == 0).all(dim=1)[:, 0].numpy()
-        self.free = free
+            inputs = torch.from_numpy(self.windows(targets)[0])
+            free[targets] = (contact_gate(inputs) == 0).all(dim=1)[:, 0].numpy()
+            untouched[targets] = (surface_gate(inputs) == 0).all(dim=1).numpy()
+        self.free, self.untouched = free, untouched
         self.held_so_far = held_so_far(self.frames)
         return targets
 

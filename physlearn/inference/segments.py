@@ -12,25 +12,56 @@ evidence is kept as the same two sums the ideal observer keeps.
 
 A segment starts at the first frame from which the motion is free and runs ``segment_frames`` frames or up to its
 first window not in free motion (a contact or a held puck: the free step knows no collisions), so this observer
-sees fewer frames than the ideal one, which replays contacts too. z is the posterior mean, the judgements the
-marginals' most probable answers, ``uncertainty()`` the entropy in nats; the model's own world follows the posterior
-mean.
+sees fewer frames than the ideal one, which replays contacts too. Two additions read what an experiment shows
+(docs/perceiving.md), each a flag of :class:`~physlearn.inference.config.SegmentConfig`:
+
+- ``held``: a segment goes on while a puck is held (only a wall or puck contact ends it). The held puck moves as
+  seen (it follows the cursor, which the observer sees): at each rolled step its state is the frame's, the other
+  pucks are rolled by the free step under each setup (feeling the held puck's pair forces where it is, with the
+  held damping once they have been held, :meth:`~physlearn.inference.history.FrameHistory.damped`), and only they
+  are scored (the held puck's error is zero). Encroaching, holding one puck near another, then shows the forces.
+- ``collisions``: each clean two-puck collision is read through the noise by the momentum balance of velocities
+  fitted to the seen positions on each side (:mod:`physlearn.inference.collisions`, whose docstring derives it).
+
+The evidence is kept as sigma-free sums (:meth:`SegmentObserver.evidence`), so a calibration scores every sigma
+from one pass. z is the posterior mean, the judgements the marginals' most probable answers, ``uncertainty()`` the
+entropy in nats; the model's own world follows the posterior mean.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from physlearn.data.windows import INPUT_FRAMES
+from physlearn.inference.collisions import CollisionEvidence, PerceivedCollisions
 from physlearn.inference.config import SegmentConfig
 from physlearn.inference.history import FrameHistory
 from physlearn.inference.ideal import PosteriorReadings
 from physlearn.models.relational import RelationalPredictor
-from physlearn.models.world_latent import all_latents
+from physlearn.models.world_latent import MASSES, all_latents
 from physlearn.observer.hypotheses import full_space
 from physlearn.observer.posterior import Evidence, log_posterior_from
-from physlearn.world.layout import POS, PUCKS, puck_view
+from physlearn.world.constants import N_PUCKS
+from physlearn.world.layout import HELD, POS, PUCKS, puck_view
+
+
+@dataclass(frozen=True)
+class SegmentEvidence:
+    """What the perceiving learner has read, as sigma-free sums: the segments' positions and the collisions."""
+
+    positions: Evidence
+    collisions: CollisionEvidence
+
+    def log_posterior(self, sigma: float) -> np.ndarray:
+        """The normalised log posterior (3645,) for perceptual noise ``sigma`` (the same on every seen position)."""
+        log_post = log_posterior_from(self.positions, sigma, sigma)
+        if not self.collisions.collisions:
+            return log_post
+        log_like = log_post + self.collisions.log_likelihood(sigma)
+        return log_like - np.logaddexp.reduce(log_like)
 
 
 class SegmentObserver(PosteriorReadings):
@@ -52,15 +83,21 @@ class SegmentObserver(PosteriorReadings):
         self.frames_scored = 0
         #: The frame the next segment's rollouts start from (its last input frame).
         self.next_start = INPUT_FRAMES - 1
+        log2_masses = all_latents()[:, MASSES].astype(np.float64)
+        #: The collisions' own noise draws (per frame), apart from the segments' stream.
+        self.collisions = PerceivedCollisions(
+            log2_masses, self.config.collision_frames, np.random.default_rng([self.config.seed, 1])
+        )
         self.model.set_world(None)
 
     def observe(self, frames: np.ndarray) -> None:
         self.history.append(frames)
         self.frames_seen = len(self.history)
         k, last = self.config.segment_frames, len(self.history) - 1
+        rollable = self.history.untouched if self.config.held else self.history.free
         while self.next_start < last:
             start = self.next_start
-            free = self.history.free[start + 1 : min(start + k, last) + 1]
+            free = rollable[start + 1 : min(start + k, last) + 1]
             if not free[0]:  # no rollout can start here: try the next frame
                 self.next_start += 1
                 continue
@@ -69,6 +106,9 @@ class SegmentObserver(PosteriorReadings):
             scored = len(free) if free.all() else int(np.argmin(free))  # up to its first window not in free motion
             self._score(start, scored)
             self.next_start = start + scored
+        if self.config.collisions:
+            held = self.history.held_so_far
+            self.collisions.update(self.history.frames, held[np.maximum(np.arange(len(held)) - 1, 0)])
         self.model.set_world(torch.from_numpy(self.z))
 
     @torch.no_grad()
@@ -79,9 +119,12 @@ class SegmentObserver(PosteriorReadings):
         seq = window.unsqueeze(0).repeat(h, 1, 1)
         damped = torch.from_numpy(self.history.damped(np.array([start + 1]))).repeat(h, 1)
         for step in range(k):
-            seq[:, INPUT_FRAMES + step, PUCKS] = self.model.free_step(
-                seq[:, step : step + INPUT_FRAMES], self.latents, damped
-            )
+            if self.config.held:
+                damped = torch.from_numpy(self.history.damped(np.array([start + step + 1]))).repeat(h, 1)
+            pucks = self.model.free_step(seq[:, step : step + INPUT_FRAMES], self.latents, damped)
+            if self.config.held:
+                pucks = self._drive_held(pucks, window[INPUT_FRAMES + step - 1 : INPUT_FRAMES + step + 1])
+            seq[:, INPUT_FRAMES + step, PUCKS] = pucks
         predicted = puck_view(seq[:, INPUT_FRAMES:])[..., POS].reshape(h, k, -1)
         truth = puck_view(window[INPUT_FRAMES:])[..., POS].reshape(1, k, -1)
         error = (predicted - truth).double().numpy()
@@ -89,7 +132,28 @@ class SegmentObserver(PosteriorReadings):
         self.noise_dot += np.einsum("hkd,kd->h", error, self.rng.standard_normal(error.shape[1:]))
         self.frames_scored += k
 
+    @staticmethod
+    def _drive_held(pucks: torch.Tensor, step_frames: torch.Tensor) -> torch.Tensor:
+        """The rolled pucks (H, 16) with those held in either of ``step_frames`` (2, 22: the step's two frames) set
+        to the target frame's state: the cursor moves them, as seen."""
+        driven = np.flatnonzero((step_frames[:, HELD] > 0.5).any(dim=0).numpy())
+        if not len(driven):
+            return pucks
+        pucks = pucks.clone().reshape(len(pucks), N_PUCKS, -1)
+        pucks[:, driven] = puck_view(step_frames[-1])[driven]
+        return pucks.reshape(len(pucks), -1)
+
+    @property
+    def collisions_read(self) -> int:
+        """How many collisions the observer has read (0 unless ``collisions``)."""
+        return self.collisions.evidence.collisions
+
+    def evidence(self) -> SegmentEvidence:
+        """What the observer has read so far, as sigma-free sums (copies): any sigma's posterior is
+        ``evidence().log_posterior(sigma)``."""
+        positions = Evidence(self.sq_error.copy(), self.noise_dot.copy(), self.frames_scored)
+        return SegmentEvidence(positions, self.collisions.evidence)
+
     def log_probabilities(self) -> np.ndarray:
         """The normalised log posterior (3645,) over the setups (``full_space`` order)."""
-        sigma = self.config.sigma
-        return log_posterior_from(Evidence(self.sq_error, self.noise_dot, self.frames_scored), sigma, sigma)
+        return self.evidence().log_posterior(self.config.sigma)

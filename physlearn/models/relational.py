@@ -251,16 +251,20 @@ def nearest_surface_over_steps(frames: torch.Tensor) -> torch.Tensor:
     return nearest_surface(instants.reshape(-1, N_PUCKS, 2)).reshape(len(frames), -1, N_PUCKS).amin(dim=1)
 
 
+def surface_gate(frames: torch.Tensor) -> torch.Tensor:
+    """Per puck (B, 4): 1 where it may touch a wall or a puck over the last step or the next
+    (:func:`nearest_surface_over_steps`), 0 where it cannot, blended between; held or not."""
+    nearest = nearest_surface_over_steps(frames)
+    return ((FREE_FROM - nearest) / (FREE_FROM - CONTACT_FROM)).clamp(0.0, 1.0)
+
+
 def contact_gate(frames: torch.Tensor) -> torch.Tensor:
     """Per puck (B, 4, 1): 1 where it may touch a wall or a puck or is held, 0 in free motion, blended between.
 
-    A puck near a surface over the last step or the next (:func:`nearest_surface_over_steps`), or held in any
-    of the 5 frames, is not free.
+    A puck near a surface (:func:`surface_gate`), or held in any of the 5 frames, is not free.
     """
-    nearest = nearest_surface_over_steps(frames)
-    near = ((FREE_FROM - nearest) / (FREE_FROM - CONTACT_FROM)).clamp(0.0, 1.0)
     held = frames[..., HELD].amax(dim=1)
-    return torch.maximum(near, held)[..., None]
+    return torch.maximum(surface_gate(frames), held)[..., None]
 
 
 def free_step_velocity(

@@ -54,7 +54,7 @@ def play_passive(learner, signal, setup, start, actions, question=None):
 
 def first_collision_action(inference) -> int:
     """The action whose frames hold the first collision the learner weighed."""
-    from physlearn.experimenter.collisions import collision_steps
+    from physlearn.inference.collisions import collision_steps
 
     frames = inference.history.frames
     (t, *_), *_ = collision_steps(frames, inference.history.held_so_far)

@@ -1,0 +1,220 @@
+"""Collisions between two pucks, and what one says about their masses through perceptual noise.
+
+Both learners read collisions (the evidence for masses: a puck that feels no force never shows its mass in free
+motion). :func:`collision_steps` finds the clean ones in exact frames; the noise-free learner weighs their exact
+velocity changes (:mod:`physlearn.experimenter.collisions`), the perceiving learner
+(:class:`~physlearn.inference.segments.SegmentObserver`) sees positions only, through noise, and reads each
+collision as :class:`PerceivedCollisions` does.
+
+**The momentum balance through noise.** For a collision of pucks i and j, each puck's velocity before and after is
+the slope of a least-squares line through its seen positions over up to ``n`` free frames on each side (frames
+where it touches nothing and is not held; the frames while the two touch are skipped). A line through frames with
+offsets ``c_s`` from their mean has slope ``sum_s w_s x_s`` with ``w_s = c_s / (dt sum c^2)``, so with seen
+positions ``x_s + sigma eps_s`` the measured velocity change of puck p is ``D_p + sigma eta_p`` with
+``eta_p ~ N(0, s_p^2)`` per coordinate, ``s_p^2 = sum w^2`` over both lines: the velocity noise that sigma implies.
+
+The contact impulse is equal and opposite, ``M_i D_i = -M_j D_j``. Write it through the relative velocity change
+``g = D_i - D_j``, whatever the masses: ``D_i = W_j g``, ``D_j = -W_i g`` with normalised masses
+``W_i = M_i / (M_i + M_j)``, ``W_j = 1 - W_i`` (an elastic bounce's ``g`` is set by the approach, not the masses).
+With a flat prior on ``g``, integrating the two Gaussian measurements over ``g`` (2 coordinates) leaves
+
+    log p(seen | masses) = -|W_i D_i + W_j D_j|^2 / (2 sigma^2 V) - log V + const,   V = W_i^2 s_i^2 + W_j^2 s_j^2:
+
+the momentum balance's misfit over its own variance, and an Occam term from the width of the integral. Only the
+ratio ``M_i / M_j`` enters, so it is scale-free in the masses' common factor. With the measured changes split into
+the exact frames' part and the noise's (``D = D0 + sigma eta``), ``|W_i D_i + W_j D_j|^2 = a + 2 sigma b + sigma^2 c``
+with sigma-free ``a``, ``b``, ``c`` per setup: :class:`CollisionEvidence` keeps their sums over collisions (divided
+by ``V``) and the sum of ``log V``, so any sigma is scored from one pass, as the segments' evidence is.
+
+It neglects the pair forces and the damping over the lines' frames (a straight line), and detecting a collision
+(that two pucks touched and bounced) reads the exact frames, as the segments' starts do: only the velocities are
+perceived. The noise on the lines' frames is drawn per frame, apart from the segments' own draws.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from physlearn.world.constants import (
+    CENTRE_X_MAX,
+    CENTRE_X_MIN,
+    CENTRE_Y_MAX,
+    CENTRE_Y_MIN,
+    DT,
+    FREE_DAMPING,
+    HELD_DAMPING,
+    N_PUCKS,
+    PUCK_RADIUS,
+)
+from physlearn.world.layout import HELD, POS, VEL, puck_view
+
+#: Two pucks count as touching within this much of their radii's sum (Box2D's contact skin and a step's travel).
+TOUCH_SLOP = 0.05
+#: A puck counts as away from the walls beyond this of its free centre range.
+WALL_CLEARANCE = 0.1
+#: The smallest velocity change (m/s, the two pucks' together) a step must show to count as a collision.
+MIN_IMPULSE = 0.05
+#: The fewest frames a line on either side of a perceived collision needs (two give a slope but no fit).
+MIN_LINE_FRAMES = 3
+
+_PAIR_I, _PAIR_J = np.triu_indices(N_PUCKS, k=1)
+
+
+def _gaps(pos: np.ndarray) -> np.ndarray:
+    """(T, 4, 4) distances between the puck centres ``pos`` (T, 4, 2); infinite on the diagonal."""
+    gaps = np.linalg.norm(pos[:, :, None] - pos[:, None], axis=-1)
+    gaps[:, np.arange(N_PUCKS), np.arange(N_PUCKS)] = np.inf
+    return gaps
+
+
+def _near_wall(pos: np.ndarray) -> np.ndarray:
+    """(...) bool: the centres ``pos`` (..., 2) within WALL_CLEARANCE of a wall's free range."""
+    return (
+        (pos[..., 0] < CENTRE_X_MIN + WALL_CLEARANCE)
+        | (pos[..., 0] > CENTRE_X_MAX - WALL_CLEARANCE)
+        | (pos[..., 1] < CENTRE_Y_MIN + WALL_CLEARANCE)
+        | (pos[..., 1] > CENTRE_Y_MAX - WALL_CLEARANCE)
+    )
+
+
+def collision_steps(frames: np.ndarray, damped: np.ndarray) -> list[tuple[int, int, int, np.ndarray, np.ndarray]]:
+    """The clean two-puck collisions between consecutive ``frames`` (T, 22): (step t (frame t-1 -> t), i, j,
+    r_i, r_j) for each step where exactly one pair touches, both away from the walls, nothing held; ``r`` is each
+    puck's velocity change beyond its damped free motion. ``damped`` (T, 4): the pucks moving with the held
+    damping in the step to each frame."""
+    out = []
+    pucks = puck_view(frames)
+    pos, vel = pucks[..., POS], pucks[..., VEL]
+    held = frames[:, HELD].max(axis=1) > 0.5
+    factor = np.where(damped, 1.0 - DT * HELD_DAMPING, 1.0 - DT * FREE_DAMPING)
+    for t in range(1, len(frames)):
+        if held[t - 1] or held[t]:
+            continue
+        gap = np.linalg.norm(pos[t, _PAIR_I] - pos[t, _PAIR_J], axis=-1)
+        touching = np.flatnonzero(gap < 2 * PUCK_RADIUS + TOUCH_SLOP)
+        if len(touching) != 1:
+            continue
+        i, j = int(_PAIR_I[touching[0]]), int(_PAIR_J[touching[0]])
+        if _near_wall(pos[t - 1 : t + 1, [i, j]]).any():
+            continue
+        r = vel[t, [i, j]] - factor[t, [i, j], None] * vel[t - 1, [i, j]]
+        if np.linalg.norm(r, axis=-1).sum() < MIN_IMPULSE:
+            continue
+        out.append((t, i, j, r[0], r[1]))
+    return out
+
+
+@dataclass(frozen=True)
+class CollisionEvidence:
+    """The perceived collisions' sigma-free sums per setup (module doc): ``misfit`` (a / V), ``noise_dot``
+    (b / V), ``noise_sq`` (c / V), ``log_variance`` (log V), and how many collisions were read."""
+
+    misfit: np.ndarray
+    noise_dot: np.ndarray
+    noise_sq: np.ndarray
+    log_variance: np.ndarray
+    collisions: int
+
+    @classmethod
+    def empty(cls, n_setups: int) -> CollisionEvidence:
+        return cls(*(np.zeros(n_setups) for _ in range(4)), 0)
+
+    def log_likelihood(self, sigma: float) -> np.ndarray:
+        """log p(seen | setup) (H,) up to a constant, for perceptual noise ``sigma``."""
+        square = self.misfit + 2.0 * sigma * self.noise_dot + sigma * sigma * self.noise_sq
+        return -square / (2.0 * sigma * sigma) - self.log_variance
+
+
+def _slope_weights(frames: np.ndarray) -> np.ndarray:
+    """The least-squares line's slope weights ``w_s`` over frame indices ``frames`` (velocity = sum w_s x_s)."""
+    offsets = frames - frames.mean()
+    return offsets / (DT * (offsets**2).sum())
+
+
+class PerceivedCollisions:
+    """The clean two-puck collisions of one world's frames, each read once through perceptual noise.
+
+    :meth:`update` takes the history so far; a collision is read once ``line_frames`` frames after the two pucks
+    stop touching are seen. ``log2_masses`` (H, 4): each setup's masses.
+    """
+
+    def __init__(self, log2_masses: np.ndarray, line_frames: int, rng: np.random.Generator):
+        self.masses = 2.0**log2_masses
+        self.line_frames = line_frames
+        self.rng = rng
+        self.noise = np.zeros((0, N_PUCKS, 2))
+        self.evidence = CollisionEvidence.empty(len(log2_masses))
+        self.pending: list[tuple[int, int, int]] = []
+        self.read: set[tuple[int, int, int]] = set()
+        self.checked = 0  # frames searched for collision steps so far
+
+    def update(self, frames: np.ndarray, damped: np.ndarray) -> None:
+        """Find the collisions in the new ``frames`` (T, 22, the world's frames so far; ``damped`` (T, 4) as
+        :func:`collision_steps`'s) and read each one whose after-lines are seen."""
+        new = len(frames) - len(self.noise)
+        self.noise = np.concatenate([self.noise, self.rng.standard_normal((new, N_PUCKS, 2))])
+        first = max(self.checked - 1, 0)
+        for t, i, j, _, _ in collision_steps(frames[first:], damped[first:]):
+            self.pending.append((first + t, i, j))
+        self.checked = len(frames)
+        pos = puck_view(frames)[..., POS].astype(np.float64)
+        gaps = _gaps(pos)
+        touching = gaps < 2 * PUCK_RADIUS + TOUCH_SLOP
+        held = frames[:, HELD] > 0.5
+        clear = ~(touching.any(axis=2) | _near_wall(pos) | held)  # (T, 4): a puck in free motion in that frame
+        waiting = []
+        for t, i, j in self.pending:
+            run = np.flatnonzero(~touching[:, i, j])
+            before, after = run[run < t], run[run > t]
+            if not len(after) or after[0] + self.line_frames > len(frames):
+                waiting.append((t, i, j))  # the pucks still touch, or the after-lines are not all seen yet
+                continue
+            start = before[-1] + 1 if len(before) else 0
+            key = (start, i, j)
+            if key in self.read:
+                continue
+            self.read.add(key)
+            others = [k for k in range(N_PUCKS) if k not in (i, j)]
+            during = slice(start, after[0])
+            if touching[during][:, [i, j]][:, :, others].any() or _near_wall(pos[during, [i, j]]).any():
+                continue  # a third puck or a wall took part: momentum is not the pair's alone
+            if held[during][:, [i, j]].any():
+                continue
+            self._read(pos, clear, start, int(after[0]), i, j)
+        self.pending = waiting
+
+    def _line(self, clear: np.ndarray, puck: int, first: int, step: int) -> np.ndarray:
+        """Up to ``line_frames`` consecutive clear frames of ``puck`` from ``first`` on, going by ``step``."""
+        frames = []
+        s = first
+        while 0 <= s < len(clear) and len(frames) < self.line_frames and clear[s, puck]:
+            frames.append(s)
+            s += step
+        return np.array(sorted(frames), dtype=np.int64)
+
+    def _read(self, pos: np.ndarray, clear: np.ndarray, start: int, end: int, i: int, j: int) -> None:
+        """Add the collision whose pucks touch in frames [start, end) to the evidence (module doc)."""
+        change, noise, spread = [], [], []
+        for puck in (i, j):
+            before, after = self._line(clear, puck, start - 1, -1), self._line(clear, puck, end, 1)
+            if min(len(before), len(after)) < MIN_LINE_FRAMES:
+                return
+            w_before, w_after = _slope_weights(before), _slope_weights(after)
+            change.append(w_after @ pos[after, puck] - w_before @ pos[before, puck])
+            noise.append(w_after @ self.noise[after, puck] - w_before @ self.noise[before, puck])
+            spread.append((w_before**2).sum() + (w_after**2).sum())
+        w_i = self.masses[:, i] / (self.masses[:, i] + self.masses[:, j])
+        w_j = 1.0 - w_i
+        balance = w_i[:, None] * change[0] + w_j[:, None] * change[1]
+        balance_noise = w_i[:, None] * noise[0] + w_j[:, None] * noise[1]
+        variance = w_i**2 * spread[0] + w_j**2 * spread[1]
+        e = self.evidence
+        self.evidence = CollisionEvidence(
+            e.misfit + (balance**2).sum(axis=1) / variance,
+            e.noise_dot + (balance * balance_noise).sum(axis=1) / variance,
+            e.noise_sq + (balance_noise**2).sum(axis=1) / variance,
+            e.log_variance + np.log(variance),
+            e.collisions + 1,
+        )
