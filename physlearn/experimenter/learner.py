@@ -9,8 +9,9 @@ without which a puck that feels no force never shows its mass. The network is fr
 same free step, scored through people's perceptual noise ``segments.sigma`` on the seen positions, over 30-frame
 free-motion segments, as the ideal observer scores the simulator. Noise-free frames name a world from watching
 alone (docs/experimenter.md), so the default learner leaves an experiment nothing to gain; through noise it does
-not. The collisions' momentum balance reads noise-free velocity changes, which a perceiving learner does not see,
-so it applies to ``method: observer`` only.
+not. ``collisions`` (the momentum balance of noise-free velocity changes) is ``method: observer``'s; the perceiving
+learner reads collisions through its noise instead, with its own flag ``segments.collisions`` (velocities fitted to
+the seen positions), and pucks held near others with ``segments.held`` (docs/perceiving.md).
 
 ``checkpoint`` empty: a fresh conditioned model with unit loss weights (x, y, vx and vy weigh the same). The free
 step (``observer.windows: free``, the default) uses no network weights, so the only difference from a trained
@@ -56,7 +57,8 @@ class LearnerConfig:
     collisions: bool = option(
         True,
         "method observer: weigh clean two-puck collisions by their momentum balance (the masses of pucks without "
-        "forces); segments ignores it (a perceiving learner does not see noise-free velocity changes)",
+        "forces); segments ignores it (a perceiving learner does not see noise-free velocity changes: "
+        "segments.collisions reads them through its noise)",
     )
     observer: LearnedObserverConfig = option(
         LearnedObserverConfig(), "method observer: the learned observer (the posterior over setups)"

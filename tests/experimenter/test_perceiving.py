@@ -1,10 +1,10 @@
 """The perceiving learner (``learner.method: segments``): the experimenter's and the judge's learner through
 people's perceptual noise. Its posterior is a distribution, it learns from watching but stays short of the
-noise-free learner on the same frames, and identification progress pays nothing for frames that add no free
-motion (a world whose pucks have settled against walls and each other).
+noise-free learner on the same frames, and identification progress pays nothing for frames that add no evidence
+(no free motion and no collision read: a world whose pucks have settled against walls and each other).
 
-The collisions' momentum balance does not apply: it reads noise-free velocity changes, and the segments stop at
-every contact (physlearn.experimenter.learner), so the collision test of test_rewards.py has no equivalent here.
+The noise-free learner's momentum balance does not apply (it reads exact velocity changes); the perceiving learner
+reads collisions and held pucks through its noise instead: tests/inference/test_perceived_experiments.py.
 """
 
 import dataclasses
@@ -35,8 +35,8 @@ ACTIONS = 60
 
 @pytest.fixture(scope="module")
 def watched():
-    """The world watched for ACTIONS actions: the perceiving learner's rewards, frames scored after each action,
-    its inference, and the noise-free learner's inference on the same frames."""
+    """The world watched for ACTIONS actions: the perceiving learner's rewards, the evidence it has read after each
+    action (frames scored and collisions read), its inference, and the noise-free learner's on the same frames."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     perceiving = load_learner(LearnerConfig(method="segments")).inference()
@@ -52,7 +52,7 @@ def watched():
     for _ in range(ACTIONS):
         frames = episode.step(np.array([int(Action.NONE)])).obs[0].copy()
         rewards.append(signal.reward(0, perceiving, frames))
-        scored.append(perceiving.frames_scored)
+        scored.append((perceiving.frames_scored, perceiving.collisions_read))
         noise_free.observe(frames)
     yield prior, np.array(rewards), np.array(scored), perceiving, noise_free
     torch.set_num_threads(threads)
@@ -78,10 +78,11 @@ def test_the_perceiving_posterior_learns_from_watching_but_stays_short_of_the_no
     assert rewards.sum() == pytest.approx(prior_entropy - perceiving.uncertainty())
 
 
-def test_identification_progress_pays_nothing_for_frames_that_add_no_free_motion(watched):
+def test_identification_progress_pays_nothing_for_frames_that_add_no_evidence(watched):
     _, rewards, scored, _, _ = watched
-    new = np.diff(np.concatenate([[0], scored])) > 0
-    assert 3 <= new.sum() < ACTIONS // 2  # a reward every segment (30 frames), and none once the pucks settle
+    frames, collisions = (np.diff(np.concatenate([[0], column])) > 0 for column in scored.T)
+    new = frames | collisions
+    assert 3 <= new.sum() < ACTIONS // 2  # a reward every segment (30 frames) or collision read, and none between
     assert np.all(rewards[~new] == 0.0)
-    assert not new[-ACTIONS // 4 :].any()  # settled: the last quarter of the actions adds nothing
+    assert not frames[-ACTIONS // 4 :].any()  # settled: the last quarter scores no free motion
     assert rewards[new].sum() > 1.0
