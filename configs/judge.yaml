@@ -14,9 +14,11 @@ agents:
 catch_actions: 300000   # about a minute or two serial; 20,000 left an agent that never grabbed
 catch_minutes: 3.0
 # The learner: the perceiving one (segments through perceptual noise, sigma calibrated so that passive play gives
-# about people's passive judgements at 30 s; docs/judgements.md, "The perceiving learner"). The noise-free learners
+# about people's passive judgements at 30 s; docs/perceiving.md). The noise-free learners
 # (gradient, observer) name every world from 5 s of watching whatever plays, so they cannot tell agents apart.
 learner:
   method: segments
   segments:
-    sigma: 0.3
+    sigma: 0.5
+    collisions: true   # collisions read through the noise (docs/perceiving.md)
+    held: true         # segments go on while a puck is held

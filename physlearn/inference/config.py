@@ -10,11 +10,12 @@ from physlearn.observer.config import DEFAULT_SEGMENT_FRAMES, DEFAULT_SIGMA, MAX
 METHODS = ("gradient", "observer", "segments", "ideal")
 ADAPT = ("world", "world+network")
 WINDOWS = ("network", "free", "both")
-#: The perceiving learner's perceptual noise (m): the ``segments`` inference at this sigma reads passive play about
-#: as well as Bramley et al.'s passive viewers (force 0.61, mass 0.45 after one 30 s trial). Measured with
-#: scripts/calibrate_segments.py on 40 passive trials (20 worlds x 2 starts): 0.66 / 0.47 at 0.3, against 0.65 /
-#: 0.35 at 0.35 and 0.70 / 0.53 at 0.25 (docs/judgements.md, "The perceiving learner").
-PERCEIVING_SIGMA = 0.3
+#: The perceiving learner's perceptual noise (m): the ``segments`` inference (collisions and held pucks read, the
+#: defaults) at this sigma reads passive play about as well as Bramley et al.'s passive viewers (force 0.61, mass
+#: 0.45 after one 30 s trial). Measured with scripts/calibrate_segments.py --collisions --held on 40 passive trials
+#: (20 worlds x 2 starts): 0.58 / 0.50 at 0.5, against 0.63 / 0.62 at 0.4 and 0.55 / 0.45 at 0.6
+#: (docs/perceiving.md). Before collisions and held pucks were read it was 0.3 (0.66 / 0.47).
+PERCEIVING_SIGMA = 0.5
 
 
 @dataclass
@@ -73,7 +74,7 @@ class SegmentConfig:
     )
     seed: int = option(0, "seed of the perceptual noise", min=0, max=2**32 - 1)
     collisions: bool = option(
-        False,
+        True,
         "read clean two-puck collisions through the noise: each puck's velocity before and after from a line "
         "through its seen positions, the masses scored by the momentum balance (physlearn.inference.collisions)",
     )
@@ -81,7 +82,7 @@ class SegmentConfig:
         DEFAULT_SEGMENT_FRAMES, "collisions: the most free frames each velocity's line is fitted over", min=3
     )
     held: bool = option(
-        False,
+        True,
         "a segment goes on while a puck is held: the held puck moves as seen, the others by the free step, and only "
         "those others are scored (a wall or puck contact still ends it)",
     )

@@ -62,7 +62,8 @@ def test_the_perceiving_learner_is_segments_at_the_calibrated_noise_and_survives
     config = config_from_dict(LearnerConfig, dataclasses.asdict(LearnerConfig(method="segments")))
     inference = load_learner(config).inference()
     assert isinstance(inference, SegmentObserver)
-    assert inference.config.sigma == PERCEIVING_SIGMA == 0.3
+    assert inference.config.sigma == PERCEIVING_SIGMA == 0.5
+    assert inference.config.collisions and inference.config.held  # it reads collisions and held pucks
     assert not isinstance(load_learner(LearnerConfig()).inference(), SegmentObserver)
 
 
@@ -71,10 +72,10 @@ def test_the_perceiving_posterior_learns_from_watching_but_stays_short_of_the_no
     p = np.exp(perceiving.log_probabilities())
     assert abs(p.sum() - 1.0) < 1e-9 and (p >= 0).all()
     force, mass = perceiving.judgement().score(ALL_FORCES)
-    assert prior_force < force <= 1.0 and mass  # measured 0.5 -> 0.83, the heavy puck right
-    # The same frames: the noise-free learner is sure; through 0.3 m of noise most of the prior's doubt remains.
+    assert prior_force < force <= 1.0 and mass  # measured 0.5 -> 0.67, the heavy puck right
+    # The same frames: the noise-free learner is sure; through 0.5 m of noise most of the prior's doubt remains.
     assert noise_free.uncertainty() < 0.2
-    assert 1.0 < perceiving.uncertainty() < prior_entropy - 1.0  # measured 8.20 -> 5.73 nats
+    assert 1.0 < perceiving.uncertainty() < prior_entropy - 1.0  # measured 8.20 -> 6.72 nats
     assert rewards.sum() == pytest.approx(prior_entropy - perceiving.uncertainty())
 
 

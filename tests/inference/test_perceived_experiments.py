@@ -10,7 +10,7 @@ import torch
 
 from physlearn.experimenter.learner import LearnerConfig, load_learner
 from physlearn.inference.collisions import CollisionEvidence, PerceivedCollisions
-from physlearn.inference.config import PERCEIVING_SIGMA, SegmentConfig
+from physlearn.inference.config import SegmentConfig
 from physlearn.models.world_latent import MASSES, all_latents
 from physlearn.observer.hypotheses import full_space, setup_codes
 from physlearn.observer.posterior import log_posterior_from
@@ -32,14 +32,18 @@ ATTRACTING = WorldSetup.parse([3, 0, 0, 0, 0, 0, "same"])
 HOLD_START = StartState(pos=np.array([[3.0, 2.0], [4.3, 2.0], [0.8, 0.8], [5.2, 3.2]]), vel=np.zeros((4, 2)))
 HOLD_ACTIONS = [int(Action.CLICK)] + [int(Action.NONE)] * 23
 LOG2_MASSES = all_latents()[:, MASSES].astype(np.float64)
+#: The perceptual noise (m) the claims are made at: the perceiving learner's before wave 10's calibration (its
+#: default now reads one collision more weakly still).
+SIGMA = 0.3
 
 
 def _frames(setup: WorldSetup, start: StartState, actions: list[int]) -> np.ndarray:
     return replay([TrialSpec(setup, start, np.array(actions, dtype=np.int64))])[0]
 
 
-def _observer(frames: np.ndarray, **flags):
-    config = LearnerConfig(method="segments", segments=SegmentConfig(sigma=PERCEIVING_SIGMA, **flags))
+def _observer(frames: np.ndarray, collisions: bool = False, held: bool = False):
+    """The perceiving learner at SIGMA after ``frames``; both flags off: the learner before wave 10."""
+    config = LearnerConfig(method="segments", segments=SegmentConfig(sigma=SIGMA, collisions=collisions, held=held))
     inference = load_learner(config).inference()
     for k in range(0, len(frames), 5):  # as the experimenter feeds it: one action at a time
         inference.observe(frames[k : k + 5])
@@ -73,14 +77,14 @@ def test_a_collision_seen_through_noise_moves_the_mass_marginal_toward_the_heavy
     a, b = HEAVY_CHOICES.index("A"), HEAVY_CHOICES.index("B")
     readings = [_read(collision_frames, seed) for seed in range(20)]
     assert all(r.collisions == 1 for r in readings)
-    heavy = np.array([_heavy_marginal(r.log_likelihood(PERCEIVING_SIGMA)) for r in readings])
+    heavy = np.array([_heavy_marginal(r.log_likelihood(SIGMA)) for r in readings])
     # The prior gives each choice 0.2; the light puck loses in every draw, the heavy one wins on average.
     assert heavy[:, a].mean() > 0.3 and heavy[:, b].max() < 0.2 and heavy[:, b].mean() < 0.05
     # Without the noise's draw the balance names the true ratio, and the less noise the surer.
     exact = readings[0]
     zero = np.zeros_like(exact.misfit)
     expected = CollisionEvidence(exact.misfit, zero, zero, exact.log_variance, 1)
-    assert _heavy_marginal(expected.log_likelihood(PERCEIVING_SIGMA)).argmax() == a
+    assert _heavy_marginal(expected.log_likelihood(SIGMA)).argmax() == a
     assert _heavy_marginal(exact.log_likelihood(0.02))[a] > 0.95
 
 
@@ -89,7 +93,7 @@ def test_the_collision_evidence_is_scale_free_in_the_masses(collision_frames):
     doubled = PerceivedCollisions(LOG2_MASSES + 1.0, 30, np.random.default_rng(0))
     held = held_so_far(collision_frames)
     doubled.update(collision_frames, held[np.maximum(np.arange(len(collision_frames)) - 1, 0)])
-    assert np.allclose(doubled.evidence.log_likelihood(0.3), evidence.log_likelihood(0.3), rtol=0, atol=1e-9)
+    assert np.allclose(doubled.evidence.log_likelihood(SIGMA), evidence.log_likelihood(SIGMA), rtol=0, atol=1e-9)
 
 
 def test_the_old_observer_reads_nothing_of_the_collision_and_the_flag_adds_it(collision_frames):
@@ -121,7 +125,7 @@ def test_holding_a_puck_near_another_shows_their_force_where_the_old_observer_sa
     truth = space.index(ATTRACTING)
     assert new.sq_error[truth] < 1e-8  # B's fall is the free step's toward A where it is held
     repelling = space.index(WorldSetup.parse([-3, 0, 0, 0, 0, 0, "same"]))
-    expected_log_odds = (new.sq_error[repelling] - new.sq_error[truth]) / (2 * PERCEIVING_SIGMA**2)
+    expected_log_odds = (new.sq_error[repelling] - new.sq_error[truth]) / (2 * SIGMA**2)
     assert expected_log_odds > 1.0
 
 
