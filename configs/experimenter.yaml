@@ -29,7 +29,7 @@ learner:
   checkpoint: ""            # empty: a fresh conditioned model (the free-step likelihood needs no weights)
   collisions: true          # clean two-puck collisions weighed by their momentum balance
 reward:
-  kind: id_progress         # id_progress | gamma_progress (try scale 1000) | info_gain (the ideal observer)
+  kind: id_progress         # id_progress | gamma_progress (try scale 1000) | loss | loss_drop | info_gain (the ideal observer)
   scale: 1.0
 noisy_tv:
   puck: -1                  # -1: off (the reference world); 0-3 kicks puck A-D every frame

@@ -188,6 +188,16 @@ METHOD_SPECS: dict[str, MethodSpec] = {
                     "gamma_progress",
                     "gamma-progress on the predictor's loss over its z (Kim et al. 2020)",
                 ),
+                (
+                    "latent_loss",
+                    "loss",
+                    "the dissertation's loss over its z: the newest windows' loss under the z before them",
+                ),
+                (
+                    "latent_loss_drop",
+                    "loss_drop",
+                    "the dissertation's loss drop over its z: the loss under the z before minus after",
+                ),
                 ("ideal_gain", "info_gain", "the ideal observer's entropy drop (the upper reference)"),
             )
         ),

@@ -12,7 +12,7 @@ from physlearn.errors import InputError
 from physlearn.experimenter.learner import LearnerConfig
 from physlearn.experimenter.noisy_tv import NoisyTVConfig
 from physlearn.experimenter.questions import QUESTIONS
-from physlearn.experimenter.rewards import RewardConfig
+from physlearn.experimenter.rewards import NO_QUESTION_FORM, UNDIRECTED_KINDS, RewardConfig
 
 #: ``questions``: none (the undirected experimenter), random (each episode draws one), or one question for all.
 QUESTION_MODES = ("none", "random", *QUESTIONS)
@@ -57,6 +57,6 @@ class ExperimenterConfig(RQNTrainingConfig):
 
     def __post_init__(self) -> None:
         if self.reward.kind == "info_gain" and self.noisy_tv.on:
-            raise InputError(
-                "noisy_tv", "the ideal observer's simulator has no kicks: use id_progress or gamma_progress"
-            )
+            raise InputError("noisy_tv", "the ideal observer's simulator has no kicks: use another reward.kind")
+        if self.reward.kind in UNDIRECTED_KINDS and self.questions != "none":
+            raise InputError("questions", NO_QUESTION_FORM)

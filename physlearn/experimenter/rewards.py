@@ -11,12 +11,20 @@ reward to that question only.
   learns within a world is its z, so the "old model" is a decaying mix of its past z (``z_old <- gamma z_old +
   (1 - gamma) z``), and the reward is the newest windows' loss under ``z_old`` minus under the current z. On a
   question: only that question's entries of z are taken from ``z_old``.
+* ``loss``: the dissertation's loss (prediction-error curiosity), with z as the part of the learner that learns
+  within a world: the newest windows' loss under the z before the learner updates on them. A noisy TV pays it for
+  ever. It has no question-directed form (a prediction error is not about one question): refused.
+* ``loss_drop``: the dissertation's loss drop, the newest windows' loss under the z before the frames minus under
+  the z after. That is ``gamma_progress`` at gamma 0 (the old z is the last one), and is built as such; on a
+  question, only that question's entries of z are taken from before, as gamma_progress does.
 * ``info_gain``: the ideal observer's entropy drop (the simulator as the likelihood, perceptual noise; Li et al.
   2019's reward), the upper reference, on a pruned space that holds the true setup
   (:func:`physlearn.observer.play.hypothesis_sample`); on a question, its marginal's.
 
-The dissertation's ``loss`` and ``loss_drop`` are the active-learning rewards (:mod:`physlearn.training.intrinsic`)
-and stay there: they need a predictor that trains on the world's frames.
+The loss kinds score the learned observer's windows (``learner.observer.windows``, the free step by default) with
+either learner method: the perceiving learner (``segments``) only supplies its z. The active-learning ``loss`` and
+``loss_drop`` (:mod:`physlearn.training.intrinsic`) are the same rewards over a predictor that trains on the
+world's frames.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ import torch
 
 from physlearn.config import option
 from physlearn.data.windows import INPUT_FRAMES
+from physlearn.errors import InputError
 from physlearn.experimenter.learner import FrozenLearner
 from physlearn.experimenter.questions import MASS, QUESTIONS, question_entropy
 from physlearn.inference.likelihood import predict, scored_targets
@@ -40,7 +49,9 @@ from physlearn.observer.play import hypothesis_sample
 from physlearn.observer.posterior import Posterior
 from physlearn.world.setups import WorldSetup
 
-REWARD_KINDS = ("id_progress", "gamma_progress", "info_gain")
+REWARD_KINDS = ("id_progress", "gamma_progress", "loss", "loss_drop", "info_gain")
+#: The kinds with no question-directed form (module doc).
+UNDIRECTED_KINDS = ("loss",)
 
 
 @dataclass
@@ -50,8 +61,9 @@ class RewardConfig:
     kind: str = option(
         "id_progress",
         "id_progress: the drop in the learner's posterior entropy; gamma_progress: the loss under a decaying mix "
-        "of the learner's past z minus under its z (Kim et al. 2020); info_gain: the ideal observer's entropy drop "
-        "(the upper reference)",
+        "of the learner's past z minus under its z (Kim et al. 2020); loss: the newest windows' loss under the z "
+        "before them (prediction error; no question form); loss_drop: their loss under the z before minus after "
+        "(gamma_progress at gamma 0); info_gain: the ideal observer's entropy drop (the upper reference)",
         choices=REWARD_KINDS,
     )
     scale: float = option(1.0, "the reward is this times the signal", min=0.0)
@@ -105,8 +117,27 @@ def question_entries(question: str | None) -> slice | int | None:
     return MASSES if question == MASS else QUESTIONS.index(question) - 1
 
 
+@torch.no_grad()
+def newest_window_losses(learner: FrozenLearner, inference, seen: int, zs) -> list[float] | None:
+    """The mean loss of the windows ending at frames ``seen`` onwards (those the learner's windows score), under
+    each z of ``zs``; None where no such window is scored (all in contact, say)."""
+    history, windows = inference.history, learner.config.observer.windows
+    targets = scored_targets(history, np.arange(max(seen, INPUT_FRAMES), len(history)), windows)
+    if len(targets) == 0:
+        return None
+    x, y = history.windows(targets)
+    inputs, target = torch.from_numpy(x), torch.from_numpy(y)
+    free, damped = torch.from_numpy(history.free[targets]), torch.from_numpy(history.damped(targets))
+    losses = []
+    for z in zs:
+        pred = predict(learner.model, inputs, torch.from_numpy(z), free, windows, damped)
+        losses.append(weighted_loss(pred, target, learner.weights, reduce=False).mean().item())
+    return losses
+
+
 class GammaProgress:
-    """``gamma_progress``: the newest windows' loss under the decaying mix of past z minus under z (module doc)."""
+    """``gamma_progress``: the newest windows' loss under the decaying mix of past z minus under z (module doc);
+    at gamma 0, ``loss_drop``."""
 
     def __init__(self, n_worlds: int, learner: FrozenLearner, gamma: float, scale: float = 1.0):
         self.learner = learner
@@ -119,7 +150,6 @@ class GammaProgress:
         self.questions[world] = question
         self.z_old[world] = inference.z.copy()
 
-    @torch.no_grad()
     def reward(self, world: int, inference, frames: np.ndarray) -> float:
         seen = inference.frames_seen
         inference.observe(frames)
@@ -131,18 +161,26 @@ class GammaProgress:
         else:
             z_old[entries] = self.z_old[world][entries]
         self.z_old[world] = self.gamma * self.z_old[world] + (1.0 - self.gamma) * z_new
-        history, windows = inference.history, self.learner.config.observer.windows
-        targets = scored_targets(history, np.arange(max(seen, INPUT_FRAMES), len(history)), windows)
-        if len(targets) == 0:
-            return 0.0
-        x, y = history.windows(targets)
-        inputs, target = torch.from_numpy(x), torch.from_numpy(y)
-        free, damped = torch.from_numpy(history.free[targets]), torch.from_numpy(history.damped(targets))
-        losses = []
-        for z in (z_old, z_new):
-            pred = predict(self.learner.model, inputs, torch.from_numpy(z), free, windows, damped)
-            losses.append(weighted_loss(pred, target, self.learner.weights, reduce=False).mean().item())
-        return self.scale * (losses[0] - losses[1])
+        losses = newest_window_losses(self.learner, inference, seen, (z_old, z_new))
+        return 0.0 if losses is None else self.scale * (losses[0] - losses[1])
+
+
+class PredictionLoss:
+    """``loss``: the newest windows' loss under the z before the learner updates on them (module doc)."""
+
+    def __init__(self, learner: FrozenLearner, scale: float = 1.0):
+        self.learner = learner
+        self.scale = scale
+
+    def begin(self, world: int, inference, setup: WorldSetup, question: str | None) -> None:
+        if question is not None:
+            raise InputError("questions", NO_QUESTION_FORM)
+
+    def reward(self, world: int, inference, frames: np.ndarray) -> float:
+        seen, z_before = inference.frames_seen, inference.z.copy()
+        inference.observe(frames)
+        losses = newest_window_losses(self.learner, inference, seen, (z_before,))
+        return 0.0 if losses is None else self.scale * losses[0]
 
 
 class IdealInfoGain:
@@ -174,10 +212,21 @@ class IdealInfoGain:
         return self.scale * drop
 
 
+#: Why ``loss`` refuses a question.
+NO_QUESTION_FORM = (
+    "reward.kind=loss has no question-directed form (a prediction error is not about one question): "
+    "use questions=none, or loss_drop"
+)
+
+
 def build_reward(config: RewardConfig, n_worlds: int, learner: FrozenLearner, seed: int = 0) -> RewardSignal:
     """The reward signal ``config.kind`` names, for ``n_worlds`` worlds of ``learner``."""
     if config.kind == "id_progress":
         return IdentificationProgress(n_worlds, config.scale)
     if config.kind == "gamma_progress":
         return GammaProgress(n_worlds, learner, config.gamma, config.scale)
+    if config.kind == "loss_drop":
+        return GammaProgress(n_worlds, learner, gamma=0.0, scale=config.scale)  # the old z: the one before
+    if config.kind == "loss":
+        return PredictionLoss(learner, config.scale)
     return IdealInfoGain(n_worlds, config.observer, config.info_gain_hypotheses, config.scale, seed)
