@@ -33,6 +33,7 @@ nav:
       - The world: world.md
       - Fidelity to Box2D: fidelity.md
       - The setup-conditioned learner: conditioned.md
+      - The perceiving learner: perceiving.md
       - The experimenter: experimenter.md
   - API reference: api.md
   - Changelog: changelog.md
