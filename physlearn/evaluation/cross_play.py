@@ -4,10 +4,14 @@ Rows are learner methods (each unit's final predictor), columns the plays (each 
 held-out trials of the world, :mod:`physlearn.experiments.cross_play`) and the units' own test set, the passive +
 scripted-interactor trials every curve is scored on. A cell is a learner's loss on a column: seeds averaged within a
 world first (the world is the unit of independence, as in :mod:`physlearn.evaluation.statistics`), then the mean
-over worlds. The verdict reads each learner on the plays it did not make: the mean over the play columns other than
-its own method's (the diagonal left out; the test-set column too, half of which is passive play), compared with
-the baseline's same statistic, paired by world (:func:`~physlearn.evaluation.statistics.paired`: mean difference
-and its 95% interval, worlds lower, sign test), Holm's correction over the methods compared.
+over worlds. The verdict reads each learner on the plays it did not make. A method is compared with the baseline
+on the play columns that neither made (both diagonals left out; the test-set column too, half of which is passive
+play): each learner's mean over those same columns, paired by world (:func:`~physlearn.evaluation.statistics.paired`:
+mean difference and its 95% interval, worlds lower, sign test), Holm's correction over the methods compared. The columns
+must be the same for both: plays differ far more in difficulty than learners do (a play that holds a puck most of
+the time costs every learner three times the loss), so a mean that leaves out only the method's own column would
+let a method with the hardest play beat the baseline by leaving that column out. Each learner's mean over all
+other methods' plays is shown in the table, not compared.
 """
 
 from __future__ import annotations
@@ -38,9 +42,9 @@ def _world_matrices(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, di
     return out
 
 
-def off_diagonal(matrix: Mapping[str, float], learner: str, plays: Sequence[str]) -> float | None:
-    """A learner's mean loss over the play columns of the other methods (``None``: no such column)."""
-    others = [matrix[c] for c in plays if c != learner and c in matrix]
+def off_diagonal(matrix: Mapping[str, float], plays: Sequence[str], made_by: Sequence[str]) -> float | None:
+    """A learner's mean loss over the play columns not made by any of ``made_by`` (``None``: no such column)."""
+    others = [matrix[c] for c in plays if c not in made_by and c in matrix]
     return float(np.mean(others)) if others else None
 
 
@@ -62,7 +66,7 @@ def cross_play_summary(rows: Sequence[Mapping[str, Any]], plays: Sequence[str]) 
         for learner in learners
     }
     own = {
-        learner: {w: off_diagonal(by_world[w][learner], learner, plays) for w in worlds if learner in by_world[w]}
+        learner: {w: off_diagonal(by_world[w][learner], plays, [learner]) for w in worlds if learner in by_world[w]}
         for learner in learners
     }
     versus = {}
@@ -70,11 +74,21 @@ def cross_play_summary(rows: Sequence[Mapping[str, Any]], plays: Sequence[str]) 
         for learner in learners:
             if learner == BASELINE:
                 continue
-            shared = [w for w in worlds if own[learner].get(w) is not None and own[BASELINE].get(w) is not None]
+            neither = [learner, BASELINE]  # the same columns for both: the plays neither made
+            pairs = [
+                (
+                    off_diagonal(by_world[w][learner], plays, neither),
+                    off_diagonal(by_world[w][BASELINE], plays, neither),
+                )
+                for w in worlds
+                if learner in by_world[w] and BASELINE in by_world[w]
+            ]
+            pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
             versus[learner] = {
-                "n": len(shared),
+                "n": len(pairs),
                 "reference": BASELINE,
-                "off_diagonal": paired([own[learner][w] for w in shared], [own[BASELINE][w] for w in shared]),
+                "columns": [c for c in plays if c not in neither],
+                "off_diagonal": paired([a for a, _ in pairs], [b for _, b in pairs]),
             }
     records = [v["off_diagonal"] for v in versus.values()]
     for record, adjusted in zip(records, holm([r["sign_p"] for r in records])):
@@ -91,18 +105,13 @@ def cross_play_summary(rows: Sequence[Mapping[str, Any]], plays: Sequence[str]) 
         },
         "vs_random": versus,
         "holm": {"family": len(records), "scope": "the cross-play verdict", "level": HOLM_LEVEL},
-        "verdict_uses": "each learner's mean over the other methods' play columns (not its own, not the test set)",
+        "verdict_uses": "each method and the baseline on the same play columns: those neither made (not the test set)",
     }
 
 
 def cross_play_verdict(summary: Mapping[str, Any]) -> str:
-    """One line: the learner lowest on other methods' play, and each method against the baseline there."""
-    stats = summary["off_diagonal"]
-    ranked = [m for m in summary["learners"] if stats[m]["mean"] is not None]
-    if not ranked:
-        return "Cross-play: no learner has a play column of another method to be scored on."
-    best = min(ranked, key=lambda m: stats[m]["mean"])
-    parts = [f"on the plays they did not make, the lowest mean loss is {best}'s ({fmt(stats[best]['mean'])})"]
+    """One line: each method against the baseline on the plays neither made."""
+    parts = []
     for method, versus in summary["vs_random"].items():
         diff = versus["off_diagonal"]["difference"]
         if versus["n"] == 0 or diff["mean"] is None:
@@ -116,7 +125,9 @@ def cross_play_verdict(summary: Mapping[str, Any]) -> str:
         parts.append(
             f"{method} minus {BASELINE} {fmt_stats(diff)} ({word}; {wins}/{versus['n']} worlds lower, {tests})"
         )
-    return "Cross-play: " + "; ".join(parts) + "."
+    if not parts:
+        return "Cross-play: no method shares a play column of a third method with the baseline to be compared on."
+    return f"Cross-play, each method against {BASELINE} on the plays neither made: " + "; ".join(parts) + "."
 
 
 def _cell(summary: Mapping[str, Any], learner: str, column: str) -> str:
@@ -136,8 +147,9 @@ def cross_play_section(summary: Mapping[str, Any], how: str) -> str:
         f"Each learner's final predictor on fresh held-out trials of each method's final play in its world ({how}), "
         f"and on the units' own test set ({TEST_SET_COLUMN}: half passive, half scripted-interactor trials). Means "
         f"over {summary['n_worlds']} world(s), each world's seeds averaged first; the diagonal (own) is a learner on "
-        "its own method's play. The verdict uses the last column: the mean over the other methods' plays, paired by "
-        f"world against {BASELINE}'s, with sign tests and Holm's correction over the "
-        f"{summary['holm']['family']} methods compared."
+        "its own method's play; the last column is each learner's mean over the other methods' plays, shown, not "
+        "compared (plays differ in difficulty far more than learners do). The verdict compares each method with "
+        f"{BASELINE} on the same columns, the plays neither made, paired by world, with sign tests and Holm's "
+        f"correction over the {summary['holm']['family']} methods compared."
     )
     return "\n".join(["\n".join(lines), "", f"**{cross_play_verdict(summary)}**", "", explain])

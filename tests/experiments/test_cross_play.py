@@ -73,6 +73,22 @@ def test_the_verdict_leaves_out_the_learners_own_play():
     assert "separate minus random 0.1 [" in line and "(higher; 0/3 worlds lower" in line
 
 
+def test_the_verdict_compares_a_method_and_the_baseline_on_the_same_plays():
+    """Every learner scores 0.1 on every play but separate's, which costs every learner 0.9 (a play that holds a
+    puck is hard for all). Leaving out only each learner's own column, separate would read 0.1 against random's
+    0.5 and win; on the plays neither made (passive's), they are level."""
+    rows = _rows(lambda m, c, k: 0.9 if c == "separate" else 0.1)
+    summary = cross_play_summary(rows, play_columns(["separate", "random", "passive", "general"]))
+    own_only = summary["off_diagonal"]
+    assert own_only["separate"]["mean"] < own_only[BASELINE]["mean"] - 0.3  # the biased statistic would decide
+    versus = summary["vs_random"]["separate"]
+    assert versus["columns"] == ["passive"]
+    assert versus["off_diagonal"]["difference"]["mean"] == pytest.approx(0.0, abs=1e-12)
+    assert versus["off_diagonal"]["wins"] == 0
+    line = cross_play_section(summary, "test").split("**")[1]
+    assert "separate minus random" in line and "(lower;" not in line
+
+
 def test_a_methods_final_epsilon_is_the_one_its_last_frames_of_experience_were_played_with():
     unit = ActiveConfig()
     counters = {"episodes": 40, "epsilon_episodes_offset": 10}
