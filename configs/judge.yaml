@@ -1,21 +1,39 @@
-# Judgements at people's budget (docs/judgements.md), the small default: a few minutes on 2 cores.
+# Judgements at people's budget (docs/judgements.md), the verdict: one command, within an hour on 2 cores.
 #   physlearn experiment judge
-# 2 held-out worlds x 1 seed x 3 agents, one 2,700-frame trial each; the learner reads z at 5, 10, 20, 30 and 45 s
-# of world time, the ideal observer the same frames.
-# The full run: --config judge_full. Every key: physlearn experiment judge --print-config. Re-running resumes.
+# 20 held-out worlds x 3 seeds x 9 agents, one 2,700-frame trial each; the perceiving learner reads z at 5, 10, 20,
+# 30 and 45 s of world time, the ideal observer the same frames of the first ideal_worlds worlds (about 18 CPU-s a
+# trial). First the run trains, in its directory, the catch agent and every experimenter with checkpoint '' (each
+# against this learner, on the experimenter section's budget, never on these worlds); then it plays and reads, each
+# stage `parallel` Ray tasks at once. Minutes: --config judge_small. Every key: --print-config. Re-running resumes.
 name: judge
-worlds: 2
-seeds: 1
+worlds: 20
+seeds: 3
 trial_frames: 2700     # 45 s at 60 frames a second: people's longest reading time (1.5 times their 1,800-frame trial)
+ideal_worlds: 1        # the ideal observer on every agent's trials of world 0 (3 seeds): 27 trials, about 8 CPU-min
+parallel: 2
 agents:
   - {name: passive, kind: passive}
   - {name: random, kind: random}
   - {name: catch, kind: catch}     # checkpoint '': a catch agent pre-trained in the run dir (catch_actions)
-catch_actions: 300000   # about a minute or two serial; 20,000 left an agent that never grabbed
-catch_minutes: 3.0
+  - {name: id_progress, kind: experimenter, reward: id_progress}
+  - {name: id_progress_q, kind: experimenter, reward: id_progress, questions: random}   # told the trial's question
+  - {name: gamma_progress, kind: experimenter, reward: gamma_progress}
+  - {name: loss, kind: experimenter, reward: loss}
+  - {name: loss_drop, kind: experimenter, reward: loss_drop}
+  - {name: info_gain, kind: experimenter, reward: info_gain}   # the ideal observer's entropy drop, 64 hypotheses
+catch_actions: 300000   # a minute or two serial; 20,000 left an agent that never grabbed
+catch_minutes: 5.0
+# The experimenters' shared training (physlearn experimenter train's keys): 48 episodes of 120 actions in 8 worlds
+# at once, epsilon 1 -> 0.09. Short: about 1.5 CPU-min an agent (3 for info_gain), so under-trained.
+experimenter:
+  episodes: 48
+  worlds: 8
+  episode_actions: 120
+  epsilon: {start: 1.0, decay: 0.95, every_episodes: 1, floor: 0.05}
+  eval_worlds: 0        # the judge is the evaluation
 # The learner: the perceiving one (segments through perceptual noise, sigma calibrated so that passive play gives
-# about people's passive judgements at 30 s; docs/judgements.md, "The perceiving learner"). The noise-free learners
-# (gradient, observer) name every world from 5 s of watching whatever plays, so they cannot tell agents apart.
+# about people's passive judgements at 30 s; docs/perceiving.md). The noise-free learners (gradient, observer) name
+# every world from 5 s of watching whatever plays, so they cannot tell agents apart.
 learner:
   method: segments
   segments:

@@ -8,7 +8,7 @@ from physlearn.cli.options import add_config_options, add_print_config
 
 #: The comparison's defaults: the packaged config of that name (configs/compare.yaml), found from any directory.
 COMPARE_CONFIG = "compare"
-#: The judgement run's defaults: the packaged small run (configs/judge.yaml).
+#: The judgement run's defaults: the packaged verdict run (configs/judge.yaml; configs/judge_small.yaml: minutes).
 JUDGE_CONFIG = "judge"
 
 

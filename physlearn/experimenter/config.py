@@ -4,6 +4,7 @@ learner, the reward and the world variant (docs/experimenter.md)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from physlearn.agents.config import AgentConfig, EpsilonConfig, RQNTrainingConfig
 from physlearn.config import option
@@ -36,6 +37,9 @@ class ExperimenterConfig(RQNTrainingConfig):
     )
     held_out_every: int = option(
         5, "every this many-th setup (in the 3,645's order) is held out of training for the evaluation", min=2
+    )
+    exclude_setups: list[Any] = option(
+        [], "setups never trained on besides the held-out ones ([f_AB, .., heavy] lists): a judge run's held-out worlds"
     )
     eval_worlds: int = option(
         16, "held-out worlds the trained agent, random and passive play at the end (0: none)", min=0

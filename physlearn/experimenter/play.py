@@ -7,7 +7,7 @@ learner (its own inference per world) watches every policy's frames, so identifi
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 
@@ -29,12 +29,15 @@ def is_held_out(setup: WorldSetup, every: int) -> bool:
     return full_space().index(setup) % every == 0
 
 
-def draw_setups(rng: np.random.Generator, n: int, every: int, held_out: bool) -> list[WorldSetup]:
-    """``n`` random setups, all held out (``held_out``) or none."""
+def draw_setups(
+    rng: np.random.Generator, n: int, every: int, held_out: bool, exclude: Collection[WorldSetup] = ()
+) -> list[WorldSetup]:
+    """``n`` random setups, all held out (``held_out``) or none, and none of ``exclude`` (another evaluation's
+    held-out worlds: the judge's, whose order is not the 3,645's)."""
     setups = []
     while len(setups) < n:
         setup = random_setup(rng, True)
-        if is_held_out(setup, every) == held_out:
+        if is_held_out(setup, every) == held_out and setup not in exclude:
             setups.append(setup)
     return setups
 

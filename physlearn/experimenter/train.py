@@ -1,14 +1,15 @@
 """Training the experimenter across worlds: each episode a new random setup, the learner frozen, z inferred online.
 
-Every round, M worlds begin episodes on new training setups (the held-out ones never; :func:`.play.is_held_out`),
-each world's learner back at the prior; a question is drawn per world where ``questions`` asks for one. Each action
-the RQN picks (epsilon-greedy on its state: the frames and the learner's context, :mod:`.state`), the world steps,
-the reward signal feeds the frames to that world's learner and pays what they were worth (:mod:`.rewards`), and
-the transition goes to the RQN's replay; the RQN trainer (:class:`~physlearn.agents.trainer.RQNTrainer`) pays the
-updates it earned. An episode's end is a time limit (the last transition bootstraps). The run logs per round the
-reward per episode and the learner's identification at the episodes' end, saves the RQN in the agent checkpoint
-format (networks and optimiser; its metadata says the kind, the context width and the config), and ends with the
-trained policy, random and passive play on held-out worlds (``summary.json``).
+Every round, M worlds begin episodes on new training setups (the held-out ones never, :func:`.play.is_held_out`, nor
+``exclude_setups``: a judge run's held-out worlds), each world's learner back at the prior; a question is drawn per
+world where ``questions`` asks for one. Each action the RQN picks (epsilon-greedy on its state: the frames and the
+learner's context, :mod:`.state`), the world steps, the reward signal feeds the frames to that world's learner and
+pays what they were worth (:mod:`.rewards`), and the transition goes to the RQN's replay; the RQN trainer
+(:class:`~physlearn.agents.trainer.RQNTrainer`) pays the updates it earned. An episode's end is a time limit (the
+last transition bootstraps). The run logs per round the reward per episode and the learner's identification at the
+episodes' end, saves the RQN in the agent checkpoint format (networks and optimiser; its metadata says the kind, the
+context width and the config), and ends with the trained policy, random and passive play on held-out worlds
+(``summary.json``).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from physlearn.experimenter.policy import CHECKPOINT_KIND, ExperimenterPolicy
 from physlearn.experimenter.rewards import build_reward, learner_uncertainty
 from physlearn.experimenter.state import CONTEXT_SIZE
 from physlearn.world.cursor import N_ACTIONS
+from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
 
 SUMMARY_FILE = "summary.json"
@@ -53,6 +55,8 @@ class ExperimenterTrainer:
         install(self.episode, config.noisy_tv)
         self.worlds = ExperimenterWorlds(self.learner, config.worlds, config.episode_actions)
         self.signal = build_reward(config.reward, config.worlds, self.learner, seed=config.seed)
+        #: Setups never trained on beside every ``held_out_every``-th: ``exclude_setups`` (the judge's held-out worlds).
+        self.excluded = frozenset(WorldSetup.parse(w) for w in config.exclude_setups)
         self.episodes = 0
         self.actions = 0
         self.rounds = 0
@@ -68,7 +72,7 @@ class ExperimenterTrainer:
     def play_round(self) -> dict[str, float]:
         """One episode in every world; the round's metrics."""
         c = self.config
-        setups = draw_setups(self.rng, c.worlds, c.held_out_every, held_out=False)
+        setups = draw_setups(self.rng, c.worlds, c.held_out_every, held_out=False, exclude=self.excluded)
         obs = self.episode.begin(setups, [sample_start(self.rng) for _ in setups])
         questions = draw_questions(c.questions, c.worlds, self.rng)
         self.worlds.begin(obs, questions)

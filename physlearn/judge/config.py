@@ -6,8 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from physlearn.agents.config import EpsilonConfig
 from physlearn.config import option
 from physlearn.errors import InputError
+from physlearn.experimenter.config import ExperimenterConfig
 from physlearn.inference.config import InferenceConfig, perceiving_learner
 from physlearn.judge.policies import AgentSpec, check_specs
 from physlearn.observer.config import ObserverConfig
@@ -15,12 +17,24 @@ from physlearn.world.constants import FPS, TRIAL_FRAMES
 
 #: People's reading times (s of world time) the issue asks for.
 DEFAULT_TIMES = [5.0, 10.0, 20.0, 30.0, 45.0]
-#: The agents of the default run: the three that need nothing but the run itself.
+#: The agents of the bare config: the three that need no training but the catch agent's.
 DEFAULT_AGENTS = [
     AgentSpec("passive", "passive"),
     AgentSpec("random", "random"),
     AgentSpec("catch", "catch"),
 ]
+
+
+def judge_experimenter() -> ExperimenterConfig:
+    """The training budget of the experimenters a judge run trains (``experimenter``): the judge is their
+    evaluation, so the experimenter's own is off."""
+    return ExperimenterConfig(
+        episodes=64,
+        worlds=8,
+        episode_actions=120,
+        epsilon=EpsilonConfig(start=1.0, decay=0.95, every_episodes=1, floor=0.05),
+        eval_worlds=0,
+    )
 
 
 @dataclass
@@ -60,18 +74,40 @@ class JudgeConfig:
     )
     ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer scoring the same frames")
     ideal_observer: bool = option(
-        True, "score every trial's frames with the ideal observer too (about 8-13 CPU-s a trial: most of the cost)"
+        True, "score the trials' frames with the ideal observer too (about 17-20 CPU-s a 2,700-frame trial)"
+    )
+    ideal_worlds: int = option(
+        0,
+        "the ideal observer scores the trials of the first this many worlds only, every agent and seed (0: all)",
+        min=0,
     )
     catch_actions: int = option(
         1_000_000, "catch agents with checkpoint '': catch pre-training's actions in the run dir", min=1
     )
     catch_minutes: float = option(15.0, "cap (minutes) of that catch pre-training (0: none)", min=0.0)
     catch_hidden: int = option(64, "that catch agent's hidden size", min=1, max=4096)
-    threads: int = option(1, "torch threads", min=1, max=64)
+    experimenter: ExperimenterConfig = option(
+        judge_experimenter(),
+        "experimenter agents with checkpoint '': their shared training (episodes, episode_actions, epsilon, reward's "
+        "gamma and info_gain_hypotheses ..; physlearn experimenter train's keys). Each agent's reward, reward_scale "
+        "and questions replace reward.kind, reward.scale and questions; learner is the judge's (learner, predictor), "
+        "run_dir is pretrain/<agent>, and the run's held-out worlds are excluded from training",
+    )
+    parallel: int = option(
+        2,
+        "stages (training, play, read) run as this many Ray tasks at once on this machine (1: serial)",
+        min=1,
+        max=256,
+    )
+    threads: int = option(1, "torch threads (each task's)", min=1, max=64)
 
     @property
     def root(self) -> Path:
         return Path(self.run_dir or f"runs/{self.name}")
+
+    def reads_ideal(self, world_index: int) -> bool:
+        """Whether the ideal observer reads world ``world_index``'s trials (``ideal_observer``, ``ideal_worlds``)."""
+        return self.ideal_observer and (self.ideal_worlds == 0 or world_index < self.ideal_worlds)
 
     def read_frames(self) -> list[int]:
         """The frame counts (within the trial) at which judgements are read, in order."""
@@ -93,3 +129,8 @@ def validate(config: JudgeConfig) -> None:
     if config.learner.method == "ideal":
         raise InputError("learner.method", "the ideal observer is scored beside the learner; name a learned method")
     config.ideal.validate()
+    if any(spec.kind == "experimenter" and spec.trained_in_run for spec in config.agents):
+        from physlearn.judge.pretraining import check_names, experimenter_learner
+
+        experimenter_learner(config)
+        check_names(config)

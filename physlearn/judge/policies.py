@@ -15,7 +15,9 @@ An agent is named by an :class:`AgentSpec` (``name``, ``kind``, ``checkpoint``):
   run directory, :func:`physlearn.judge.run.catch_checkpoint`);
 * ``rqn``: any RQN checkpoint (``{"network": state dict}``: catch pre-training's, ``train``'s, figure 6.3's);
 * ``experimenter``: ``physlearn.experimenter.load_policy(checkpoint)``, imported only for this kind, which returns
-  a :class:`TrialPolicy` itself.
+  a :class:`TrialPolicy` itself; ``checkpoint: ''`` trains one in the run directory against the judge's own learner
+  (:mod:`physlearn.judge.pretraining`), on the reward ``reward`` names (``reward_scale`` times it) and, with
+  ``questions: random``, directed at a question drawn per training episode (in the judge, the trial's).
 """
 
 from __future__ import annotations
@@ -33,8 +35,10 @@ from physlearn.errors import InputError
 from physlearn.runs import load_checkpoint
 
 KINDS = ("passive", "random", "catch", "rqn", "experimenter")
-#: The kinds that need a checkpoint (catch may leave it empty: the judge pre-trains one).
-NEEDS_CHECKPOINT = ("rqn", "experimenter")
+#: The kinds that need a checkpoint (catch and experimenter may leave it empty: the judge trains one).
+NEEDS_CHECKPOINT = ("rqn",)
+#: The kinds the judge trains itself when their checkpoint is empty.
+TRAINED_IN_RUN = ("catch", "experimenter")
 
 
 @runtime_checkable
@@ -56,8 +60,27 @@ class AgentSpec:
 
     name: str = option("agent", "the agent's name in the report (unique within a run)")
     kind: str = option("passive", "what plays: " + ", ".join(KINDS), choices=KINDS)
-    checkpoint: str = option("", "rqn, experimenter: the checkpoint; catch: '' pre-trains one in the run dir")
+    checkpoint: str = option(
+        "", "rqn, experimenter: the checkpoint; catch, experimenter: '' trains one in the run dir (pretrain/<name>)"
+    )
     epsilon: float = option(0.0, "rqn, catch: share of random actions (0: greedy)", min=0.0, max=1.0)
+    reward: str = option(
+        "",
+        "experimenter with checkpoint '': the reward kind it trains on (physlearn.experimenter.rewards: id_progress, "
+        "gamma_progress, info_gain ..); '' the experimenter section's reward.kind",
+    )
+    reward_scale: float = option(1.0, "experimenter with checkpoint '': the reward is this times the signal", min=0.0)
+    questions: str = option(
+        "none",
+        "experimenter with checkpoint '': none (its reward is about the whole setup) or random (each training episode "
+        "asks a question, the agent's input, and pays progress on it; in the judge it is told the trial's)",
+        choices=("none", "random"),
+    )
+
+    @property
+    def trained_in_run(self) -> bool:
+        """Whether the judge trains this agent in its run directory (a catch or experimenter with no checkpoint)."""
+        return self.kind in TRAINED_IN_RUN and not self.checkpoint
 
 
 class PassivePolicy:
@@ -133,6 +156,16 @@ def check_specs(specs: list[AgentSpec]) -> None:
         seen.add(spec.name)
         if spec.kind in NEEDS_CHECKPOINT and not spec.checkpoint:
             raise InputError(f"{where}.checkpoint", f"kind {spec.kind} needs a checkpoint")
+        trained_here = spec.kind == "experimenter" and spec.trained_in_run
+        if not trained_here and (spec.reward or spec.questions != "none" or spec.reward_scale != 1.0):
+            raise InputError(
+                f"{where}.reward", "reward, reward_scale and questions train an experimenter with checkpoint '' only"
+            )
+        if trained_here and spec.reward:
+            from physlearn.experimenter.rewards import REWARD_KINDS
+
+            if spec.reward not in REWARD_KINDS:
+                raise InputError(f"{where}.reward", f"{spec.reward!r}: choose from {', '.join(REWARD_KINDS)}")
 
 
 def build_policy(spec: AgentSpec, seed: int, field: str = "agent", checkpoint: str | None = None) -> TrialPolicy:

@@ -4,11 +4,15 @@ seed, a learner and the ideal observer read the frames, and the report compares 
 Stages, each with its marker (:mod:`physlearn.experiments.stages`), so a re-run skips what is done and refuses, in
 one line, a stage made by another config (``--overwrite`` starts again); a signal stops the job between stages:
 
-* ``pretrain/catch``: a catch agent, only where an agent is ``kind: catch`` with no checkpoint (the comparison's
-  catch stage, :func:`~physlearn.experiments.pretraining.pretrain_agent`, serial, at ``catch_actions``);
+* ``pretrain/catch``, ``pretrain/<agent>``: the agents the run trains itself, a catch agent and the experimenters
+  with no checkpoint (:mod:`physlearn.judge.pretraining`; the experimenters against the judge's own learner);
 * ``units/<agent>/seed<s>/play``: the agent plays all worlds side by side, one trial each (``frames.npy``);
-* ``units/<agent>/seed<s>/world<k>``: the learner and the ideal observer read that world's trial at each time,
-  and its control periods are coded into Bramley et al.'s strategies.
+* ``units/<agent>/seed<s>/world<k>``: the learner and the ideal observer (on the first ``ideal_worlds``) read that
+  world's trial at each time, and its control periods are coded into Bramley et al.'s strategies.
+
+Each kind of stage runs after the one before, its stages independent of each other: ``parallel`` of them at once as
+Ray tasks, or one by one in this process (:mod:`physlearn.judge.tasks`). The driver checks the markers of every
+stage of a kind before it runs any of them, and files (writes, marks) each play and read as its result comes back.
 
 Every agent meets the same worlds (:func:`~physlearn.experiments.pretraining.held_out_worlds`, the comparison's) from
 the same start states (one per world and seed) and is asked the same question there
@@ -29,16 +33,17 @@ import torch
 from physlearn.atomic import write_npy
 from physlearn.config import save_config
 from physlearn.evaluation.predictor_table import load_predictor
-from physlearn.experiments.config import CompareConfig, PretrainStageConfig
-from physlearn.experiments.pretraining import held_out_worlds, pretrain_agent
-from physlearn.experiments.stages import check_stop, mark_stage_done, stage_done
+from physlearn.experiments.pretraining import held_out_worlds
+from physlearn.experiments.stages import mark_stage_done, stage_done
 from physlearn.inference.factory import build_inference
 from physlearn.inference.ideal import IdealObserverInference
 from physlearn.judge.config import JudgeConfig, validate
 from physlearn.judge.judging import read_trial, trial_question
 from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy
+from physlearn.judge.pretraining import pretrain_jobs, run_pretrain_job
 from physlearn.judge.report import write_report
+from physlearn.judge.tasks import map_stage
 from physlearn.models.config import ModelConfig
 from physlearn.models.factory import build_predictor
 from physlearn.observer.strategies import code_trial
@@ -65,19 +70,6 @@ def build_learner(config: JudgeConfig):
     return build_inference(config.learner, model, weights)
 
 
-def catch_checkpoint(config: JudgeConfig, progress: bool, stop: Any) -> str:
-    """A catch agent pre-trained in the run directory (the comparison's catch stage, serial)."""
-    compare = CompareConfig(
-        name=config.name,
-        run_dir=str(config.root),
-        world_seed=config.world_seed,
-        serial=True,
-        pretrain=PretrainStageConfig(catch_actions=config.catch_actions, catch_minutes=config.catch_minutes),
-    )
-    compare.active.rqn.agent.hidden = config.catch_hidden
-    return pretrain_agent(compare, progress, stop)
-
-
 def world_start(config: JudgeConfig, world_index: int, seed: int):
     """The start state of a world's trial under ``seed``: one for every agent."""
     return sample_start(np.random.default_rng(np.random.SeedSequence([config.world_seed, seed, world_index])))
@@ -87,11 +79,22 @@ def _load_frames(path: Path) -> np.ndarray:
     return np.load(io.BytesIO(read_bytes(path, "trial frames")))
 
 
-def play_stage(
-    config: JudgeConfig, spec: AgentSpec, checkpoint: str, worlds: list, seed: int, directory: Path
-) -> tuple[np.ndarray, dict[str, Any]]:
-    """The agent's trials (W, T, 22) under ``seed`` (played, or read back), and the config they depend on."""
-    identity = {
+@dataclasses.dataclass
+class PlayTask:
+    """One play stage: ``spec`` plays every world for one trial under ``seed``."""
+
+    config: JudgeConfig
+    spec: AgentSpec
+    checkpoint: str
+    worlds: list
+    seed: int
+    identity: dict[str, Any]
+    directory: Path
+
+
+def play_identity(config: JudgeConfig, spec: AgentSpec, checkpoint: str, worlds: list, seed: int) -> dict[str, Any]:
+    """What a play stage depends on."""
+    return {
         "agent": dataclasses.asdict(spec),
         "checkpoint": checkpoint,
         "worlds": worlds,
@@ -99,54 +102,76 @@ def play_stage(
         "seed": seed,
         "trial_frames": config.trial_frames,
     }
-    if stage_done(directory, identity) is None:
-        setups = [WorldSetup.parse(w) for w in worlds]
-        starts = [world_start(config, k, seed) for k in range(len(worlds))]
-        questions = [trial_question(k, seed) for k in range(len(worlds))]
-        policy = build_policy(spec, seed, f"agents.{spec.name}", checkpoint)
-        frames = play_trial(policy, setups, starts, questions, config.trial_frames)
-        directory.mkdir(parents=True, exist_ok=True)
-        write_npy(directory / FRAMES_FILE, frames)
-        mark_stage_done(directory, {"frames": FRAMES_FILE}, identity)
-    return _load_frames(directory / FRAMES_FILE), identity
 
 
-def read_stage(
-    config: JudgeConfig,
-    readers: dict,
-    agent: str,
-    played: dict,
-    world_index: int,
-    world: list,
-    seed: int,
-    frames: np.ndarray,
-    directory: Path,
-) -> dict[str, Any]:
-    """One world's trial read by every reader and coded; its record (read back when done)."""
-    identity = {
+def play(task: PlayTask) -> np.ndarray:
+    """The agent's trials (W, T, 22) under the task's seed."""
+    torch.set_num_threads(task.config.threads)
+    setups = [WorldSetup.parse(w) for w in task.worlds]
+    starts = [world_start(task.config, k, task.seed) for k in range(len(task.worlds))]
+    questions = [trial_question(k, task.seed) for k in range(len(task.worlds))]
+    policy = build_policy(task.spec, task.seed, f"agents.{task.spec.name}", task.checkpoint)
+    return play_trial(policy, setups, starts, questions, task.config.trial_frames)
+
+
+@dataclasses.dataclass
+class ReadTask:
+    """One read stage: one world's trial under one seed, read by the learner (and the ideal observer)."""
+
+    config: JudgeConfig
+    agent: str
+    world_index: int
+    world: list
+    seed: int
+    frames: np.ndarray
+    identity: dict[str, Any]
+    directory: Path
+
+
+def read_identity(config: JudgeConfig, played: dict[str, Any], world_index: int) -> dict[str, Any]:
+    """What a read stage depends on: its play, and its readers."""
+    return {
         "play": played,
         "predictor": config.predictor,
         "learner": dataclasses.asdict(config.learner),
-        "ideal": dataclasses.asdict(config.ideal) if config.ideal_observer else None,
+        "ideal": dataclasses.asdict(config.ideal) if config.reads_ideal(world_index) else None,
         "read_frames": config.read_frames(),
     }
-    done = stage_done(directory, identity)
-    if done is not None:
-        return done["record"]
-    truth, question = WorldSetup.parse(world), trial_question(world_index, seed)
-    record = {
-        "agent": agent,
-        "world": world,
-        "world_index": world_index,
-        "seed": seed,
+
+
+#: Readers built in this process, by the config that names them (a Ray worker builds them once for many trials).
+_READERS: dict[str, dict[str, Any]] = {}
+
+
+def readers_for(config: JudgeConfig, with_ideal: bool) -> dict[str, Any]:
+    """The learner (and the ideal observer) ``config`` names, built once per process."""
+    key = repr((config.predictor, config.learner, config.ideal if with_ideal else None))
+    if key not in _READERS:
+        readers = {"learner": build_learner(config)}
+        if with_ideal:
+            readers["ideal"] = IdealObserverInference(config.ideal)
+        _READERS[key] = readers
+    return _READERS[key]
+
+
+def read(task: ReadTask) -> dict[str, Any]:
+    """One world's trial read by every reader at each time and coded: its record."""
+    config = task.config
+    torch.set_num_threads(config.threads)
+    readers = readers_for(config, config.reads_ideal(task.world_index))
+    truth, question = WorldSetup.parse(task.world), trial_question(task.world_index, task.seed)
+    return {
+        "agent": task.agent,
+        "world": task.world,
+        "world_index": task.world_index,
+        "seed": task.seed,
         "question": question,
         "readings": {
-            name: read_trial(reader, frames, truth, question, config.read_frames()) for name, reader in readers.items()
+            name: read_trial(reader, task.frames, truth, question, config.read_frames())
+            for name, reader in readers.items()
         },
-        "strategies": [period.code for period in code_trial(frames)],
+        "strategies": [period.code for period in code_trial(task.frames)],
     }
-    mark_stage_done(directory, {"record": record}, identity)
-    return record
 
 
 def _progress_line(record: dict[str, Any]) -> str:
@@ -162,6 +187,82 @@ def _progress_line(record: dict[str, Any]) -> str:
     )
 
 
+def pretrain(config: JudgeConfig, worlds: list, stop: Any, log: Callable[[str], None]) -> dict[str, str]:
+    """Every agent's checkpoint: given, or trained in the run (the pending stages ``parallel`` at once)."""
+    checkpoints = {spec.name: spec.checkpoint for spec in config.agents}
+    trained, jobs = pretrain_jobs(config, worlds)
+    checkpoints.update(trained)
+    if jobs:
+        log("stage: pre-training " + ", ".join(f"{j.name} ({j.kind})" for j in jobs))
+    by_name = {job.name: job for job in jobs}
+    if config.parallel <= 1:
+        results = map_stage(lambda job: run_pretrain_job(job, stop), jobs, 1, stop, lambda j: f"pre-training {j.name}")
+    else:
+        results = map_stage(run_pretrain_job, jobs, config.parallel, stop, lambda j: f"pre-training {j.name}")
+    for result in results:
+        job = by_name[result["name"]]
+        checkpoints[job.name] = job.checkpoint
+        log(f"pre-trained: {job.name} ({job.kind}), {result.get('actions', 0)} actions in {result.get('seconds', 0)} s")
+    return checkpoints
+
+
+def play_all(config: JudgeConfig, checkpoints: dict[str, str], worlds: list, stop: Any, log) -> dict:
+    """Every (agent, seed)'s trials and its play stage's identity: read back, or played (``parallel`` at once)."""
+    plays: dict[tuple[str, int], tuple[np.ndarray, dict]] = {}
+    pending = []
+    for spec in config.agents:
+        for seed in range(config.seeds):
+            directory = config.root / "units" / spec.name / f"seed{seed}" / "play"
+            identity = play_identity(config, spec, checkpoints[spec.name], worlds, seed)
+            if stage_done(directory, identity) is None:
+                pending.append(PlayTask(config, spec, checkpoints[spec.name], worlds, seed, identity, directory))
+            else:
+                plays[spec.name, seed] = (_load_frames(directory / FRAMES_FILE), identity)
+    tasks = {(t.spec.name, t.seed): t for t in pending}
+
+    def played(task: PlayTask) -> tuple[str, int, np.ndarray]:
+        return task.spec.name, task.seed, play(task)
+
+    for name, seed, frames in map_stage(
+        played, pending, config.parallel, stop, lambda t: f"agent {t.spec.name} seed {t.seed}"
+    ):
+        task = tasks[name, seed]
+        task.directory.mkdir(parents=True, exist_ok=True)
+        write_npy(task.directory / FRAMES_FILE, frames)
+        mark_stage_done(task.directory, {"frames": FRAMES_FILE}, task.identity)
+        plays[name, seed] = (frames, task.identity)
+        log(f"played: {name} seed {seed}, {len(worlds)} worlds x {frames.shape[1]} frames")
+    return plays
+
+
+def read_all(config: JudgeConfig, plays: dict, worlds: list, stop: Any, log) -> list[dict[str, Any]]:
+    """Every trial's record, in agent, seed, world order: read back, or read (``parallel`` at once, the ideal
+    observer's first: they are the long ones)."""
+    records: dict[tuple[str, int, int], dict[str, Any]] = {}
+    pending = []
+    for spec in config.agents:
+        for seed in range(config.seeds):
+            frames, played = plays[spec.name, seed]
+            for k, world in enumerate(worlds):
+                directory = config.root / "units" / spec.name / f"seed{seed}" / f"world{k:02d}"
+                identity = read_identity(config, played, k)
+                done = stage_done(directory, identity)
+                if done is None:
+                    pending.append(ReadTask(config, spec.name, k, world, seed, frames[k], identity, directory))
+                else:
+                    records[spec.name, seed, k] = done["record"]
+    pending.sort(key=lambda t: not config.reads_ideal(t.world_index))  # stable: the long ones first
+    tasks = {(t.agent, t.seed, t.world_index): t for t in pending}
+    for record in map_stage(
+        read, pending, config.parallel, stop, lambda t: f"agent {t.agent} seed {t.seed} world {t.world_index}"
+    ):
+        key = (record["agent"], record["seed"], record["world_index"])
+        mark_stage_done(tasks[key].directory, {"record": record}, tasks[key].identity)
+        records[key] = record
+        log(_progress_line(record))
+    return [records[s.name, seed, k] for s in config.agents for seed in range(config.seeds) for k in range(len(worlds))]
+
+
 def judge(config: JudgeConfig, progress: bool = True, stop: Any = None, log: Callable[[str], None] = print) -> Path:
     """Run (or resume) the judgement run; returns the path of report.md."""
     validate(config)
@@ -170,28 +271,9 @@ def judge(config: JudgeConfig, progress: bool = True, stop: Any = None, log: Cal
     root.mkdir(parents=True, exist_ok=True)
     save_config(config, root / "config.yaml")
     worlds = held_out_worlds(config.worlds, config.world_seed)
-    readers = {"learner": build_learner(config)}
-    if config.ideal_observer:
-        readers["ideal"] = IdealObserverInference(config.ideal)
-    checkpoints = {spec.name: spec.checkpoint for spec in config.agents}
-    if any(spec.kind == "catch" and not spec.checkpoint for spec in config.agents):
-        log("stage: catch pre-training (skipped when done)")
-        trained = catch_checkpoint(config, progress, stop)
-        checkpoints.update({s.name: trained for s in config.agents if s.kind == "catch" and not s.checkpoint})
+    checkpoints = pretrain(config, worlds, stop, log)
     for k, spec in enumerate(config.agents):  # a bad checkpoint is refused before any trial is played
         build_policy(spec, 0, f"agents[{k}]", checkpoints[spec.name])
-    units = []
-    for spec in config.agents:
-        for seed in range(config.seeds):
-            check_stop(stop, f"agent {spec.name} seed {seed}")
-            base = root / "units" / spec.name / f"seed{seed}"
-            frames, played = play_stage(config, spec, checkpoints[spec.name], worlds, seed, base / "play")
-            log(f"played: {spec.name} seed {seed}, {len(worlds)} worlds x {frames.shape[1]} frames")
-            for k, world in enumerate(worlds):
-                check_stop(stop, f"agent {spec.name} seed {seed} world {k}")
-                record = read_stage(
-                    config, readers, spec.name, played, k, world, seed, frames[k], base / f"world{k:02d}"
-                )
-                units.append(record)
-                log(_progress_line(record))
+    plays = play_all(config, checkpoints, worlds, stop, log)
+    units = read_all(config, plays, worlds, stop, log)
     return write_report(config, worlds, units)

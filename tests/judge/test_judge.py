@@ -3,6 +3,7 @@ correction, the ideal observer beside a learner, and the command's run directory
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -16,6 +17,9 @@ from physlearn.config import load_config, save_config
 from physlearn.config_files import resolve_config_path
 from physlearn.errors import InputError
 from physlearn.evaluation.statistics import holm
+from physlearn.experimenter.play import draw_setups, is_held_out
+from physlearn.experimenter.train import ExperimenterTrainer
+from physlearn.experiments.pretraining import held_out_worlds
 from physlearn.experiments.stages import JobStopped
 from physlearn.inference.base import WorldJudgement
 from physlearn.inference.config import PERCEIVING_SIGMA
@@ -26,9 +30,11 @@ from physlearn.judge.config import JudgeConfig
 from physlearn.judge.judging import read_trial, trial_question
 from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy
+from physlearn.judge.pretraining import experimenter_training
 from physlearn.models.world_latent import setup_latent
 from physlearn.observer.config import ObserverConfig
-from physlearn.runs import save_checkpoint
+from physlearn.observer.hypotheses import full_space
+from physlearn.runs import load_checkpoint, save_checkpoint
 from physlearn.world.layout import HELD
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
@@ -87,13 +93,19 @@ def test_the_ideal_observer_judges_at_least_as_well_as_the_learner_on_the_same_f
         assert best["force"] == 1.0 and best["mass"] == 1.0
 
 
-@pytest.mark.parametrize("name", [None, "judge", "judge_full"])
+@pytest.mark.parametrize("name", [None, "judge", "judge_small"])
 def test_the_judges_learner_is_the_perceiving_one_and_round_trips(name, tmp_path):
     path = name and resolve_config_path(name)
     config = load_config(JudgeConfig, path)
     assert (config.learner.method, config.learner.segments.sigma) == ("segments", PERCEIVING_SIGMA)
     if name:  # the packaged configs read at people's last time, 45 s
         assert config.read_frames() == [300, 600, 1200, 1800, 2700]
+    if name == "judge":  # the default is the verdict: item 3's scale and every agent
+        assert (config.worlds, config.seeds) == (20, 3)
+        rewards = {s.reward for s in config.agents if s.kind == "experimenter" and s.trained_in_run}
+        assert {"id_progress", "gamma_progress", "loss", "loss_drop"} <= rewards
+        assert {s.kind for s in config.agents} >= {"passive", "random", "catch"}
+        assert any(s.reward == "id_progress" and s.questions == "random" for s in config.agents)
     save_config(config, tmp_path / "config.yaml")
     assert load_config(JudgeConfig, tmp_path / "config.yaml") == config
     assert load_config(JudgeConfig, path, ["learner.segments.sigma=0.05"]).learner.segments.sigma == 0.05
@@ -137,6 +149,7 @@ def _tiny(tmp_path, *extra: str) -> JudgeConfig:
             "times=[0.5, 1, 2, 45]",
             "agents=[{name: still, kind: passive}, {name: rand, kind: random}]",
             "ideal_observer=false",
+            "parallel=1",
             *extra,
         ],
     )
@@ -232,3 +245,68 @@ def test_a_stop_ends_the_job_between_stages_and_keeps_what_was_done(tmp_path):
     units = config.root / "units"
     assert (units / "still" / "seed0" / "play" / "done.json").exists()
     assert not (units / "still" / "seed0" / "world00").exists() and not (config.root / "report.md").exists()
+
+
+def _with_experimenter(tmp_path, *extra: str) -> JudgeConfig:
+    """The tiny run with an identification-progress experimenter trained in it, briefly, against a learner whose
+    noise is not the default's."""
+    return _tiny(
+        tmp_path,
+        "agents=[{name: still, kind: passive}, {name: xp, kind: experimenter, reward: id_progress}]",
+        "seeds=1",
+        "learner.segments.sigma=0.25",
+        "experimenter.episodes=2",
+        "experimenter.worlds=2",
+        "experimenter.episode_actions=4",
+        *extra,
+    )
+
+
+def test_an_experimenter_with_no_checkpoint_is_trained_with_the_judges_learner_then_reused(tmp_path, capsys):
+    config = _with_experimenter(tmp_path)
+    judge_run.judge(config, progress=False, log=lambda line: None)
+    stage = config.root / "pretrain" / "xp"
+    done = json.loads((stage / "done.json").read_text())
+    _, meta = load_checkpoint(stage / "checkpoints" / "latest.pt")
+    trained = meta["config"]
+    assert trained["learner"]["method"] == "segments" and trained["learner"]["segments"]["sigma"] == 0.25
+    assert trained["reward"]["kind"] == "id_progress" and trained["episodes"] == done["episodes"] == 2
+    held_out = json.loads((config.root / "summary.json").read_text())["worlds"]
+    assert trained["exclude_setups"] == held_out
+    play = json.loads((config.root / "units" / "xp" / "seed0" / "play" / "done.json").read_text())
+    assert play["config"]["checkpoint"] == str(stage / "checkpoints" / "latest.pt")
+    made = (stage / "done.json").stat().st_mtime_ns
+    judge_run.judge(_with_experimenter(tmp_path), progress=False, log=lambda line: None)
+    assert (stage / "done.json").stat().st_mtime_ns == made  # reused, not trained again
+    code = main(
+        ["experiment", "judge", "--config", str(config.root / "config.yaml"), "--set", "experimenter.episodes=3"]
+    )
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "another config: episodes" in err and str(stage) in err
+
+
+def test_the_training_worlds_of_an_experimenter_exclude_the_judges_held_out_worlds():
+    config = load_config(JudgeConfig, resolve_config_path("judge"))
+    worlds = held_out_worlds(config.worlds, config.world_seed)
+    spec = next(s for s in config.agents if s.kind == "experimenter")
+    training = experimenter_training(config, spec, worlds, config.root)
+    assert training.exclude_setups == worlds and training.learner.segments == config.learner.segments
+    trainer = ExperimenterTrainer(dataclasses.replace(training, worlds=1), None)
+    judged = {WorldSetup.parse(w) for w in worlds}
+    assert trainer.excluded == judged
+    # Leave only the judge's worlds and 3 others to draw from: the draw must find the 3, never a judged one.
+    allowed = [s for s in full_space() if not is_held_out(s, training.held_out_every) and s.has_forces]
+    allowed = [s for s in allowed if s not in judged]
+    others = set(full_space()) - set(allowed[:3])
+    drawn = draw_setups(np.random.default_rng(0), 30, training.held_out_every, False, exclude=others | judged)
+    assert set(drawn) <= set(allowed[:3]) and not set(drawn) & judged
+
+
+def test_the_parallel_and_the_serial_run_give_the_same_records(tmp_path, ray_session):
+    records = {}
+    for parallel in (1, 2):
+        config = _tiny(tmp_path / str(parallel), "ideal_observer=true", "ideal_worlds=1", f"parallel={parallel}")
+        report = judge_run.judge(config, progress=False, log=lambda line: None)
+        records[parallel] = json.loads((report.parent / "summary.json").read_text())["units"]
+    assert records[1] == records[2] and len(records[1]) == 2 * 2 * 2
+    assert all(("ideal" in r["readings"]) == (r["world_index"] == 0) for r in records[1])
