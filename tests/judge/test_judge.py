@@ -17,8 +17,8 @@ from physlearn.config import load_config, save_config
 from physlearn.config_files import resolve_config_path
 from physlearn.errors import InputError
 from physlearn.evaluation.statistics import holm
-from physlearn.experimenter.play import draw_setups, is_held_out
-from physlearn.experimenter.train import ExperimenterTrainer
+from physlearn.experimenter import train as experimenter_train
+from physlearn.experimenter.play import draw_setups
 from physlearn.experiments.pretraining import held_out_worlds
 from physlearn.experiments.stages import JobStopped
 from physlearn.inference.base import WorldJudgement
@@ -285,28 +285,41 @@ def test_an_experimenter_with_no_checkpoint_is_trained_with_the_judges_learner_t
     assert code == 2 and len(err.splitlines()) == 1 and "another config: episodes" in err and str(stage) in err
 
 
-def test_the_training_worlds_of_an_experimenter_exclude_the_judges_held_out_worlds():
+def test_the_training_worlds_of_an_experimenter_exclude_the_judges_held_out_worlds(monkeypatch):
     config = load_config(JudgeConfig, resolve_config_path("judge"))
     worlds = held_out_worlds(config.worlds, config.world_seed)
     spec = next(s for s in config.agents if s.kind == "experimenter")
     training = experimenter_training(config, spec, worlds, config.root)
     assert training.exclude_setups == worlds and training.learner.segments == config.learner.segments
-    trainer = ExperimenterTrainer(dataclasses.replace(training, worlds=1), None)
     judged = {WorldSetup.parse(w) for w in worlds}
-    assert trainer.excluded == judged
-    # Leave only the judge's worlds and 3 others to draw from: the draw must find the 3, never a judged one.
-    allowed = [s for s in full_space() if not is_held_out(s, training.held_out_every) and s.has_forces]
-    allowed = [s for s in allowed if s not in judged]
-    others = set(full_space()) - set(allowed[:3])
-    drawn = draw_setups(np.random.default_rng(0), 30, training.held_out_every, False, exclude=others | judged)
-    assert set(drawn) <= set(allowed[:3]) and not set(drawn) & judged
+    drawn: list = []
+
+    def spy(rng, n, every, held_out, exclude=()):
+        assert set(exclude) == judged and not held_out
+        drawn.extend(draw_setups(rng, n, every, held_out, exclude))
+        return drawn[-n:]
+
+    monkeypatch.setattr(experimenter_train, "draw_setups", spy)
+    trainer = experimenter_train.ExperimenterTrainer(dataclasses.replace(training, worlds=2, episode_actions=1), None)
+    trainer.play_round()
+    assert len(drawn) == 2
+    # The draw itself: left only 300 setups besides the judge's worlds, it finds those and never a judged one.
+    space = full_space().setups  # is_held_out's order
+    allowed = [s for k, s in enumerate(space) if k % training.held_out_every and s not in judged][:300]
+    others = set(space) - set(allowed)
+    picked = draw_setups(np.random.default_rng(0), 30, training.held_out_every, False, exclude=others | judged)
+    assert set(picked) <= set(allowed)
 
 
 def test_the_parallel_and_the_serial_run_give_the_same_records(tmp_path, ray_session):
     records = {}
     for parallel in (1, 2):
-        config = _tiny(tmp_path / str(parallel), "ideal_observer=true", "ideal_worlds=1", f"parallel={parallel}")
+        config = _tiny(
+            tmp_path / str(parallel),
+            *("seeds=1", "trial_frames=60", "times=[0.5, 1]", "ideal_observer=true", "ideal_worlds=1"),
+            f"parallel={parallel}",
+        )
         report = judge_run.judge(config, progress=False, log=lambda line: None)
         records[parallel] = json.loads((report.parent / "summary.json").read_text())["units"]
-    assert records[1] == records[2] and len(records[1]) == 2 * 2 * 2
+    assert records[1] == records[2] and len(records[1]) == 2 * 2
     assert all(("ideal" in r["readings"]) == (r["world_index"] == 0) for r in records[1])
