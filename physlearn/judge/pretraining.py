@@ -30,7 +30,7 @@ from physlearn.errors import InputError
 from physlearn.experimenter.config import ExperimenterConfig
 from physlearn.experimenter.learner import LearnerConfig
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
-from physlearn.experiments.pretraining import catch_stage_config, pretrain_agent
+from physlearn.experiments.pretraining import catch_stage_config, catch_stage_note, pretrain_agent
 from physlearn.experiments.stages import JobStopped, mark_stage_done, stage_done
 from physlearn.judge.config import JudgeConfig
 from physlearn.judge.policies import AgentSpec
@@ -184,3 +184,28 @@ def check_names(config: JudgeConfig) -> None:
     for k, spec in enumerate(config.agents):
         if spec.kind == "experimenter" and spec.trained_in_run and spec.name == CATCH_STAGE:
             raise InputError(f"agents[{k}].name", f"{CATCH_STAGE!r} is the catch stage's directory: rename the agent")
+
+
+def training_notes(config: JudgeConfig) -> list[str]:
+    """One sentence per stage the run trained: the catch agent's actions, each experimenter's reward, questions,
+    episodes, actions and seconds (from the stages' markers); empty where the run trained none."""
+    notes = []
+    if any(s.kind == "catch" and s.trained_in_run for s in config.agents):
+        note = catch_stage_note(catch_compare_config(config, config.root))
+        if note:
+            notes.append(note)
+    for spec in config.agents:
+        if spec.kind != "experimenter" or not spec.trained_in_run:
+            continue
+        done = stage_done(config.root / PRETRAIN_DIR / spec.name)
+        if done is None:
+            continue
+        training = config.experimenter
+        notes.append(
+            f"Experimenter {spec.name}: reward {spec.reward or training.reward.kind} (scale {spec.reward_scale:g}), "
+            f"questions {spec.questions}; trained in the run against the judge's learner for {done['episodes']} "
+            f"episodes of {training.episode_actions} actions ({done['actions']:,} actions, {done['updates']:,} RQN "
+            f"updates, {done['seconds']:g} s), never on these worlds"
+            + (", cut by its time cap." if done.get("cut_by_cap") else ".")
+        )
+    return notes

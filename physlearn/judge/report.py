@@ -22,6 +22,7 @@ from physlearn.config import config_to_dict
 from physlearn.evaluation.curves import world_key
 from physlearn.judge.comparisons import accuracy_table, pairwise_tests, strategy_shares
 from physlearn.judge.judging import SCORES
+from physlearn.judge.pretraining import training_notes
 from physlearn.observer.strategies import CODES, people
 from physlearn.world.constants import FPS, TRIAL_FRAMES
 
@@ -141,6 +142,42 @@ def _verdict(table: Mapping[str, Any], tests: Mapping[str, Any], frames: Sequenc
     return "\n".join(lines)
 
 
+def _against_baselines(config, tests: Mapping[str, Any], frames: Sequence[int]) -> str:
+    """Per experimenter, the learner's comparisons with the random and the passive agent at the last time: the
+    difference, the worlds it is higher / tied / lower in, the sign test and Holm's p, and whether it beats them."""
+    last = frames[-1]
+    baselines = [s.name for s in config.agents if s.kind in ("random", "passive")]
+    lines = []
+    for spec in (s for s in config.agents if s.kind == "experimenter"):
+        parts, beats = [], True
+        for other in baselines:
+            for measure in QUESTIONS:
+                t = next(
+                    t
+                    for t in tests["tests"]
+                    if t["reader"] == "learner"
+                    and t["frame"] == last
+                    and t["measure"] == measure
+                    and {t["agent_a"], t["agent_b"]} == {spec.name, other}
+                )
+                sign = 1 if t["agent_a"] == spec.name else -1
+                higher, lower = (t["higher"], t["lower"]) if sign > 0 else (t["lower"], t["higher"])
+                diff = sign * t["difference"]["mean"] + 0.0  # no "-0.00"
+                won = diff > 0 and t["holm_p"] <= tests["holm"]["level"]
+                beats = beats and won
+                parts.append(
+                    f"{measure} vs {other} {diff:+.2f} ({higher} / {t['ties']} / {lower} worlds, sign p "
+                    f"{_p(t['sign_p'])}, Holm p {_p(t['holm_p'])})"
+                )
+        if parts:
+            verdict = "beats" if beats else "does not beat"
+            lines.append(
+                f"- **{spec.name}** {verdict} {' and '.join(baselines)} at {last / FPS:g} s on both measures "
+                "(higher / tied / lower worlds): " + "; ".join(parts) + "."
+            )
+    return "\n".join(lines)
+
+
 def _tests_section(tests: Mapping[str, Any], frames: Sequence[int] | None = None) -> str:
     header = ["reader", "time", "measure", "a vs b", "a - b", "worlds a higher / tied / lower", "sign p", "Holm p"]
     rows = [
@@ -196,6 +233,11 @@ def _notes(config, frames: Sequence[int], worlds: list) -> list[str]:
         + (f"`{config.predictor}`" if config.predictor else "a fresh conditioned model (its free step only)")
         + f"; ideal observer: sigma {config.ideal.sigma} m, segments of {config.ideal.segment_frames} frames"
         + ("" if config.ideal_observer else " (off in this run)")
+        + (
+            f", on the first {config.ideal_worlds} world(s) only (every agent and seed)"
+            if config.ideal_observer and 0 < config.ideal_worlds < len(worlds)
+            else ""
+        )
         + ".",
         f"People's lines (Bramley et al. 2018, Experiment 1) are after one 1,800-frame trial ({TRIAL_FRAMES / FPS:g} s "
         f"at {FPS} frames a second).",
@@ -207,7 +249,7 @@ def _notes(config, frames: Sequence[int], worlds: list) -> list[str]:
             + ", ".join(f"{t:g} s" for t in dropped)
             + f" (set trial_frames to {round(max(dropped) * FPS)} to reach them)."
         )
-    return notes
+    return notes + training_notes(config)
 
 
 def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Path:
@@ -239,7 +281,8 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
         "world time, per agent (solid: the learner, band: 95% over worlds; dashed: the ideal observer on the same "
         "frames; lines that coincide are drawn over one another), people's passive, active and yoked lines (after "
         "one 1,800-frame trial; grey: its end).",
-        "## Verdict\n\n" + _verdict(table, tests, frames),
+        "## Verdict\n\n"
+        + "\n".join(filter(None, [_verdict(table, tests, frames), _against_baselines(config, tests, frames)])),
         "## Accuracy at each time\n\n" + _accuracy_section(table, frames),
         "## The asked and the other question\n\n" + _questions_section(table, frames, reference),
         f"## Paired sign tests between agents at {frames[-1] / FPS:g} s\n\n" + _tests_section(tests, frames[-1:]),
