@@ -105,3 +105,40 @@ def strategy_shares(units: Sequence[Mapping[str, Any]], agents: Sequence[str]) -
             "share": {code: (codes.count(code) / len(codes) if codes else 0.0) for code in CODES},
         }
     return out
+
+
+def against_baselines(
+    tests: Mapping[str, Any], agents: Sequence[str], baselines: Sequence[str], frame: int
+) -> dict[str, Any]:
+    """The verdict's own family: each of ``agents`` against each baseline (random, passive) at ``frame``, on force
+    and on mass, the learner's, oriented so that ``difference`` > 0 and ``higher`` count for the agent; Holm's
+    correction over these comparisons alone (``holm_p``) beside the run-wide one (``holm_p_all``)."""
+    chosen = []
+    for agent in agents:
+        for baseline in baselines:
+            for measure in COMPARED:
+                t = next(
+                    t
+                    for t in tests["tests"]
+                    if (t["reader"], t["frame"], t["measure"]) == ("learner", frame, measure)
+                    and {t["agent_a"], t["agent_b"]} == {agent, baseline}
+                )
+                mine = t["agent_a"] == agent
+                chosen.append(
+                    {
+                        "agent": agent,
+                        "baseline": baseline,
+                        "measure": measure,
+                        "frame": int(frame),
+                        "difference": (1 if mine else -1) * t["difference"]["mean"] + 0.0,
+                        "higher": t["higher"] if mine else t["lower"],
+                        "ties": t["ties"],
+                        "lower": t["lower"] if mine else t["higher"],
+                        "sign_p": t["sign_p"],
+                        "holm_p_all": t["holm_p"],
+                    }
+                )
+    for record, adjusted in zip(chosen, holm([t["sign_p"] for t in chosen])):
+        record["holm_p"] = adjusted
+        record["beats"] = record["difference"] > 0 and adjusted <= HOLM_LEVEL
+    return {"tests": chosen, "holm": {"family": len(chosen), "level": HOLM_LEVEL}}

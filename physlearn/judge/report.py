@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from physlearn.atomic import write_text
 from physlearn.config import config_to_dict
 from physlearn.evaluation.curves import world_key
-from physlearn.judge.comparisons import accuracy_table, pairwise_tests, strategy_shares
+from physlearn.judge.comparisons import accuracy_table, against_baselines, pairwise_tests, strategy_shares
 from physlearn.judge.judging import SCORES
 from physlearn.judge.pretraining import training_notes
 from physlearn.observer.strategies import CODES, people
@@ -142,39 +142,31 @@ def _verdict(table: Mapping[str, Any], tests: Mapping[str, Any], frames: Sequenc
     return "\n".join(lines)
 
 
-def _against_baselines(config, tests: Mapping[str, Any], frames: Sequence[int]) -> str:
-    """Per experimenter, the learner's comparisons with the random and the passive agent at the last time: the
-    difference, the worlds it is higher / tied / lower in, the sign test and Holm's p, and whether it beats them."""
-    last = frames[-1]
-    baselines = [s.name for s in config.agents if s.kind in ("random", "passive")]
+def _against_baselines(verdict: Mapping[str, Any]) -> str:
+    """One line per experimenter: whether it beats random and passive at the last time on both measures, with each
+    comparison (oriented for the experimenter) under the verdict family's Holm and the run-wide one."""
+    by_agent: dict[str, list] = {}
+    for t in verdict["tests"]:
+        by_agent.setdefault(t["agent"], []).append(t)
     lines = []
-    for spec in (s for s in config.agents if s.kind == "experimenter"):
-        parts, beats = [], True
-        for other in baselines:
-            for measure in QUESTIONS:
-                t = next(
-                    t
-                    for t in tests["tests"]
-                    if t["reader"] == "learner"
-                    and t["frame"] == last
-                    and t["measure"] == measure
-                    and {t["agent_a"], t["agent_b"]} == {spec.name, other}
-                )
-                sign = 1 if t["agent_a"] == spec.name else -1
-                higher, lower = (t["higher"], t["lower"]) if sign > 0 else (t["lower"], t["higher"])
-                diff = sign * t["difference"]["mean"] + 0.0  # no "-0.00"
-                won = diff > 0 and t["holm_p"] <= tests["holm"]["level"]
-                beats = beats and won
-                parts.append(
-                    f"{measure} vs {other} {diff:+.2f} ({higher} / {t['ties']} / {lower} worlds, sign p "
-                    f"{_p(t['sign_p'])}, Holm p {_p(t['holm_p'])})"
-                )
-        if parts:
-            verdict = "beats" if beats else "does not beat"
-            lines.append(
-                f"- **{spec.name}** {verdict} {' and '.join(baselines)} at {last / FPS:g} s on both measures "
-                "(higher / tied / lower worlds): " + "; ".join(parts) + "."
-            )
+    for agent, rows in by_agent.items():
+        beats = all(t["beats"] for t in rows)
+        baselines = " and ".join(dict.fromkeys(t["baseline"] for t in rows))
+        parts = [
+            f"{t['measure']} vs {t['baseline']} {t['difference']:+.2f} ({t['higher']} / {t['ties']} / {t['lower']} "
+            f"worlds, sign p {_p(t['sign_p'])}, Holm p {_p(t['holm_p'])}, over all {_p(t['holm_p_all'])})"
+            for t in rows
+        ]
+        lines.append(
+            f"- **{agent}** {'beats' if beats else 'does not beat'} {baselines} at {rows[0]['frame'] / FPS:g} s on "
+            "both measures: " + "; ".join(parts) + "."
+        )
+    if lines:
+        lines.insert(
+            0,
+            f"Each experimenter against {baselines} (the learner's readings; higher / tied / lower worlds for the "
+            f"experimenter; Holm over these {verdict['holm']['family']} comparisons, and over all of the run's):",
+        )
     return "\n".join(lines)
 
 
@@ -261,6 +253,9 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
     table = accuracy_table(units, agents, frames, SCORES)
     tests = pairwise_tests(units, agents, frames)
     shares = strategy_shares(units, agents)
+    experimenters = [s.name for s in config.agents if s.kind == "experimenter"]
+    baselines = [s.name for s in config.agents if s.kind in ("random", "passive")]
+    verdict = against_baselines(tests, experimenters, baselines, frames[-1])
     summary = {
         "agents": agents,
         "worlds": worlds,
@@ -269,6 +264,7 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
         "seconds": [f / FPS for f in frames],
         "accuracy": table,
         "pairwise": tests,
+        "against_baselines": verdict,
         "strategies": shares,
         "people": {"judgements": reference, "strategies": people()["control_periods"]},
         "units": list(units),
@@ -281,8 +277,7 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
         "world time, per agent (solid: the learner, band: 95% over worlds; dashed: the ideal observer on the same "
         "frames; lines that coincide are drawn over one another), people's passive, active and yoked lines (after "
         "one 1,800-frame trial; grey: its end).",
-        "## Verdict\n\n"
-        + "\n".join(filter(None, [_verdict(table, tests, frames), _against_baselines(config, tests, frames)])),
+        "## Verdict\n\n" + "\n\n".join(filter(None, [_verdict(table, tests, frames), _against_baselines(verdict)])),
         "## Accuracy at each time\n\n" + _accuracy_section(table, frames),
         "## The asked and the other question\n\n" + _questions_section(table, frames, reference),
         f"## Paired sign tests between agents at {frames[-1] / FPS:g} s\n\n" + _tests_section(tests, frames[-1:]),

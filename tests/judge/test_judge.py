@@ -25,7 +25,7 @@ from physlearn.inference.base import WorldJudgement
 from physlearn.inference.config import PERCEIVING_SIGMA
 from physlearn.inference.ideal import IdealObserverInference
 from physlearn.judge import run as judge_run
-from physlearn.judge.comparisons import pairwise_tests
+from physlearn.judge.comparisons import against_baselines, pairwise_tests
 from physlearn.judge.config import JudgeConfig
 from physlearn.judge.judging import read_trial, trial_question
 from physlearn.judge.play import play_trial
@@ -135,6 +135,17 @@ def test_the_sign_tests_between_agents_are_holm_corrected_as_one_family():
     assert [t["holm_p"] for t in tests] == holm([t["sign_p"] for t in tests])
     b_c = next(t for t in tests if (t["agent_a"], t["agent_b"]) == ("b", "c"))
     assert (b_c["higher"], b_c["ties"], b_c["lower"]) == (2, 2, 2)
+
+
+def test_the_verdicts_family_orients_each_experimenter_against_the_baselines():
+    units = _units({"rand": [0.5] * 8, "x": [0.9] * 8, "y": [0.4] * 8})
+    tests = pairwise_tests(units, ["rand", "x", "y"], [60])  # rand is agent a in both of its pairs
+    verdict = against_baselines(tests, ["x", "y"], ["rand"], 60)
+    assert verdict["holm"]["family"] == 4  # 2 experimenters x 1 baseline x force and mass
+    x, y = (next(t for t in verdict["tests"] if (t["agent"], t["measure"]) == (a, "force")) for a in "xy")
+    assert (round(x["difference"], 6), x["higher"], x["lower"], x["beats"]) == (0.4, 8, 0, True)
+    assert x["holm_p"] == 4 * 2 / 2**8 < x["holm_p_all"]  # its own family of 4, not the run's 6
+    assert (round(y["difference"], 6), y["higher"], y["lower"], y["beats"]) == (-0.1, 0, 8, False)
 
 
 def _tiny(tmp_path, *extra: str) -> JudgeConfig:
