@@ -202,7 +202,8 @@ def pretrain(config: JudgeConfig, worlds: list, stop: Any, log: Callable[[str], 
     for result in results:
         job = by_name[result["name"]]
         checkpoints[job.name] = job.checkpoint
-        log(f"pre-trained: {job.name} ({job.kind}), {result.get('actions', 0)} actions in {result.get('seconds', 0)} s")
+        actions, seconds = result.get("actions", 0), result.get("seconds", 0.0)
+        log(f"pre-trained: {job.name} ({job.kind}), {actions:,} actions in {seconds:.0f} s")
     return checkpoints
 
 
