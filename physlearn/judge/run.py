@@ -238,7 +238,7 @@ def play_all(config: JudgeConfig, checkpoints: dict[str, str], worlds: list, sto
 
 def read_all(config: JudgeConfig, plays: dict, worlds: list, stop: Any, log) -> list[dict[str, Any]]:
     """Every trial's record, in agent, seed, world order: read back, or read (``parallel`` at once, the ideal
-    observer's first: they are the long ones)."""
+    observer's first: they are the long ones; then world by world)."""
     records: dict[tuple[str, int, int], dict[str, Any]] = {}
     pending = []
     for spec in config.agents:
@@ -252,7 +252,9 @@ def read_all(config: JudgeConfig, plays: dict, worlds: list, stop: Any, log) -> 
                     pending.append(ReadTask(config, spec.name, k, world, seed, frames[k], identity, directory))
                 else:
                     records[spec.name, seed, k] = done["record"]
-    pending.sort(key=lambda t: not config.reads_ideal(t.world_index))  # stable: the long ones first
+    # The long ones (the ideal observer's) first, then world by world: a run stopped midway has every agent read on
+    # the same worlds (stable: agents in the config's order within a world and seed).
+    pending.sort(key=lambda t: (not config.reads_ideal(t.world_index), t.world_index, t.seed))
     tasks = {(t.agent, t.seed, t.world_index): t for t in pending}
     for record in map_stage(
         read, pending, config.parallel, stop, lambda t: f"agent {t.agent} seed {t.seed} world {t.world_index}"
