@@ -24,4 +24,6 @@ experimenter:
 learner:
   method: segments
   segments:
-    sigma: 0.3
+    sigma: 0.5
+    collisions: true   # collisions read through the noise (docs/perceiving.md)
+    held: true         # segments go on while a puck is held
