@@ -162,10 +162,12 @@ def check_specs(specs: list[AgentSpec]) -> None:
                 f"{where}.reward", "reward, reward_scale and questions train an experimenter with checkpoint '' only"
             )
         if trained_here and spec.reward:
-            from physlearn.experimenter.rewards import REWARD_KINDS
+            from physlearn.experimenter.rewards import NO_QUESTION_FORM, REWARD_KINDS, UNDIRECTED_KINDS
 
             if spec.reward not in REWARD_KINDS:
                 raise InputError(f"{where}.reward", f"{spec.reward!r}: choose from {', '.join(REWARD_KINDS)}")
+            if spec.reward in UNDIRECTED_KINDS and spec.questions != "none":
+                raise InputError(f"{where}.questions", NO_QUESTION_FORM)
 
 
 def build_policy(spec: AgentSpec, seed: int, field: str = "agent", checkpoint: str | None = None) -> TrialPolicy:

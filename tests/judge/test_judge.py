@@ -219,6 +219,9 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
         ("agents=[{name: x, kind: magic}]", "agents[0].kind"),
         ("agents=[{name: x, kind: passive}, {name: x, kind: random}]", "agents[1].name: 'x' is named twice"),
         ("times=[30, 10]", "times: must be positive seconds in increasing order"),
+        ("agents=[{name: x, kind: experimenter, reward: magic}]", "agents[0].reward: 'magic': choose from"),
+        ("agents=[{name: x, kind: experimenter, reward: loss, questions: random}]", "agents[0].questions"),
+        ("agents=[{name: x, kind: random, reward: id_progress}]", "agents[0].reward: reward, reward_scale and"),
         ("times=[0.001, 0.002]", "times: fall on frames [0, 0]"),
     ],
 )
