@@ -20,8 +20,9 @@ from matplotlib.figure import Figure
 from physlearn.atomic import write_text
 from physlearn.config import config_to_dict
 from physlearn.evaluation.curves import world_key
-from physlearn.judge.comparisons import accuracy_table, pairwise_tests, strategy_shares
+from physlearn.judge.comparisons import accuracy_table, against_baselines, pairwise_tests, strategy_shares
 from physlearn.judge.judging import SCORES
+from physlearn.judge.pretraining import training_notes
 from physlearn.observer.strategies import CODES, people
 from physlearn.world.constants import FPS, TRIAL_FRAMES
 
@@ -141,6 +142,34 @@ def _verdict(table: Mapping[str, Any], tests: Mapping[str, Any], frames: Sequenc
     return "\n".join(lines)
 
 
+def _against_baselines(verdict: Mapping[str, Any]) -> str:
+    """One line per experimenter: whether it beats random and passive at the last time on both measures, with each
+    comparison (oriented for the experimenter) under the verdict family's Holm and the run-wide one."""
+    by_agent: dict[str, list] = {}
+    for t in verdict["tests"]:
+        by_agent.setdefault(t["agent"], []).append(t)
+    lines = []
+    for agent, rows in by_agent.items():
+        beats = all(t["beats"] for t in rows)
+        baselines = " and ".join(dict.fromkeys(t["baseline"] for t in rows))
+        parts = [
+            f"{t['measure']} vs {t['baseline']} {t['difference']:+.2f} ({t['higher']} / {t['ties']} / {t['lower']} "
+            f"worlds, sign p {_p(t['sign_p'])}, Holm p {_p(t['holm_p'])}, over all {_p(t['holm_p_all'])})"
+            for t in rows
+        ]
+        lines.append(
+            f"- **{agent}** {'beats' if beats else 'does not beat'} {baselines} at {rows[0]['frame'] / FPS:g} s on "
+            "both measures: " + "; ".join(parts) + "."
+        )
+    if lines:
+        lines.insert(
+            0,
+            f"Each experimenter against {baselines} (the learner's readings; higher / tied / lower worlds for the "
+            f"experimenter; Holm over these {verdict['holm']['family']} comparisons, and over all of the run's):",
+        )
+    return "\n".join(lines)
+
+
 def _tests_section(tests: Mapping[str, Any], frames: Sequence[int] | None = None) -> str:
     header = ["reader", "time", "measure", "a vs b", "a - b", "worlds a higher / tied / lower", "sign p", "Holm p"]
     rows = [
@@ -196,6 +225,11 @@ def _notes(config, frames: Sequence[int], worlds: list) -> list[str]:
         + (f"`{config.predictor}`" if config.predictor else "a fresh conditioned model (its free step only)")
         + f"; ideal observer: sigma {config.ideal.sigma} m, segments of {config.ideal.segment_frames} frames"
         + ("" if config.ideal_observer else " (off in this run)")
+        + (
+            f", on the first {config.ideal_worlds} world(s) only (every agent and seed)"
+            if config.ideal_observer and 0 < config.ideal_worlds < len(worlds)
+            else ""
+        )
         + ".",
         f"People's lines (Bramley et al. 2018, Experiment 1) are after one 1,800-frame trial ({TRIAL_FRAMES / FPS:g} s "
         f"at {FPS} frames a second).",
@@ -207,7 +241,7 @@ def _notes(config, frames: Sequence[int], worlds: list) -> list[str]:
             + ", ".join(f"{t:g} s" for t in dropped)
             + f" (set trial_frames to {round(max(dropped) * FPS)} to reach them)."
         )
-    return notes
+    return notes + training_notes(config)
 
 
 def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Path:
@@ -219,6 +253,9 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
     table = accuracy_table(units, agents, frames, SCORES)
     tests = pairwise_tests(units, agents, frames)
     shares = strategy_shares(units, agents)
+    experimenters = [s.name for s in config.agents if s.kind == "experimenter"]
+    baselines = [s.name for s in config.agents if s.kind in ("random", "passive")]
+    verdict = against_baselines(tests, experimenters, baselines, frames[-1])
     summary = {
         "agents": agents,
         "worlds": worlds,
@@ -227,6 +264,7 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
         "seconds": [f / FPS for f in frames],
         "accuracy": table,
         "pairwise": tests,
+        "against_baselines": verdict,
         "strategies": shares,
         "people": {"judgements": reference, "strategies": people()["control_periods"]},
         "units": list(units),
@@ -239,7 +277,7 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
         "world time, per agent (solid: the learner, band: 95% over worlds; dashed: the ideal observer on the same "
         "frames; lines that coincide are drawn over one another), people's passive, active and yoked lines (after "
         "one 1,800-frame trial; grey: its end).",
-        "## Verdict\n\n" + _verdict(table, tests, frames),
+        "## Verdict\n\n" + "\n\n".join(filter(None, [_verdict(table, tests, frames), _against_baselines(verdict)])),
         "## Accuracy at each time\n\n" + _accuracy_section(table, frames),
         "## The asked and the other question\n\n" + _questions_section(table, frames, reference),
         f"## Paired sign tests between agents at {frames[-1] / FPS:g} s\n\n" + _tests_section(tests, frames[-1:]),

@@ -3,6 +3,7 @@ correction, the ideal observer beside a learner, and the command's run directory
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -16,19 +17,24 @@ from physlearn.config import load_config, save_config
 from physlearn.config_files import resolve_config_path
 from physlearn.errors import InputError
 from physlearn.evaluation.statistics import holm
+from physlearn.experimenter import train as experimenter_train
+from physlearn.experimenter.play import draw_setups
+from physlearn.experiments.pretraining import held_out_worlds
 from physlearn.experiments.stages import JobStopped
 from physlearn.inference.base import WorldJudgement
 from physlearn.inference.config import PERCEIVING_SIGMA
 from physlearn.inference.ideal import IdealObserverInference
 from physlearn.judge import run as judge_run
-from physlearn.judge.comparisons import pairwise_tests
+from physlearn.judge.comparisons import against_baselines, pairwise_tests
 from physlearn.judge.config import JudgeConfig
 from physlearn.judge.judging import read_trial, trial_question
 from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy
+from physlearn.judge.pretraining import experimenter_training
 from physlearn.models.world_latent import setup_latent
 from physlearn.observer.config import ObserverConfig
-from physlearn.runs import save_checkpoint
+from physlearn.observer.hypotheses import full_space
+from physlearn.runs import load_checkpoint, save_checkpoint
 from physlearn.world.layout import HELD
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
@@ -87,13 +93,19 @@ def test_the_ideal_observer_judges_at_least_as_well_as_the_learner_on_the_same_f
         assert best["force"] == 1.0 and best["mass"] == 1.0
 
 
-@pytest.mark.parametrize("name", [None, "judge", "judge_full"])
+@pytest.mark.parametrize("name", [None, "judge", "judge_small"])
 def test_the_judges_learner_is_the_perceiving_one_and_round_trips(name, tmp_path):
     path = name and resolve_config_path(name)
     config = load_config(JudgeConfig, path)
     assert (config.learner.method, config.learner.segments.sigma) == ("segments", PERCEIVING_SIGMA)
     if name:  # the packaged configs read at people's last time, 45 s
         assert config.read_frames() == [300, 600, 1200, 1800, 2700]
+    if name == "judge":  # the default is the verdict: item 3's scale and every agent
+        assert (config.worlds, config.seeds) == (20, 3)
+        rewards = {s.reward for s in config.agents if s.kind == "experimenter" and s.trained_in_run}
+        assert {"id_progress", "gamma_progress", "loss", "loss_drop"} <= rewards
+        assert {s.kind for s in config.agents} >= {"passive", "random", "catch"}
+        assert any(s.reward == "id_progress" and s.questions == "random" for s in config.agents)
     save_config(config, tmp_path / "config.yaml")
     assert load_config(JudgeConfig, tmp_path / "config.yaml") == config
     assert load_config(JudgeConfig, path, ["learner.segments.sigma=0.05"]).learner.segments.sigma == 0.05
@@ -125,6 +137,17 @@ def test_the_sign_tests_between_agents_are_holm_corrected_as_one_family():
     assert (b_c["higher"], b_c["ties"], b_c["lower"]) == (2, 2, 2)
 
 
+def test_the_verdicts_family_orients_each_experimenter_against_the_baselines():
+    units = _units({"rand": [0.5] * 8, "x": [0.9] * 8, "y": [0.4] * 8})
+    tests = pairwise_tests(units, ["rand", "x", "y"], [60])  # rand is agent a in both of its pairs
+    verdict = against_baselines(tests, ["x", "y"], ["rand"], 60)
+    assert verdict["holm"]["family"] == 4  # 2 experimenters x 1 baseline x force and mass
+    x, y = (next(t for t in verdict["tests"] if (t["agent"], t["measure"]) == (a, "force")) for a in "xy")
+    assert (round(x["difference"], 6), x["higher"], x["lower"], x["beats"]) == (0.4, 8, 0, True)
+    assert x["holm_p"] == 4 * 2 / 2**8 < x["holm_p_all"]  # its own family of 4, not the run's 6
+    assert (round(y["difference"], 6), y["higher"], y["lower"], y["beats"]) == (-0.1, 0, 8, False)
+
+
 def _tiny(tmp_path, *extra: str) -> JudgeConfig:
     return load_config(
         JudgeConfig,
@@ -137,6 +160,7 @@ def _tiny(tmp_path, *extra: str) -> JudgeConfig:
             "times=[0.5, 1, 2, 45]",
             "agents=[{name: still, kind: passive}, {name: rand, kind: random}]",
             "ideal_observer=false",
+            "parallel=1",
             *extra,
         ],
     )
@@ -195,6 +219,9 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
         ("agents=[{name: x, kind: magic}]", "agents[0].kind"),
         ("agents=[{name: x, kind: passive}, {name: x, kind: random}]", "agents[1].name: 'x' is named twice"),
         ("times=[30, 10]", "times: must be positive seconds in increasing order"),
+        ("agents=[{name: x, kind: experimenter, reward: magic}]", "agents[0].reward: 'magic': choose from"),
+        ("agents=[{name: x, kind: experimenter, reward: loss, questions: random}]", "agents[0].questions"),
+        ("agents=[{name: x, kind: random, reward: id_progress}]", "agents[0].reward: reward, reward_scale and"),
         ("times=[0.001, 0.002]", "times: fall on frames [0, 0]"),
     ],
 )
@@ -232,3 +259,81 @@ def test_a_stop_ends_the_job_between_stages_and_keeps_what_was_done(tmp_path):
     units = config.root / "units"
     assert (units / "still" / "seed0" / "play" / "done.json").exists()
     assert not (units / "still" / "seed0" / "world00").exists() and not (config.root / "report.md").exists()
+
+
+def _with_experimenter(tmp_path, *extra: str) -> JudgeConfig:
+    """The tiny run with an identification-progress experimenter trained in it, briefly, against a learner whose
+    noise is not the default's."""
+    return _tiny(
+        tmp_path,
+        "agents=[{name: still, kind: passive}, {name: xp, kind: experimenter, reward: id_progress}]",
+        "seeds=1",
+        "learner.segments.sigma=0.25",
+        "experimenter.episodes=2",
+        "experimenter.worlds=2",
+        "experimenter.episode_actions=4",
+        *extra,
+    )
+
+
+def test_an_experimenter_with_no_checkpoint_is_trained_with_the_judges_learner_then_reused(tmp_path, capsys):
+    config = _with_experimenter(tmp_path)
+    judge_run.judge(config, progress=False, log=lambda line: None)
+    stage = config.root / "pretrain" / "xp"
+    done = json.loads((stage / "done.json").read_text())
+    _, meta = load_checkpoint(stage / "checkpoints" / "latest.pt")
+    trained = meta["config"]
+    assert trained["learner"]["method"] == "segments" and trained["learner"]["segments"]["sigma"] == 0.25
+    assert trained["reward"]["kind"] == "id_progress" and trained["episodes"] == done["episodes"] == 2
+    held_out = json.loads((config.root / "summary.json").read_text())["worlds"]
+    assert trained["exclude_setups"] == held_out
+    play = json.loads((config.root / "units" / "xp" / "seed0" / "play" / "done.json").read_text())
+    assert play["config"]["checkpoint"] == str(stage / "checkpoints" / "latest.pt")
+    made = (stage / "done.json").stat().st_mtime_ns
+    judge_run.judge(_with_experimenter(tmp_path), progress=False, log=lambda line: None)
+    assert (stage / "done.json").stat().st_mtime_ns == made  # reused, not trained again
+    code = main(
+        ["experiment", "judge", "--config", str(config.root / "config.yaml"), "--set", "experimenter.episodes=3"]
+    )
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "another config: episodes" in err and str(stage) in err
+
+
+def test_the_training_worlds_of_an_experimenter_exclude_the_judges_held_out_worlds(monkeypatch):
+    config = load_config(JudgeConfig, resolve_config_path("judge"))
+    worlds = held_out_worlds(config.worlds, config.world_seed)
+    spec = next(s for s in config.agents if s.kind == "experimenter")
+    training = experimenter_training(config, spec, worlds, config.root)
+    assert training.exclude_setups == worlds and training.learner.segments == config.learner.segments
+    judged = {WorldSetup.parse(w) for w in worlds}
+    drawn: list = []
+
+    def spy(rng, n, every, held_out, exclude=()):
+        assert set(exclude) == judged and not held_out
+        drawn.extend(draw_setups(rng, n, every, held_out, exclude))
+        return drawn[-n:]
+
+    monkeypatch.setattr(experimenter_train, "draw_setups", spy)
+    trainer = experimenter_train.ExperimenterTrainer(dataclasses.replace(training, worlds=2, episode_actions=1), None)
+    trainer.play_round()
+    assert len(drawn) == 2
+    # The draw itself: left only 300 setups besides the judge's worlds, it finds those and never a judged one.
+    space = full_space().setups  # is_held_out's order
+    allowed = [s for k, s in enumerate(space) if k % training.held_out_every and s not in judged][:300]
+    others = set(space) - set(allowed)
+    picked = draw_setups(np.random.default_rng(0), 30, training.held_out_every, False, exclude=others | judged)
+    assert set(picked) <= set(allowed)
+
+
+def test_the_parallel_and_the_serial_run_give_the_same_records(tmp_path, ray_session):
+    records = {}
+    for parallel in (1, 2):
+        config = _tiny(
+            tmp_path / str(parallel),
+            *("seeds=1", "trial_frames=60", "times=[0.5, 1]", "ideal_observer=true", "ideal_worlds=1"),
+            f"parallel={parallel}",
+        )
+        report = judge_run.judge(config, progress=False, log=lambda line: None)
+        records[parallel] = json.loads((report.parent / "summary.json").read_text())["units"]
+    assert records[1] == records[2] and len(records[1]) == 2 * 2
+    assert all(("ideal" in r["readings"]) == (r["world_index"] == 0) for r in records[1])
