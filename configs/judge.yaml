@@ -17,14 +17,15 @@ agents:
   - {name: catch, kind: catch}     # checkpoint '': a catch agent pre-trained in the run dir (catch_actions)
   - {name: id_progress, kind: experimenter, reward: id_progress}
   - {name: id_progress_q, kind: experimenter, reward: id_progress, questions: random}   # told the trial's question
-  - {name: gamma_progress, kind: experimenter, reward: gamma_progress}
-  - {name: loss, kind: experimenter, reward: loss}
-  - {name: loss_drop, kind: experimenter, reward: loss_drop}
+  - {name: gamma_progress, kind: experimenter, reward: gamma_progress, reward_scale: 1000}   # loss differences of 1e-5..1e-3
+  - {name: loss, kind: experimenter, reward: loss, reward_scale: 100}   # about 0.01 an episode unscaled
+  - {name: loss_drop, kind: experimenter, reward: loss_drop, reward_scale: 1000}
   - {name: info_gain, kind: experimenter, reward: info_gain}   # the ideal observer's entropy drop, 64 hypotheses
 catch_actions: 300000   # a minute or two serial; 20,000 left an agent that never grabbed
 catch_minutes: 5.0
 # The experimenters' shared training (physlearn experimenter train's keys): 48 episodes of 120 actions in 8 worlds
-# at once, epsilon 1 -> 0.09. Short: about 1.5 CPU-min an agent (3 for info_gain), so under-trained.
+# at once, epsilon 1 -> 0.09. Short: about 2 CPU-min an agent, so under-trained. The scales put each reward in
+# id_progress's range per episode (measured: docs/experimenter.md, "The rewards").
 experimenter:
   episodes: 48
   worlds: 8
