@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from physlearn.config import config_to_dict
 from physlearn.errors import InputError
@@ -32,9 +32,11 @@ from physlearn.experimenter.learner import LearnerConfig
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
 from physlearn.experiments.pretraining import catch_stage_config, catch_stage_note, pretrain_agent
 from physlearn.experiments.stages import JobStopped, mark_stage_done, stage_done
-from physlearn.judge.config import JudgeConfig
 from physlearn.judge.policies import AgentSpec
 from physlearn.runs import CHECKPOINT_DIR
+
+if TYPE_CHECKING:  # annotations only: judge.config's validation imports this module
+    from physlearn.judge.config import JudgeConfig
 
 PRETRAIN_DIR = "pretrain"
 CATCH_STAGE = "catch"

@@ -101,7 +101,7 @@ def test_tiny_comparison_writes_a_report_and_resumes_without_rerunning(ray_sessi
         events = list(unit_dir.glob("events.out.tfevents*"))
         assert any(b"_hparams_/session_start_info" in path.read_bytes() for path in events)
     _check_cross_play(tmp_path / "cmp", summary["cross_play"], curves)
-    assert "## Cross-play" in text and "**Cross-play: on the plays they did not make" in text
+    assert "## Cross-play" in text and "**Cross-play, each method against random on the plays neither made" in text
     unit_curves = sorted((tmp_path / "cmp" / "units").glob("*/*/curve.json"))
     stamps = [p.stat().st_mtime_ns for p in unit_curves]
     cross = tmp_path / "cmp" / "cross_play"
