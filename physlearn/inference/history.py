@@ -6,7 +6,7 @@ import numpy as np
 import torch
 
 from physlearn.data.windows import INPUT_FRAMES
-from physlearn.models.relational import contact_gate, surface_gate
+from physlearn.models.relational import held_gate, surface_gate
 from physlearn.observer.posterior import check_frames
 from physlearn.world.constants import N_PUCKS
 from physlearn.world.layout import PUCKS, held_so_far
@@ -38,8 +38,10 @@ class FrameHistory:
         free[: len(self.free)], untouched[: len(self.untouched)] = self.free, self.untouched
         if len(targets):
             inputs = torch.from_numpy(self.windows(targets)[0])
-            free[targets] = (contact_gate(inputs) == 0).all(dim=1)[:, 0].numpy()
-            untouched[targets] = (surface_gate(inputs) == 0).all(dim=1).numpy()
+            # contact_gate is 0 exactly where both of its parts are: the surface gate is computed once for both flags
+            clear = (surface_gate(inputs) == 0).all(dim=1)
+            untouched[targets] = clear.numpy()
+            free[targets] = (clear & (held_gate(inputs) == 0).all(dim=1)).numpy()
         self.free, self.untouched = free, untouched
         self.held_so_far = held_so_far(self.frames)
         return targets

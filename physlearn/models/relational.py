@@ -258,13 +258,17 @@ def surface_gate(frames: torch.Tensor) -> torch.Tensor:
     return ((FREE_FROM - nearest) / (FREE_FROM - CONTACT_FROM)).clamp(0.0, 1.0)
 
 
+def held_gate(frames: torch.Tensor) -> torch.Tensor:
+    """Per puck (B, 4): 1 where it is held in any of the 5 frames, else 0."""
+    return frames[..., HELD].amax(dim=1)
+
+
 def contact_gate(frames: torch.Tensor) -> torch.Tensor:
     """Per puck (B, 4, 1): 1 where it may touch a wall or a puck or is held, 0 in free motion, blended between.
 
-    A puck near a surface (:func:`surface_gate`), or held in any of the 5 frames, is not free.
+    A puck near a surface (:func:`surface_gate`), or held in any of the 5 frames (:func:`held_gate`), is not free.
     """
-    held = frames[..., HELD].amax(dim=1)
-    return torch.maximum(surface_gate(frames), held)[..., None]
+    return torch.maximum(surface_gate(frames), held_gate(frames))[..., None]
 
 
 def free_step_velocity(
