@@ -31,7 +31,6 @@ from physlearn.judge.judging import trial_question
 from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy
 from physlearn.judge.run import build_learner, world_start
-from physlearn.observer.posterior import log_posterior_from
 from physlearn.world.setups import WorldSetup
 
 SIGMAS = (0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5)
@@ -47,16 +46,6 @@ def evidence_at(observer, frames: np.ndarray) -> list[SegmentEvidence]:
         seen = frame
         snapshots.append(observer.evidence())
     return snapshots
-
-
-def log_posterior(evidence: SegmentEvidence, sigma: float, collision_scale: float) -> np.ndarray:
-    """The posterior with the positions seen through ``sigma`` and the collisions through ``collision_scale``
-    times it (1: :meth:`SegmentEvidence.log_posterior`)."""
-    if collision_scale == 1.0 or not evidence.collisions.collisions:
-        return evidence.log_posterior(sigma)
-    log_like = log_posterior_from(evidence.positions, sigma, sigma)
-    log_like = log_like + evidence.collisions.log_likelihood(sigma * collision_scale)
-    return log_like - np.logaddexp.reduce(log_like)
 
 
 def main() -> None:
@@ -103,7 +92,7 @@ def main() -> None:
                     collisions[r] += evidence.collisions.collisions
                     for c, scale in enumerate(scales):
                         for s, sigma in enumerate(SIGMAS):
-                            judged = posterior_judgement(log_posterior(evidence, sigma, scale), observer.space)
+                            judged = posterior_judgement(evidence.log_posterior(sigma, sigma * scale), observer.space)
                             scores[c, s, r] = scores[c, s, r] + judged.score(truth)
                 trials += 1
         scores /= trials

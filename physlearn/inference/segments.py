@@ -55,12 +55,13 @@ class SegmentEvidence:
     positions: Evidence
     collisions: CollisionEvidence
 
-    def log_posterior(self, sigma: float) -> np.ndarray:
-        """The normalised log posterior (3645,) for perceptual noise ``sigma`` (the same on every seen position)."""
+    def log_posterior(self, sigma: float, collision_sigma: float | None = None) -> np.ndarray:
+        """The normalised log posterior (3645,) for perceptual noise ``sigma`` on every seen position, the collisions
+        seen through ``collision_sigma`` (default: the same ``sigma``, one perceptual noise)."""
         log_post = log_posterior_from(self.positions, sigma, sigma)
         if not self.collisions.collisions:
             return log_post
-        log_like = log_post + self.collisions.log_likelihood(sigma)
+        log_like = log_post + self.collisions.log_likelihood(sigma if collision_sigma is None else collision_sigma)
         return log_like - np.logaddexp.reduce(log_like)
 
 
