@@ -159,6 +159,8 @@ class PerceivedCollisions:
         for t, i, j, _, _ in collision_steps(frames[first:], damped[first:]):
             self.pending.append((first + t, i, j))
         self.checked = len(frames)
+        if not self.pending:  # nothing to read: skip the contact tables over the whole history (every action)
+            return
         pos = puck_view(frames)[..., POS].astype(np.float64)
         gaps = _gaps(pos)
         touching = gaps < 2 * PUCK_RADIUS + TOUCH_SLOP
