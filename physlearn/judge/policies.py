@@ -12,7 +12,7 @@ An agent is named by an :class:`AgentSpec` (``name``, ``kind``, ``checkpoint``):
 * ``passive``: never acts (the cursor rests), as Bramley et al.'s passive viewers' videos;
 * ``random``: uniform random actions (:class:`~physlearn.agents.random_agent.RandomAgent`);
 * ``catch``: the catch-pretrained RQN (a ``pretrain-catch`` checkpoint; ``checkpoint: ''`` pre-trains one in the
-  run directory, :func:`physlearn.judge.run.catch_checkpoint`);
+  run directory, :mod:`physlearn.judge.pretraining`);
 * ``rqn``: any RQN checkpoint (``{"network": state dict}``: catch pre-training's, ``train``'s, figure 6.3's);
 * ``experimenter``: ``physlearn.experimenter.load_policy(checkpoint)``, imported only for this kind, which returns
   a :class:`TrialPolicy` itself; ``checkpoint: ''`` trains one in the run directory against the judge's own learner
