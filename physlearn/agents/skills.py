@@ -39,11 +39,15 @@ from physlearn.world.constants import (
     CENTRE_Y_MIN,
     CURSOR_ACCELERATION,
     CURSOR_DECAY,
+    DRAG_IMPULSE_GAIN,
     DT,
     FRAMES_PER_ACTION,
     GRAB_RADIUS,
+    HEAVY_MASS,
     HELD_DAMPING,
+    LIGHT_MASS,
     N_PUCKS,
+    PUCK_AREA,
     PUCK_NAMES,
     PUCK_RADIUS,
 )
@@ -84,6 +88,12 @@ CLICK_DISTANCE = 0.8 * GRAB_RADIUS
 DELAY_COST = 0.05
 #: bring_to: the held puck is brought to rest this far (m, rim to rim) from its target: near, not touching.
 BRING_GAP = 0.1
+#: ...and a path on which it touches the target costs as much as this many metres of miss.
+KNOCK_COST = 1.0
+#: ...and each m/s of the held puck's speed over CARRY_SPEED (m/s) as much as SPEED_COST metres.
+CARRY_SPEED = 3.0
+SPEED_COST = 0.2
+TOUCH_DISTANCE = 2 * PUCK_RADIUS + 0.02
 #: throw_at: the cursor is driven at this speed (m/s) along the line to the target...
 THROW_SPEED = 10.0
 #: ...and the puck is let go when its velocity's line passes the target's centre within this (m) and it is fast
@@ -121,20 +131,40 @@ def _cursor_state(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return last, last[:, CURSOR], (last[:, CURSOR] - frames[:, -2, CURSOR]) / DT
 
 
-def _rollout(pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
-    """Cursor positions (n, S, J, 2) at each click opportunity j (the first frame of the action after j+1 actions)
-    of each sequence S of moves followed by coasting, from cursors at ``pos``, ``vel`` (n, 2)."""
+def _rollout(pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each sequence S of moves followed by coasting, from cursors at ``pos``, ``vel`` (n, 2): the cursor's
+    positions (n, S, J, 2) at each click opportunity j (the first frame of the action after j+1 actions: one
+    coasting move on) and at every frame (n, S, F, 2)."""
     n, s = len(pos), len(_SEQUENCES)
     p = np.broadcast_to(pos[:, None], (n, s, 2)).copy()
     v = np.broadcast_to(vel[:, None], (n, s, 2)).copy()
-    out = np.empty((n, s, PLAN_DEPTH + COAST_ACTIONS, 2))
+    clicks = np.empty((n, s, PLAN_DEPTH + COAST_ACTIONS, 2))
+    every = np.empty((n, s, (PLAN_DEPTH + COAST_ACTIONS) * FRAMES_PER_ACTION, 2))
     for j in range(PLAN_DEPTH + COAST_ACTIONS):
         push = _PUSH[_SEQUENCES[:, j]] if j < PLAN_DEPTH else np.zeros((s, 2))
         decay = np.where(push != 0.0, 1.0, CURSOR_DECAY)
-        for _ in range(FRAMES_PER_ACTION):
+        for f in range(FRAMES_PER_ACTION):
             v = v * decay + push
             p = np.clip(p + v * DT, 0.0, _ARENA)
-        out[:, :, j] = p + v * CURSOR_DECAY * DT  # a click's first frame: one coasting move
+            every[:, :, j * FRAMES_PER_ACTION + f] = p
+        clicks[:, :, j] = p + v * CURSOR_DECAY * DT
+    return clicks, every
+
+
+def _held_rollout(cursor_frames: np.ndarray, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
+    """The held puck's centre (n, S, F, 2) at every frame of :func:`_rollout`'s cursor paths (n, S, F, 2), from
+    ``pos``, ``vel`` (n, 2): the drag impulse and the held damping of the simulator, for a puck of middling mass
+    (the mass is what an experiment is to find out), no contacts, no forces."""
+    mass = 0.5 * (LIGHT_MASS + HEAVY_MASS) * PUCK_AREA
+    keep = 1.0 / (1.0 + DT * HELD_DAMPING)
+    p = np.broadcast_to(pos[:, None], cursor_frames.shape[:2] + (2,)).copy()
+    v = np.broadcast_to(vel[:, None], p.shape).copy()
+    out = np.empty_like(cursor_frames)
+    for f in range(cursor_frames.shape[2]):
+        v = v * keep
+        p = np.clip(p + v * DT, _LOW, _HIGH)
+        out[:, :, f] = p
+        v = v + DRAG_IMPULSE_GAIN * (cursor_frames[:, :, f] - p) / mass
     return out
 
 
@@ -143,19 +173,46 @@ def _opportunity_frames() -> np.ndarray:
     return FRAMES_PER_ACTION * np.arange(1, PLAN_DEPTH + COAST_ACTIONS + 1) + 1
 
 
+def _predicted(pos: np.ndarray, vel: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """A free puck's centre (n, len(frames), 2) ``frames`` from now: straight on, folded at the walls."""
+    return _fold(pos[:, None, :] + vel[:, None, :] * (frames[None, :, None] * DT))
+
+
 def plan_intercept(pos, vel, target_pos, target_vel) -> np.ndarray:
     """The move (n,) that brings each cursor soonest within click reach of its target puck (module doc)."""
-    frames = _opportunity_frames()
-    target = _fold(target_pos[:, None, :] + target_vel[:, None, :] * (frames[None, :, None] * DT))  # (n, J, 2)
-    miss = np.linalg.norm(_rollout(pos, vel) - target[:, None], axis=-1)  # (n, S, J)
+    target = _predicted(target_pos, target_vel, _opportunity_frames())  # (n, J, 2)
+    miss = np.linalg.norm(_rollout(pos, vel)[0] - target[:, None], axis=-1)  # (n, S, J)
     cost = (np.maximum(miss - CLICK_DISTANCE, 0.0) + DELAY_COST * np.arange(miss.shape[-1])).min(axis=-1)
     return MOVES[_SEQUENCES[cost.argmin(axis=1), 0]]
 
 
 def plan_settle(pos, vel, point) -> np.ndarray:
     """The move (n,) that brings each cursor to rest at ``point`` (n, 2) (module doc)."""
-    miss = np.linalg.norm(_rollout(pos, vel) - point[:, None, None, :], axis=-1)
+    miss = np.linalg.norm(_rollout(pos, vel)[0] - point[:, None, None, :], axis=-1)
     return MOVES[_SEQUENCES[miss.mean(axis=-1).argmin(axis=1), 0]]
+
+
+def plan_bring(pos, vel, pucks_pos, pucks_vel, held, target) -> np.ndarray:
+    """The move (n,) that brings each held puck to rest BRING_GAP from its target without hitting anything: the
+    mean distance of the held puck's predicted centre to the resting point, plus KNOCK_COST for a path on which it
+    comes within touching of another puck (a hit while held, knocking, is another experiment), plus SPEED_COST a
+    m/s of carrying speed over CARRY_SPEED (a fast puck overshoots: its lag on the cursor depends on its mass)."""
+    rows = np.arange(len(pos))
+    held_pos, target_pos = pucks_pos[rows, held], pucks_pos[rows, target]
+    _, every = _rollout(pos, vel)
+    puck = _held_rollout(every, held_pos, pucks_vel[rows, held])  # (n, S, F, 2)
+    frames = np.arange(1, every.shape[2] + 1)
+    others = np.stack([_predicted(pucks_pos[:, k], pucks_vel[:, k], frames) for k in range(N_PUCKS)], 1)
+    gaps = np.linalg.norm(puck[:, :, None] - others[:, None], axis=-1)  # (n, S, 4, F)
+    gaps[rows, :, held] = np.inf
+    offset = held_pos - target_pos
+    away = offset / np.maximum(np.linalg.norm(offset, axis=-1), 1e-9)[:, None]
+    point = np.clip(target_pos + away * (2 * PUCK_RADIUS + BRING_GAP), _LOW, _HIGH)
+    miss = np.linalg.norm(puck - point[:, None, None, :], axis=-1).mean(axis=-1)
+    hits = (gaps < TOUCH_DISTANCE).any(axis=(-1, -2))
+    speed = np.linalg.norm(np.diff(puck, axis=2), axis=-1) / DT
+    fast = np.maximum(speed - CARRY_SPEED, 0.0).mean(axis=-1)
+    return MOVES[_SEQUENCES[(miss + KNOCK_COST * hits + SPEED_COST * fast).argmin(axis=1), 0]]
 
 
 def _axis_push(error: np.ndarray) -> np.ndarray:
@@ -208,14 +265,10 @@ def skill_actions(skills: np.ndarray, frames: np.ndarray) -> np.ndarray:
 
     # bring_to and throw_at act only while holding another puck than the target.
     carrying = holding & (held != target)
-    offset = held_pos - target_pos
-    distance = np.maximum(np.linalg.norm(offset, axis=-1), 1e-9)
-    away = offset / distance[:, None]  # from the target towards the held puck
     bring = (verb == _BRING) & carrying
     if bring.any():
         idx = np.flatnonzero(bring)
-        point = np.clip(target_pos[idx] + away[idx] * (2 * PUCK_RADIUS + BRING_GAP), _LOW, _HIGH)
-        actions[idx] = plan_settle(cursor[idx], cvel[idx], point)
+        actions[idx] = plan_bring(cursor[idx], cvel[idx], pos[idx], vel[idx], held[idx], target[idx])
 
     throw = (verb == _THROW) & carrying
     if throw.any():

@@ -14,6 +14,8 @@ An agent is named by an :class:`AgentSpec` (``name``, ``kind``, ``checkpoint``):
 * ``catch``: the catch-pretrained RQN (a ``pretrain-catch`` checkpoint; ``checkpoint: ''`` pre-trains one in the
   run directory, :mod:`physlearn.judge.pretraining`);
 * ``rqn``: any RQN checkpoint (``{"network": state dict}``: catch pre-training's, ``train``'s, figure 6.3's);
+* ``encroach``, ``throw``: the scripted experimenters (:mod:`physlearn.agents.experiments`): people's two experiments
+  played with the stateless skills, no training; the headroom check (docs/judgements.md);
 * ``experimenter``: ``physlearn.experimenter.load_policy(checkpoint)``, imported only for this kind, which returns
   a :class:`TrialPolicy` itself; ``checkpoint: ''`` trains one in the run directory against the judge's own learner
   (:mod:`physlearn.judge.pretraining`), on the reward ``reward`` names (``reward_scale`` times it) and, with
@@ -27,6 +29,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from physlearn.agents.experiments import EXPERIMENTS, ScriptedExperimenter
 from physlearn.agents.random_agent import RandomAgent
 from physlearn.agents.rqn import RQNActor, check_shape, shape_of
 from physlearn.config import option
@@ -34,7 +37,7 @@ from physlearn.envs.episodes import none_actions
 from physlearn.errors import InputError
 from physlearn.runs import load_checkpoint
 
-KINDS = ("passive", "random", "catch", "rqn", "experimenter")
+KINDS = ("passive", "random", "catch", "rqn", "experimenter") + EXPERIMENTS
 #: The kinds that need a checkpoint (catch and experimenter may leave it empty: the judge trains one).
 NEEDS_CHECKPOINT = ("rqn",)
 #: The kinds the judge trains itself when their checkpoint is empty.
@@ -180,6 +183,8 @@ def build_policy(spec: AgentSpec, seed: int, field: str = "agent", checkpoint: s
         return RandomPolicy(spec.name, seed)
     if spec.kind in ("catch", "rqn"):
         return RQNPolicy(spec.name, rqn_weights(path, f"{field}.checkpoint"), spec.epsilon, seed)
+    if spec.kind in EXPERIMENTS:
+        return ScriptedExperimenter(spec.name, spec.kind)
     if spec.kind == "experimenter":
         return experimenter_policy(spec.name, path, f"{field}.checkpoint")
     raise InputError(f"{field}.kind", f"{spec.kind!r}: choose from {', '.join(KINDS)}")
