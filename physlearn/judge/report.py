@@ -17,6 +17,7 @@ from typing import Any
 import yaml
 from matplotlib.figure import Figure
 
+from physlearn.agents.experiments import EXPERIMENTS
 from physlearn.atomic import write_text
 from physlearn.config import config_to_dict
 from physlearn.evaluation.curves import world_key
@@ -28,6 +29,8 @@ from physlearn.world.constants import FPS, TRIAL_FRAMES
 
 FIGURE = "judgements.png"
 #: People's conditions, and how their lines are drawn.
+#: How the headroom family is introduced: scripted experiments, no training, the instrument's check.
+HEADROOM_WHO = "Headroom: each scripted experiment (no training; can any play beat watching with this learner?)"
 PEOPLE_STYLES = {"passive": "--", "active": ":", "yoked": "-."}
 #: The report's measure names -> people's question.
 QUESTIONS = {"force": "force", "mass": "mass"}
@@ -142,7 +145,7 @@ def _verdict(table: Mapping[str, Any], tests: Mapping[str, Any], frames: Sequenc
     return "\n".join(lines)
 
 
-def _against_baselines(verdict: Mapping[str, Any]) -> str:
+def _against_baselines(verdict: Mapping[str, Any], who: str = "Each experimenter") -> str:
     """One line per experimenter: whether it beats random and passive at the last time on both measures, with each
     comparison (oriented for the experimenter) under the verdict family's Holm and the run-wide one."""
     by_agent: dict[str, list] = {}
@@ -164,7 +167,7 @@ def _against_baselines(verdict: Mapping[str, Any]) -> str:
     if lines:
         lines.insert(
             0,
-            f"Each experimenter against {baselines} (the learner's readings; higher / tied / lower worlds for the "
+            f"{who} against {baselines} (the learner's readings; higher / tied / lower worlds for the "
             f"experimenter; Holm over these {verdict['holm']['family']} comparisons, and over all of the run's):",
         )
     return "\n".join(lines)
@@ -256,6 +259,9 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
     experimenters = [s.name for s in config.agents if s.kind == "experimenter"]
     baselines = [s.name for s in config.agents if s.kind in ("random", "passive")]
     verdict = against_baselines(tests, experimenters, baselines, frames[-1])
+    # The scripted experiments' own family: whether any play beats watching with this learner (the headroom).
+    scripted = [s.name for s in config.agents if s.kind in EXPERIMENTS]
+    headroom = against_baselines(tests, scripted, baselines, frames[-1])
     summary = {
         "agents": agents,
         "worlds": worlds,
@@ -265,19 +271,25 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
         "accuracy": table,
         "pairwise": tests,
         "against_baselines": verdict,
+        "headroom": headroom,
         "strategies": shares,
         "people": {"judgements": reference, "strategies": people()["control_periods"]},
         "units": list(units),
     }
     write_text(root / "summary.json", json.dumps(summary, indent=1) + "\n")
     plot_judgements(table, frames, reference, root / FIGURE)
+    verdict_parts = [
+        _verdict(table, tests, frames),
+        _against_baselines(verdict),
+        _against_baselines(headroom, HEADROOM_WHO),
+    ]
     sections = [
         f"# Judgements at people's budget: {config.name}",
         f"![accuracy against time]({FIGURE})\n\nForce and mass accuracy read from the learner's z against seconds of "
         "world time, per agent (solid: the learner, band: 95% over worlds; dashed: the ideal observer on the same "
         "frames; lines that coincide are drawn over one another), people's passive, active and yoked lines (after "
         "one 1,800-frame trial; grey: its end).",
-        "## Verdict\n\n" + "\n\n".join(filter(None, [_verdict(table, tests, frames), _against_baselines(verdict)])),
+        "## Verdict\n\n" + "\n\n".join(filter(None, verdict_parts)),
         "## Accuracy at each time\n\n" + _accuracy_section(table, frames),
         "## The asked and the other question\n\n" + _questions_section(table, frames, reference),
         f"## Paired sign tests between agents at {frames[-1] / FPS:g} s\n\n" + _tests_section(tests, frames[-1:]),

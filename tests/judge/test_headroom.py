@@ -1,0 +1,67 @@
+"""The judge's headroom family: the scripted experiments against the baselines, in the summary and the report."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from physlearn.config import load_config
+from physlearn.inference.base import WorldJudgement
+from physlearn.judge import run as judge_run
+from physlearn.judge.config import JudgeConfig
+from physlearn.models.world_latent import setup_latent
+from physlearn.world.layout import HELD
+from physlearn.world.setups import WorldSetup
+
+
+class RightIfItActed:
+    """Answers the truth about a trial in which a puck was held, and a wrong setup about one that was only watched."""
+
+    def reset(self):
+        self.acted = False
+
+    def observe(self, frames):
+        self.acted |= bool((np.asarray(frames)[:, HELD] > 0.5).any())
+
+    def judgement(self):
+        wrong = WorldSetup.parse([-3, -3, -3, -3, -3, -3, "A"] if self.truth.strengths[0] == 3 else [3] * 6 + ["A"])
+        return WorldJudgement.from_latent(setup_latent(self.truth if self.acted else wrong))
+
+    def uncertainty(self):
+        return 0.0
+
+
+def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_family(tmp_path, monkeypatch):
+    reader = RightIfItActed()
+    original = judge_run.read_trial
+
+    def read(r, frames, truth, question, read_frames):
+        reader.truth = truth
+        return original(reader, frames, truth, question, read_frames)
+
+    monkeypatch.setattr(judge_run, "read_trial", read)
+    config = load_config(
+        JudgeConfig,
+        None,
+        [
+            f"run_dir={tmp_path / 'run'}",
+            "worlds=2",
+            "seeds=2",
+            "trial_frames=300",
+            "times=[5]",
+            "agents=[{name: still, kind: passive}, {name: enc, kind: encroach}]",
+            "ideal_observer=false",
+            "parallel=1",
+        ],
+    )
+    report = judge_run.judge(config, progress=False, log=lambda line: None)
+    summary = json.loads((report.parent / "summary.json").read_text())
+    assert summary["against_baselines"]["tests"] == []  # no trained experimenter here
+    rows = {t["measure"]: t for t in summary["headroom"]["tests"]}
+    assert set(rows) == {"force", "mass"} and all(
+        t["agent"] == "enc" and t["baseline"] == "still" for t in rows.values()
+    )
+    # it grabbed in every trial, so it is right where passive is wrong: higher in both worlds (paired by world)
+    assert rows["force"]["higher"] == 2 and rows["force"]["difference"] > 0
+    assert "Headroom: each scripted experiment" in report.read_text()
