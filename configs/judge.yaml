@@ -1,6 +1,6 @@
 # Judgements at people's budget (docs/judgements.md), the verdict: one command, within an hour on 2 cores.
 #   physlearn experiment judge
-# 20 held-out worlds x 3 seeds x 9 agents, one 2,700-frame trial each; the perceiving learner reads z at 5, 10, 20,
+# 20 held-out worlds x 3 seeds x 11 agents, one 2,700-frame trial each; the perceiving learner reads z at 5, 10, 20,
 # 30 and 45 s of world time, the ideal observer the same frames of the first ideal_worlds worlds (about 18 CPU-s a
 # trial). First the run trains, in its directory, the catch agent and every experimenter with checkpoint '' (each
 # against this learner, on the experimenter section's budget, never on these worlds); then it plays and reads, each
@@ -9,7 +9,7 @@ name: judge
 worlds: 20
 seeds: 3
 trial_frames: 2700     # 45 s at 60 frames a second: people's longest reading time (1.5 times their 1,800-frame trial)
-ideal_worlds: 1        # the ideal observer on every agent's trials of world 0 (3 seeds): 27 trials, about 8 CPU-min
+ideal_worlds: 1        # the ideal observer on every agent's trials of world 0 (3 seeds): 33 trials, about 10 CPU-min
 parallel: 2
 agents:
   - {name: passive, kind: passive}
@@ -21,6 +21,10 @@ agents:
   - {name: loss, kind: experimenter, reward: loss, reward_scale: 100}   # about 0.01 an episode unscaled
   - {name: loss_drop, kind: experimenter, reward: loss_drop, reward_scale: 1000}
   - {name: info_gain, kind: experimenter, reward: info_gain}   # the ideal observer's entropy drop, 64 hypotheses
+  # The headroom references: people's two experiments scripted on the skills, no training (the instrument's check:
+  # can any play beat watching with this learner? docs/judgements.md, "Headroom: scripted experiments").
+  - {name: encroach, kind: encroach}   # bring the asked pair together (force) or every pair by turns
+  - {name: throw, kind: throw}         # throw one puck at another, pair by pair: collisions for mass
 catch_actions: 300000   # a minute or two serial; 20,000 left an agent that never grabbed
 catch_minutes: 5.0
 # The experimenters' shared training (physlearn experimenter train's keys): 48 episodes of 120 actions in 8 worlds
