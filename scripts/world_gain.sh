@@ -4,8 +4,9 @@
 # worlds and, as the control, on as many frames of other random worlds; SEEDS seeds per world.
 # With no variables set it makes the published table: the relational model without the free-motion rule, with it
 # in training (always) and when predicting (predict), and the Additive LSTM, at 100,000 and 600,000 frames,
-# 5 worlds x 2 seeds (about 26 minutes on an otherwise idle 2-core machine).
-# Needs scripts/table_6_1.sh to have run (TABLE). One torch thread.
+# 5 worlds x 2 seeds (TIME_ESTIMATE).
+# Needs scripts/table_6_1.sh to have run (TABLE). PARALLEL continuations at once (Ray tasks, one torch thread each;
+# 1: one by one, the same numbers); the rule-predict rows score the none rows' continuations (the same weights).
 set -euo pipefail
 TABLE=${TABLE:-runs/table_6_1}
 KINDS=${KINDS:-relational relational_always relational_predict additive}
@@ -15,9 +16,10 @@ FRAMES=${FRAMES:-100000,600000}
 WORLDS=${WORLDS:-5}
 SEEDS=${SEEDS:-2}
 OUT=${OUT:-runs/world_gain}
+PARALLEL=${PARALLEL:-2}
 LABEL=$(echo $KINDS | tr ' ' '_')
 mkdir -p "$OUT"
 checkpoints=""
 for kind in $KINDS; do checkpoints="$checkpoints${checkpoints:+,}$TABLE/${kind}_lr$LR/checkpoints/epoch_$EPOCH.pt"; done
 python "$(dirname "$0")/world_gain.py" --set out="$OUT" --set label="$LABEL" --set "checkpoints=[$checkpoints]" --set pretrain_data="$TABLE/train" \
-  --set "frames=[$FRAMES]" --set worlds="$WORLDS" --set seeds="$SEEDS" | tee "$OUT/$LABEL.log"
+  --set "frames=[$FRAMES]" --set worlds="$WORLDS" --set seeds="$SEEDS" --set parallel="$PARALLEL" | tee "$OUT/$LABEL.log"

@@ -18,6 +18,7 @@ The held-out worlds are random setups with forces that no trial of the pre-train
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -27,13 +28,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from physlearn.config import option
+from physlearn.config import config_to_dict, option
 from physlearn.data.generate import DataConfig, generate
 from physlearn.data.shards import MANIFEST, TrialSet, load_trials
 from physlearn.data.windows import WindowedSamples
 from physlearn.errors import InputError
-from physlearn.evaluation.predictor_table import load_predictor
+from physlearn.evaluation.predictor_table import LoadedPredictor, load_predictor
 from physlearn.evaluation.statistics import mean_interval
+from physlearn.judge.tasks import map_stage
 from physlearn.models.lstm import weighted_loss
 from physlearn.training.intrinsic import OnlinePredictor
 from physlearn.world.constants import TRIAL_FRAMES
@@ -59,7 +61,10 @@ class WorldGainConfig:
     interactive_fraction: float = option(0.5, "fraction of fresh trials with the random interactor", min=0.0, max=1.0)
     lr: float = option(3e-4, "Adam learning rate of the continuation (the comparison's active.predictor.lr)", min=0.0)
     batch_size: int = option(256, "minibatch of the continuation (the comparison's active.predictor.batch_size)", min=1)
-    threads: int = option(1, "torch threads", min=1)
+    threads: int = option(1, "torch threads (each continuation's)", min=1)
+    parallel: int = option(
+        2, "continuations (and data shards) run as this many Ray tasks at once on this machine (1: serial)", min=1
+    )
 
 
 def held_out_worlds(n: int, seed: int, excluded: set[WorldSetup]) -> list[WorldSetup]:
@@ -77,8 +82,12 @@ def _data(
     interactive: float,
     setup: WorldSetup | None,
     excluded: list[WorldSetup],
-) -> TrialSet:
-    """A trial set made once under ``out/name`` (serially in this process) and loaded."""
+    workers: int = 0,
+) -> Path:
+    """The directory of a trial set made once under ``out/name`` (``workers`` Ray tasks; 0: in this process).
+
+    The set's bytes do not depend on ``workers`` (physlearn.data.generate).
+    """
     directory = out / name
     if not (directory / MANIFEST).exists():
         config = DataConfig(
@@ -90,10 +99,10 @@ def _data(
             exclude_setups=[s.to_list() for s in excluded],
             seed=seed,
             trials_per_shard=max(1, min(trials, 50)),
-            workers=0,
+            workers=workers,
         )
         generate(config, directory, progress=False)
-    return load_trials(directory)
+    return directory
 
 
 def _windows(trials: TrialSet, count: int) -> tuple[np.ndarray, np.ndarray]:
@@ -120,22 +129,104 @@ def _test_loss(
     return total / len(x)
 
 
-def _continued(
-    checkpoint: str, data: tuple[np.ndarray, np.ndarray], config: WorldGainConfig, seed: int
-) -> tuple[torch.nn.Module, torch.Tensor]:
-    """The checkpoint's model after one pass of online training over ``data``."""
-    loaded = load_predictor(checkpoint)
-    torch.manual_seed(seed)
-    online = OnlinePredictor(loaded.model.train(), loaded.weights, config.lr, config.batch_size, seed=seed)
+@dataclass(frozen=True)
+class Continuation:
+    """One one-pass continuation, and the test sets its result is scored on.
+
+    ``checkpoints`` train alike (:func:`training_groups`): the first is continued and every one of them is scored
+    with the continued weights, each under its own config (a ``predict`` checkpoint with its rule).
+    """
+
+    checkpoints: tuple[str, ...]
+    #: The trial set whose first ``frames`` windows are the fresh frames.
+    data: str
+    frames: int
+    seed: int
+    #: The held-out world whose own frames these are; None for the general control.
+    world: int | None
+    #: (world index, test inputs, test targets) to score on.
+    tests: tuple[tuple[int, np.ndarray, np.ndarray], ...]
+    lr: float
+    batch_size: int
+    threads: int
+
+
+def continue_and_score(task: Continuation) -> dict[str, Any]:
+    """Run one continuation (in this process or a Ray task); returns each checkpoint's loss on each test world.
+
+    A module-level function of its argument alone, so the serial and the parallel runs compute the same numbers.
+    """
+    torch.set_num_threads(task.threads)
+    data = _windows(load_trials(task.data), task.frames)
+    loaded = load_predictor(task.checkpoints[0])
+    torch.manual_seed(task.seed)
+    online = OnlinePredictor(loaded.model.train(), loaded.weights, task.lr, task.batch_size, seed=task.seed)
     online.train(*data, measure=False)
-    return online.model.eval(), loaded.weights
+    state = online.model.state_dict()
+    losses = {}
+    for path in task.checkpoints:
+        scored = load_predictor(path)
+        scored.model.load_state_dict(state)
+        losses[path] = {w: _test_loss(scored.model.eval(), scored.weights, (x, y)) for w, x, y in task.tests}
+    return {"key": (task.checkpoints, task.frames, task.seed, task.world), "losses": losses}
+
+
+def training_identity(loaded: LoadedPredictor) -> str:
+    """What a continuation of ``loaded`` depends on: its weights, loss weights and how its model trains.
+
+    The free-motion rule ``predict`` acts in eval mode only (``RelationalPredictor.uses_free_motion``), so a
+    ``predict`` model trains exactly as the same weights without the rule; only its scoring differs.
+    """
+    config = config_to_dict(loaded.model.config)
+    if config.get("relational", {}).get("free_motion") == "predict":
+        config["relational"]["free_motion"] = "none"
+    digest = hashlib.sha256(json.dumps(config, sort_keys=True).encode())
+    for name, tensor in sorted(loaded.model.state_dict().items()):
+        digest.update(name.encode())
+        digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+    digest.update(loaded.weights.detach().cpu().float().numpy().tobytes())
+    return digest.hexdigest()
+
+
+def training_groups(loaded: list[LoadedPredictor]) -> list[tuple[str, ...]]:
+    """The checkpoints grouped by :func:`training_identity`, in their given order: one continuation a group.
+
+    Table 6.1's relational ``predict`` checkpoint is the ``none`` one's weights (the same training), so its rows
+    reuse the ``none`` rows' continuations and only score them with the rule.
+    """
+    groups: dict[str, list[str]] = {}
+    for predictor in loaded:
+        groups.setdefault(training_identity(predictor), []).append(predictor.path)
+    return [tuple(paths) for paths in groups.values()]
+
+
+def _progress(done: int, total: int, result: dict[str, Any], labels: dict[str, str], worlds: list[WorldSetup]) -> str:
+    """One line a finished continuation: which, and its test loss (the mean over the worlds for the control)."""
+    _, frames, seed, world = result["key"]
+    where = "general control" if world is None else f"world {world} {worlds[world].to_list()}"
+    losses = ", ".join(
+        f"{labels[path]} {float(np.mean(list(by_world.values()))):.5f}" for path, by_world in result["losses"].items()
+    )
+    return f"world_gain: [{done}/{total}] seed {seed}, {where}, {frames:,} frames: loss {losses}"
+
+
+def _name(task: Continuation) -> str:
+    """A continuation in words (map_stage's name for the stage it stopped before)."""
+    where = "the general control" if task.world is None else f"world {task.world}"
+    return f"seed {task.seed}, {where}, {task.frames:,} frames of {', '.join(task.checkpoints)}"
 
 
 def run_world_gain(config: WorldGainConfig) -> dict[str, Any]:
-    """Run every (checkpoint, frames, seed, world) continuation; returns and writes the results."""
+    """Run every (checkpoint, frames, seed, world) continuation; returns and writes the results.
+
+    The checkpoints are read first (a bad one stops the run before any data is made). The data sets are made
+    once, in order; the continuations are independent and run ``parallel`` at a time (Ray tasks of a local
+    runtime, one torch thread each; 1: one by one here), each printing a line when it ends.
+    """
     if not config.checkpoints:
         raise InputError("checkpoints", "name at least one pre-trained predictor")
     torch.set_num_threads(config.threads)
+    loaded = [load_predictor(path) for path in config.checkpoints]
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     excluded = (
@@ -145,52 +236,77 @@ def run_world_gain(config: WorldGainConfig) -> dict[str, Any]:
     )
     worlds = held_out_worlds(config.worlds, config.world_seed, excluded)
     trials_needed = math.ceil(max(config.frames) / (TRIAL_FRAMES - 5)) + 1
+    workers = config.parallel if config.parallel > 1 else 0
     rng = np.random.default_rng(config.world_seed)
     tests = []
     for w, world in enumerate(worlds):
-        test = _data(out, f"test_world{w}", config.test_trials, 1000 + w, 0.5, world, [])
+        test = load_trials(_data(out, f"test_world{w}", config.test_trials, 1000 + w, 0.5, world, [], workers))
         samples = WindowedSamples(test.frames)
         tests.append(samples.batch(np.sort(samples.epoch_order(rng, config.test_samples))))
+    before = {p.path: [_test_loss(p.model, p.weights, test) for test in tests] for p in loaded}
+    groups = training_groups(loaded)
+    tasks = []
+    for seed in range(config.seeds):
+        fresh: dict[int | None, Path] = {
+            None: _data(
+                out,
+                f"general_seed{seed}",
+                trials_needed,
+                2000 + seed,
+                config.interactive_fraction,
+                None,
+                worlds,
+                workers,
+            )
+        }
+        for w, world in enumerate(worlds):
+            name, data_seed = f"world{w}_seed{seed}", 3000 + 100 * seed + w
+            fresh[w] = _data(out, name, trials_needed, data_seed, config.interactive_fraction, world, [], workers)
+        for group in groups:
+            for frames in config.frames:
+                for w, directory in fresh.items():
+                    scored = range(len(worlds)) if w is None else [w]
+                    tests_of = tuple((v, *tests[v]) for v in scored)
+                    tasks.append(
+                        Continuation(
+                            group,
+                            str(directory),
+                            frames,
+                            seed,
+                            w,
+                            tests_of,
+                            config.lr,
+                            config.batch_size,
+                            config.threads,
+                        )
+                    )
+    labels = {p.path: p.label for p in loaded}
+    finished: dict[tuple[tuple[str, ...], int, int, int | None], dict[str, dict[int, float]]] = {}
+    for result in map_stage(continue_and_score, tasks, config.parallel, False, _name):
+        finished[result["key"]] = result["losses"]
+        print(_progress(len(finished), len(tasks), result, labels, worlds), flush=True)
+    group_of = {path: group for group in groups for path in group}
     rows = []
     for seed in range(config.seeds):
-        general = _data(
-            out, f"general_seed{seed}", trials_needed, 2000 + seed, config.interactive_fraction, None, worlds
-        )
-        own = [
-            _data(
-                out,
-                f"world{w}_seed{seed}",
-                trials_needed,
-                3000 + 100 * seed + w,
-                config.interactive_fraction,
-                world,
-                [],
-            )
-            for w, world in enumerate(worlds)
-        ]
-        for checkpoint in config.checkpoints:
-            start = load_predictor(checkpoint)
-            before = [_test_loss(start.model, start.weights, test) for test in tests]
+        for predictor in loaded:
+            group = group_of[predictor.path]
             for frames in config.frames:
-                model, weights = _continued(checkpoint, _windows(general, frames), config, seed)
-                after_general = [_test_loss(model, weights, test) for test in tests]
+                general = finished[(group, frames, seed, None)][predictor.path]
                 for w, world in enumerate(worlds):
-                    model, weights = _continued(checkpoint, _windows(own[w], frames), config, seed)
-                    after_own = _test_loss(model, weights, tests[w])
+                    own = finished[(group, frames, seed, w)][predictor.path][w]
                     rows.append(
                         {
-                            "checkpoint": checkpoint,
-                            "kind": start.model.config.kind,
+                            "checkpoint": predictor.path,
+                            "kind": predictor.model.config.kind,
                             "frames": frames,
                             "seed": seed,
                             "world": world.to_list(),
-                            "loss_before": before[w],
-                            "loss_general": after_general[w],
-                            "loss_own": after_own,
-                            "share": (after_general[w] - after_own) / after_general[w],
+                            "loss_before": before[predictor.path][w],
+                            "loss_general": general[w],
+                            "loss_own": own,
+                            "share": (general[w] - own) / general[w],
                         }
                     )
-                    print(json.dumps(rows[-1]), flush=True)
     result = {"worlds": [w.to_list() for w in worlds], "rows": rows, "summary": summarise(rows)}
     suffix = f"_{config.label}" if config.label else ""
     (out / f"results{suffix}.json").write_text(json.dumps(result, indent=1) + "\n")
