@@ -4,7 +4,8 @@
 # worlds and, as the control, on as many frames of other random worlds; SEEDS seeds per world.
 # With no variables set it makes the published table: the relational model without the free-motion rule, with it
 # in training (always) and when predicting (predict), and the Additive LSTM, at 100,000 and 600,000 frames,
-# 5 worlds x 2 seeds (TIME_ESTIMATE).
+# 5 worlds x 2 seeds (23 min at 7546fee on the 2-core machine shared with other jobs, load ~4.7; about
+# 23 CPU-min, so ~12 min on an idle 2-core machine).
 # Needs scripts/table_6_1.sh to have run (TABLE). PARALLEL continuations at once (Ray tasks, one torch thread each;
 # 1: one by one, the same numbers); the rule-predict rows score the none rows' continuations (the same weights).
 set -euo pipefail
