@@ -20,6 +20,7 @@ from physlearn.devices import cpu_copy
 from physlearn.errors import InputError
 from physlearn.replay import ReplayBatch
 from physlearn.runs import load_checkpoint
+from physlearn.world.cursor import N_ACTIONS
 
 #: Adam as one fused kernel over all parameters (CPU and CUDA, float32): the same update rule as the default
 #: per-parameter loop, a tenth of its small ops (on the 2-core machine 0.08 ms a step against 0.25 ms).
@@ -76,15 +77,22 @@ class DQNLearner:
     """Owns the online and target RQN and the optimiser; ``update_from_batch`` does one minibatch update."""
 
     def __init__(
-        self, config: AgentConfig | None = None, seed: int = 0, device: torch.device | str = "cpu", context: int = 0
+        self,
+        config: AgentConfig | None = None,
+        seed: int = 0,
+        device: torch.device | str = "cpu",
+        context: int = 0,
+        actions: int = N_ACTIONS,
     ):
         self.config = config if config is not None else AgentConfig()
         #: Columns each state frame carries after its 22 (:class:`~physlearn.agents.rqn.RQNetwork`).
         self.context = context
+        #: Q-values the networks give: the six primitive actions, or an experimenter's skills.
+        self.actions = actions
         #: Where the networks and the updates live; published weights are CPU copies whatever it is.
         self.device = torch.device(device)
         torch.manual_seed(seed)
-        self.network = RQNetwork(self.config.hidden, context).to(self.device)
+        self.network = RQNetwork(self.config.hidden, context, actions).to(self.device)
         self.target = copy.deepcopy(self.network)
         self.target.requires_grad_(False)
         #: The online network's parameters, listed once (the gradient clip and Adam take them every update).
@@ -173,7 +181,7 @@ def load_learner_checkpoint(learner: DQNLearner, path) -> dict:
     tensors, meta = load_checkpoint(path)
     if "network" not in tensors:
         raise InputError(str(path), "is not a catch-agent checkpoint (no network)")
-    check_shape(tensors["network"], learner.config.hidden, str(path), learner.context)
+    check_shape(tensors["network"], learner.config.hidden, str(path), learner.context, learner.actions)
     try:
         learner.set_state(tensors)
     except (RuntimeError, KeyError, ValueError) as exc:

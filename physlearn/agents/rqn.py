@@ -106,17 +106,21 @@ class RQNetwork(nn.Module):
     ``context`` > 0: each state frame carries that many more columns after its 22 (B, 5, 22 + context), passed
     to the LSTM as they are (already scaled by whoever builds them: the experimenter's question and what its
     learner knows, :mod:`physlearn.experimenter.state`); 0 is the dissertation's RQN.
+
+    ``actions``: the Q-values it gives, one per choice: the six primitive actions (the dissertation's), or as many
+    as an experimenter has skills to choose from (:mod:`physlearn.experimenter.actions`).
     """
 
-    def __init__(self, hidden: int = 22, context: int = 0):
+    def __init__(self, hidden: int = 22, context: int = 0, actions: int = N_ACTIONS):
         super().__init__()
         self.hidden = hidden
         self.context = context
+        self.actions = actions
         offset, scale = input_scaling()
         self.register_buffer("in_offset", torch.tensor(offset, dtype=torch.float32))
         self.register_buffer("in_scale", torch.tensor(scale, dtype=torch.float32))
         self.lstm = nn.LSTM(RQN_INPUT_SIZE + context, hidden, batch_first=True)
-        self.head = nn.Linear(hidden, N_ACTIONS)
+        self.head = nn.Linear(hidden, actions)
 
     def forward(self, states: torch.Tensor, encoded: bool = False) -> torch.Tensor:
         x = states if encoded else lstm_inputs(states, self.in_offset, self.in_scale)
@@ -125,16 +129,18 @@ class RQNetwork(nn.Module):
 
 
 def shape_of(state_dict: dict) -> dict:
-    """The architecture a state dict belongs to (for checking checkpoints): hidden size and per-frame input width."""
+    """The architecture a state dict belongs to (for checking checkpoints): hidden size, per-frame input width and
+    the number of Q-values (choices)."""
     return {
         "hidden": int(state_dict["head.weight"].shape[1]),
         "inputs": int(state_dict["lstm.weight_ih_l0"].shape[1]),
+        "actions": int(state_dict["head.weight"].shape[0]),
     }
 
 
-def check_shape(state_dict: dict, hidden: int | None, source: str, context: int = 0) -> None:
+def check_shape(state_dict: dict, hidden: int | None, source: str, context: int = 0, actions: int = N_ACTIONS) -> None:
     """Raise :class:`~physlearn.errors.InputError` naming ``source`` unless ``state_dict`` is this RQN at ``hidden``
-    (with ``context`` columns more per frame).
+    (with ``context`` columns more per frame and ``actions`` Q-values).
 
     ``hidden=None`` accepts any hidden size.
     """
@@ -154,6 +160,8 @@ def check_shape(state_dict: dict, hidden: int | None, source: str, context: int 
         )
     if hidden is not None and shape["hidden"] != hidden:
         raise InputError(source, f"network has hidden size {shape['hidden']}, expected {hidden}")
+    if shape["actions"] != actions:
+        raise InputError(source, f"network gives {shape['actions']} Q-values, expected {actions}")
 
 
 class RQNActor:

@@ -26,6 +26,7 @@ from physlearn.agents.dqn import DQNLearner, load_learner_checkpoint
 from physlearn.agents.rqn import RQNInputs
 from physlearn.devices import resolve_device
 from physlearn.replay import FrameReplay
+from physlearn.world.cursor import N_ACTIONS
 
 #: ``publish(weights) -> version``: the parameter store's publish.
 Publish = Callable[[dict], int]
@@ -34,13 +35,22 @@ Publish = Callable[[dict], int]
 class RQNTrainer:
     """Learner + replay + updates owed + publishing, configured by an :class:`RQNTrainingConfig`."""
 
-    def __init__(self, config: RQNTrainingConfig, seed: int, publish: Publish, device: str, context: int = 0):
+    def __init__(
+        self,
+        config: RQNTrainingConfig,
+        seed: int,
+        publish: Publish,
+        device: str,
+        context: int = 0,
+        actions: int = N_ACTIONS,
+    ):
         """``device``: where the learner computes (the run's ``device`` key, one of
         :data:`~physlearn.devices.DEVICES`); ``context``: columns each state frame carries after its 22
-        (:class:`~physlearn.agents.rqn.RQNetwork`)."""
+        (:class:`~physlearn.agents.rqn.RQNetwork`); ``actions``: the Q-values it gives (the primitive actions, or
+        an experimenter's skills)."""
         self.config = config
         device = resolve_device(device)
-        self.learner = DQNLearner(config.agent, seed=seed, device=device, context=context)
+        self.learner = DQNLearner(config.agent, seed=seed, device=device, context=context, actions=actions)
         #: Stores the RQN's LSTM inputs, computed once an action rather than twice a sampled transition.
         self.replay = FrameReplay(config.replay_capacity, seed=seed, encoding=RQNInputs(context))
         self._publish = publish

@@ -10,6 +10,7 @@ from physlearn.agents.config import AgentConfig, EpsilonConfig, RQNTrainingConfi
 from physlearn.config import option
 from physlearn.devices import device_option, threads_option
 from physlearn.errors import InputError
+from physlearn.experimenter.actions import ACTION_MODES
 from physlearn.experimenter.learner import LearnerConfig
 from physlearn.experimenter.noisy_tv import NoisyTVConfig
 from physlearn.experimenter.questions import QUESTIONS
@@ -41,6 +42,13 @@ class ExperimenterConfig(RQNTrainingConfig):
     exclude_setups: list[Any] = option(
         [], "setups never trained on besides the held-out ones ([f_AB, .., heavy] lists): a judge run's held-out worlds"
     )
+    action_mode: str = option(
+        "primitive",
+        "what the RQN chooses: primitive (one of the 6 actions every action) or skills (one of physlearn.agents."
+        "skills.SKILLS every skill_repeat actions, its reward the sum of theirs; docs/experimenter.md)",
+        choices=ACTION_MODES,
+    )
+    skill_repeat: int = option(5, "action_mode skills: actions each chosen skill is held for", min=1, max=1000)
     eval_worlds: int = option(
         16, "held-out worlds the trained agent, random and passive play at the end (0: none)", min=0
     )

@@ -12,6 +12,7 @@ from collections.abc import Collection, Sequence
 import numpy as np
 
 from physlearn.envs.episodes import EpisodeBatch
+from physlearn.experimenter.actions import Choices, HeldChoice
 from physlearn.experimenter.agent import ExperimenterWorlds
 from physlearn.experimenter.learner import FrozenLearner
 from physlearn.experimenter.noisy_tv import NoisyTVConfig, install, noisy_tv_share
@@ -58,6 +59,28 @@ class RandomPolicy:
         return self.rng.integers(0, N_ACTIONS, size=len(frames)).astype(np.int64)
 
 
+class RandomSkillPolicy:
+    """Uniform random skills, each held for ``choices.repeat`` actions: what a skills-mode experimenter does before
+    it learns (its exploration), to tell what the skills give from what the RQN learnt."""
+
+    name = "random skills"
+
+    def __init__(self, choices: Choices, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+        self.held = HeldChoice(choices)
+        self.n_worlds = 0
+
+    def reset(self, n_worlds: int, questions: list | None = None) -> None:
+        self.n_worlds = n_worlds
+        self.held.reset()
+
+    def act(self, frames: np.ndarray) -> np.ndarray:
+        return self.held.act(self._draw, np.asarray(frames))
+
+    def _draw(self) -> np.ndarray:
+        return self.rng.integers(0, self.held.choices.n, size=self.n_worlds)
+
+
 class PassivePolicy:
     """The cursor never moves."""
 
@@ -83,8 +106,9 @@ def play_trials(
     """``policy`` plays one trial of ``actions`` in each world; the learner's identification at its end.
 
     Returns per-world arrays ``force_accuracy``, ``mass_correct``, ``uncertainty`` (about each world's question,
-    nats), ``holding_share`` (frames holding a puck), with the noisy TV on ``noisy_tv_share``, and ``curve``: per
-    checkpoint (actions played) the mean ``force_accuracy`` and ``mass_accuracy`` then.
+    nats), ``id_progress`` (its drop over the trial, from the opening's: an id_progress experimenter's reward per
+    episode at scale 1), ``holding_share`` (frames holding a puck), with the noisy TV on ``noisy_tv_share``, and
+    ``curve``: per checkpoint (actions played) the mean ``force_accuracy`` and ``mass_accuracy`` then.
     """
     n = len(setups)
     episode = EpisodeBatch(n, max_actions=None)
@@ -93,6 +117,7 @@ def play_trials(
     watcher = ExperimenterWorlds(learner, n, actions)
     obs = episode.begin(list(setups), list(starts))
     watcher.begin(obs, questions)
+    opening = np.array([learner_uncertainty(i, q) for i, q in zip(watcher.inferences, watcher.questions)])
     policy.reset(n, None if questions is None else list(questions))
     trial = [obs.copy()]
     curve = {}
@@ -104,10 +129,12 @@ def play_trials(
             force, mass = watcher.identification(setups)
             curve[played] = {"force_accuracy": float(force.mean()), "mass_accuracy": float(mass.mean())}
     force, mass = watcher.identification(setups)
+    uncertainty = np.array([learner_uncertainty(i, q) for i, q in zip(watcher.inferences, watcher.questions)])
     result = {
         "force_accuracy": force,
         "mass_correct": mass,
-        "uncertainty": np.array([learner_uncertainty(i, q) for i, q in zip(watcher.inferences, watcher.questions)]),
+        "uncertainty": uncertainty,
+        "id_progress": opening - uncertainty,
         "curve": curve,
     }
     frames = np.concatenate(trial, axis=1)  # (n, 5 (actions + 1), 22)
@@ -135,15 +162,20 @@ def draw_questions(mode: str, n: int, rng: np.random.Generator) -> list[str | No
 
 def evaluate_held_out(config, policy, learner: FrozenLearner) -> dict:
     """``policy``, random and passive play on the same ``config.eval_worlds`` held-out worlds for
-    ``config.eval_actions`` (questions drawn as in training, from their own seed); per agent the means over the
-    worlds, the ``curve`` at ``config.eval_checkpoints`` and ``per_world``."""
+    ``config.eval_actions`` (questions drawn as in training, from their own seed), and in skills mode random skills
+    too (:class:`RandomSkillPolicy`); per agent the means over the worlds, the ``curve`` at
+    ``config.eval_checkpoints`` and ``per_world``."""
     c = config
     if c.eval_worlds == 0:
         return {}
     setups, starts = held_out_worlds(c.seed + 1_000_003, c.eval_worlds, c.held_out_every)
     questions = draw_questions(c.questions, c.eval_worlds, np.random.default_rng(c.seed + 2_000_003))
     out = {}
-    for key, player in (("experimenter", policy), ("random", RandomPolicy(c.seed)), ("passive", PassivePolicy())):
+    players = [("experimenter", policy), ("random", RandomPolicy(c.seed)), ("passive", PassivePolicy())]
+    choices = Choices(c.action_mode, c.skill_repeat)
+    if choices.skills:
+        players.insert(2, ("random_skills", RandomSkillPolicy(choices, c.seed)))
+    for key, player in players:
         result = play_trials(player, learner, setups, starts, c.eval_actions, questions, c.noisy_tv, c.eval_checkpoints)
         curve = result.pop("curve")
         out[key] = {name: float(np.mean(values)) for name, values in result.items()}

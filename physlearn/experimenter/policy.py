@@ -4,7 +4,9 @@
 ``act(frames)`` takes each world's newest frames, as :class:`~physlearn.envs.episodes.EpisodeBatch` records them
 (``obs``, (n, 5, 22): the last action's frames, the opening's at the first call) and returns one action per world
 (int64), greedy. The policy feeds the frames to its learner before it acts, so pass every action's frames once,
-in order; (n, 22) is taken as one new frame per world.
+in order; (n, 22) is taken as one new frame per world. A skills-mode experimenter (the checkpoint's
+``action_mode``, :mod:`.actions`) chooses a skill at the trial's first action and every ``skill_repeat``-th after and
+returns the primitive action it gives on the newest frame, so its actions are 0-5 like any policy's.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import torch
 from physlearn.agents.rqn import RQNetwork, check_shape, shape_of
 from physlearn.config import config_from_dict
 from physlearn.errors import InputError
+from physlearn.experimenter.actions import Choices, HeldChoice, from_meta
 from physlearn.experimenter.agent import ExperimenterWorlds
 from physlearn.experimenter.learner import FrozenLearner, LearnerConfig, load_learner
 from physlearn.experimenter.state import CONTEXT_SIZE
@@ -35,8 +38,11 @@ class ExperimenterPolicy:
         episode_actions: int,
         name: str = "experimenter",
         directed: bool = False,
+        choices: Choices | None = None,
     ):
         self.network = network.eval()
+        #: What its Q-values choose (primitive actions by default) and for how many actions each is held.
+        self.held = HeldChoice(choices if choices is not None else Choices())
         #: Trained on questions (its reward was progress on the one asked): only then does it read the trial's.
         self.directed = directed
         self.learner = learner
@@ -50,6 +56,7 @@ class ExperimenterPolicy:
         self.worlds = ExperimenterWorlds(self.learner, n_worlds, self.episode_actions)
         self._questions = questions if self.directed else None
         self._recent = None
+        self.held.reset()
 
     @torch.no_grad()
     def act(self, frames: np.ndarray) -> np.ndarray:
@@ -67,6 +74,10 @@ class ExperimenterPolicy:
             self.worlds.begin(frames, self._questions)
         else:
             self.worlds.observe(frames)
+        return self.held.act(self._greedy, self._recent)
+
+    def _greedy(self) -> np.ndarray:
+        """The RQN's greedy choice per world on what it sees now (the newest action's frames and the context)."""
         q = self.network(torch.from_numpy(self.worlds.states(self._recent)))
         return q.argmax(dim=1).numpy().astype(np.int64)
 
@@ -77,11 +88,12 @@ def load_policy(checkpoint_path, name: str | None = None) -> ExperimenterPolicy:
     if meta.get("kind") != CHECKPOINT_KIND or "network" not in tensors:
         raise InputError(str(checkpoint_path), f"is not an experimenter checkpoint (kind {meta.get('kind')!r})")
     weights = tensors["network"]
-    check_shape(weights, None, str(checkpoint_path), CONTEXT_SIZE)
-    network = RQNetwork(shape_of(weights)["hidden"], CONTEXT_SIZE)
+    choices = from_meta(meta, str(checkpoint_path))
+    check_shape(weights, None, str(checkpoint_path), CONTEXT_SIZE, choices.n)
+    network = RQNetwork(shape_of(weights)["hidden"], CONTEXT_SIZE, choices.n)
     network.load_state_dict(weights)
     config = meta.get("config", {})
     learner = load_learner(config_from_dict(LearnerConfig, config.get("learner", {})))
     label = name or f"experimenter ({config.get('reward', {}).get('kind', '?')})"
     directed = config.get("questions", "none") != "none"
-    return ExperimenterPolicy(network, learner, int(config.get("episode_actions", 60)), label, directed)
+    return ExperimenterPolicy(network, learner, int(config.get("episode_actions", 60)), label, directed, choices)

@@ -4,7 +4,9 @@ Every round, M worlds begin episodes on new training setups (the held-out ones n
 ``exclude_setups``: a judge run's held-out worlds), each world's learner back at the prior; a question is drawn per
 world where ``questions`` asks for one. Each action the RQN picks (epsilon-greedy on its state: the frames and the
 learner's context, :mod:`.state`), the world steps, the reward signal feeds the frames to that world's learner and
-pays what they were worth (:mod:`.rewards`), and the transition goes to the RQN's replay; the RQN trainer
+pays what they were worth (:mod:`.rewards`), and the transition goes to the RQN's replay (with ``action_mode:
+skills`` the RQN picks a skill instead, held for ``skill_repeat`` actions, :mod:`.actions`: one transition a
+decision, its reward the sum of its actions', its discount per decision); the RQN trainer
 (:class:`~physlearn.agents.trainer.RQNTrainer`) pays the updates it earned. An episode's end is a time limit (the
 last transition bootstraps). The run logs per round the reward per episode and the learner's identification at the
 episodes' end, saves the RQN in the agent checkpoint format (networks and optimiser; its metadata says the kind, the
@@ -23,6 +25,7 @@ import torch
 from physlearn.agents.trainer import RQNTrainer
 from physlearn.config import config_to_dict
 from physlearn.envs.episodes import EpisodeBatch
+from physlearn.experimenter.actions import Choices
 from physlearn.experimenter.agent import ExperimenterWorlds
 from physlearn.experimenter.config import ExperimenterConfig
 from physlearn.experimenter.learner import load_learner
@@ -31,7 +34,7 @@ from physlearn.experimenter.play import draw_questions, draw_setups, evaluate_he
 from physlearn.experimenter.policy import CHECKPOINT_KIND, ExperimenterPolicy
 from physlearn.experimenter.rewards import build_reward, learner_uncertainty
 from physlearn.experimenter.state import CONTEXT_SIZE
-from physlearn.world.cursor import N_ACTIONS
+from physlearn.world.layout import HELD
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
 
@@ -48,8 +51,15 @@ class ExperimenterTrainer:
         self.run = run
         self.rng = np.random.default_rng(config.seed)
         self.learner = load_learner(config.learner)
+        #: What the RQN chooses (primitive actions, or skills held for ``skill_repeat`` actions).
+        self.choices = Choices(config.action_mode, config.skill_repeat)
         self.agent = RQNTrainer(
-            config, config.seed, publish=lambda weights: 0, device=config.device, context=CONTEXT_SIZE
+            config,
+            config.seed,
+            publish=lambda weights: 0,
+            device=config.device,
+            context=CONTEXT_SIZE,
+            actions=self.choices.n,
         )
         self.episode = EpisodeBatch(config.worlds, max_actions=None, rng=self.rng)
         install(self.episode, config.noisy_tv)
@@ -59,6 +69,8 @@ class ExperimenterTrainer:
         self.excluded = frozenset(WorldSetup.parse(w) for w in config.exclude_setups)
         self.episodes = 0
         self.actions = 0
+        #: The RQN's decisions (its transitions): one an action in primitive mode, one a skill in skills mode.
+        self.decisions = 0
         self.rounds = 0
 
     @torch.no_grad()
@@ -66,7 +78,7 @@ class ExperimenterTrainer:
         q = self.agent.learner.network(torch.as_tensor(states, device=self.agent.learner.device))
         actions = q.argmax(dim=1).cpu().numpy().astype(np.int64)
         explore = self.rng.random(len(actions)) < epsilon
-        actions[explore] = self.rng.integers(0, N_ACTIONS, int(explore.sum()))
+        actions[explore] = self.rng.integers(0, self.choices.n, int(explore.sum()))
         return actions
 
     def play_round(self) -> dict[str, float]:
@@ -83,18 +95,23 @@ class ExperimenterTrainer:
         epsilon = c.epsilon.value(self.episodes)
         total = np.zeros(c.worlds)
         no_end = np.zeros(c.worlds, dtype=bool)
+        held_frames = np.zeros(c.worlds)
         learnt: dict[str, list[float]] = {}
-        for _ in range(c.episode_actions):
-            actions = self.act(states, epsilon)
-            obs = self.episode.step(actions).obs
-            rewards = np.array([self.signal.reward(m, i, obs[m]) for m, i in enumerate(self.worlds.inferences)])
-            self.worlds.played += 1
+        for decision in range(self.choices.decisions(c.episode_actions)):
+            choices = self.act(states, epsilon)
+            rewards = np.zeros(c.worlds)
+            for _ in range(min(self.choices.repeat, c.episode_actions - decision * self.choices.repeat)):
+                obs = self.episode.step(self.choices.actions(choices, obs)).obs
+                rewards += [self.signal.reward(m, i, obs[m]) for m, i in enumerate(self.worlds.inferences)]
+                held_frames += (obs[..., HELD].max(axis=-1) > 0.5).sum(axis=1)
+                self.worlds.played += 1
+                self.actions += c.worlds
             total += rewards
             states = self.worlds.states(obs)
-            self.agent.replay.add(0, actions, rewards.astype(np.float32), states, no_end)
+            self.agent.replay.add(0, choices, rewards.astype(np.float32), states, no_end)
             for key, value in self.agent.learn(c.worlds).items():
                 learnt.setdefault(key, []).append(value)
-            self.actions += c.worlds
+            self.decisions += c.worlds
         self.episodes += c.worlds
         self.rounds += 1
         force, mass = self.worlds.identification(setups)
@@ -104,6 +121,7 @@ class ExperimenterTrainer:
             "experimenter/force_accuracy_at_end": float(force.mean()),
             "experimenter/mass_accuracy_at_end": float(mass.mean()),
             "experimenter/uncertainty_at_end": float(np.mean(uncertainty)),
+            "experimenter/holding_share": float(held_frames.mean() / (obs.shape[1] * c.episode_actions)),
             "experimenter/epsilon": epsilon,
             **{key: float(np.mean(values)) for key, values in learnt.items()},
         }
@@ -114,7 +132,11 @@ class ExperimenterTrainer:
 
         network = copy.deepcopy(self.agent.learner.network).cpu()
         return ExperimenterPolicy(
-            network, self.learner, self.config.episode_actions, f"experimenter ({self.config.reward.kind})"
+            network,
+            self.learner,
+            self.config.episode_actions,
+            f"experimenter ({self.config.reward.kind})",
+            choices=self.choices,
         )
 
     def evaluate(self) -> dict:
@@ -130,7 +152,13 @@ class ExperimenterTrainer:
             "config": config_to_dict(self.config),
             "hidden": self.config.agent.hidden,
             "context": CONTEXT_SIZE,
-            "counters": {"episodes": self.episodes, "actions": self.actions, "updates": self.agent.updates},
+            **self.choices.meta(),
+            "counters": {
+                "episodes": self.episodes,
+                "actions": self.actions,
+                "decisions": self.decisions,
+                "updates": self.agent.updates,
+            },
         }
         return self.run.save_checkpoint(name, self.agent.get_state(), meta)
 
@@ -156,6 +184,7 @@ class ExperimenterTrainer:
             "reason": reason,
             "episodes": self.episodes,
             "actions": self.actions,
+            "decisions": self.decisions,
             "updates": self.agent.updates,
             "seconds": round(time.perf_counter() - began, 1),
             "checkpoint": None if checkpoint is None else str(checkpoint),
