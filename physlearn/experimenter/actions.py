@@ -7,8 +7,9 @@ or a discount of 0.9 sees.
 
 ``action_mode: skills``: its Q-values are the skills of :mod:`physlearn.agents.skills` (``SKILLS``: wait, reach a
 puck, bring the held one to a puck, throw it at one, release), one chosen every ``skill_repeat`` actions and held
-for them; each action is ``skill_actions(skill, current frame)``, so the skill steers on what it sees. A decision's
-reward is the sum of its actions' rewards and the discount is per decision: an experiment is a few decisions.
+for them; each action is ``skill_actions(skill, the last action's frames)``, so the skill steers on what it sees.
+A decision's reward is the sum of its actions' rewards and the discount is per decision: an experiment is a few
+decisions.
 """
 
 from __future__ import annotations
@@ -56,11 +57,12 @@ class Choices:
 
     def actions(self, choices: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """The primitive actions (n,) int64 for ``choices`` (n,) in worlds whose latest frames are ``obs`` (n, F, 22):
-        the choices themselves, or each skill's action on the newest frame."""
+        the choices themselves, or each skill's action now (the skills read the cursor's velocity off the last two
+        frames)."""
         choices = np.asarray(choices, dtype=np.int64)
         if not self.skills:
             return choices
-        actions = np.asarray(_skills().skill_actions(choices, np.asarray(obs)[:, -1]), dtype=np.int64)
+        actions = np.asarray(_skills().skill_actions(choices, np.asarray(obs)), dtype=np.int64)
         if actions.shape != choices.shape or (len(actions) and (actions.min() < 0 or actions.max() >= N_ACTIONS)):
             raise ValueError(f"skill_actions gave {actions!r} for skills {choices!r}")
         return actions

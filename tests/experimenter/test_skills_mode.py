@@ -31,8 +31,9 @@ EPISODE_ACTIONS = 8  # three decisions: held for 3, 3 and 2 actions
 
 
 def _fake_skill_actions(skills: np.ndarray, frames: np.ndarray) -> np.ndarray:
-    """wait: NONE; right: +X; centre: towards the arena's middle in x (reads the frame); click: CLICK."""
-    centre = np.where(frames[:, CURSOR][:, 0] < ARENA_WIDTH / 2, Action.PLUS_X, Action.MINUS_X)
+    """wait: NONE; right: +X; centre: towards the arena's middle in x (reads the newest frame); click: CLICK."""
+    newest = frames[:, -1] if frames.ndim == 3 else frames
+    centre = np.where(newest[:, CURSOR][:, 0] < ARENA_WIDTH / 2, Action.PLUS_X, Action.MINUS_X)
     table = np.array([Action.NONE, Action.PLUS_X, 0, Action.CLICK])
     return np.where(skills == 2, centre, table[skills]).astype(np.int64)
 
@@ -99,7 +100,7 @@ def test_a_skills_run_learns_per_decision_and_its_checkpoint_plays_primitive_act
     for played in range(7):
         actions = policy.act(obs.copy())
         assert actions.dtype == np.int64 and ((0 <= actions) & (actions < N_ACTIONS)).all()
-        expected = _fake_skill_actions(calls[-1], obs[:, -1])  # the skill in force, on the newest frame
+        expected = _fake_skill_actions(calls[-1], obs)  # the skill in force, on the newest frame
         np.testing.assert_array_equal(actions, expected)
         obs = episode.step(actions).obs
     assert len(calls) == 3  # chosen at actions 0, 3 and 6: each held for REPEAT actions
