@@ -166,3 +166,18 @@ def test_the_judges_experimenter_section_passes_the_action_mode_to_training():
     training = experimenter_training(config, spec, [], config.root)
     assert (training.action_mode, training.skill_repeat) == ("skills", 4)
     assert load_config(JudgeConfig, resolve_config_path("judge"), []).experimenter.action_mode == "primitive"
+
+
+def test_the_real_skills_are_the_choices_and_give_primitive_actions():
+    from physlearn.agents import skills
+
+    choices = Choices("skills", 4)
+    assert choices.names == skills.SKILLS and choices.n == len(skills.SKILLS)
+    policy = RandomSkillPolicy(choices, seed=2)
+    episode = EpisodeBatch(6, max_actions=None, rng=np.random.default_rng(2))
+    obs = episode.begin()
+    policy.reset(6)
+    for _ in range(12):
+        actions = policy.act(obs.copy())
+        assert actions.dtype == np.int64 and ((0 <= actions) & (actions < N_ACTIONS)).all()
+        obs = episode.step(actions).obs
