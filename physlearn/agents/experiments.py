@@ -11,6 +11,10 @@ trials and threw, launched or shook pucks for mass. These agents do the same wit
 * **throw**: reach puck X, throw it at Y (``throw_at_Y``, let go by the skill once aimed and fast; after
   ``throw_actions`` let go anyway), rest ``throw_rest_actions``, next pair: collisions between pucks are the mass
   evidence. Directed as encroach is.
+* **drop**: reach puck X, bring it towards Y for only ``drop_actions`` (1 s), let go wherever it is, rest
+  ``drop_rest_actions`` (1.5 s), next pair. Short carries let go near another puck, so both then move freely
+  under the near-range force: the perceiving learner reads free motion, and a held puck shows it nothing.
+  Directed as encroach is.
 
 A puck not reached within ``reach_actions`` is given up for the next pair (it flew off, or the cursor is stuck).
 The default lengths make a cycle of about 13 s, so a 45 s trial has three or four control periods, as people's
@@ -29,7 +33,7 @@ from physlearn.world.layout import HELD, VEL, puck_view
 
 #: The pairs in the order the undirected agents cycle them: every puck in the first two, then the rest.
 PAIR_CYCLE = ((0, 1), (2, 3), (0, 2), (1, 3), (0, 3), (1, 2))
-EXPERIMENTS = ("encroach", "throw")
+EXPERIMENTS = ("encroach", "throw", "drop")
 #: m/s: encroach's let-go speed, under the strategy coder's FAST_RELEASE (1.5) with a margin.
 RELEASE_SPEED = 0.7
 REACH, ACT, REST = 0, 1, 2
@@ -48,6 +52,20 @@ class Timing:
     settle_actions: int = 24
     #: A throw's period is short: a longer rest keeps throw's periods a trial near people's.
     throw_rest_actions: int = 120
+    #: drop: a 1 s carry and a 1.5 s rest, as the experimenter's hand script that beat passive play
+    #: (docs/judgements.md, "Headroom: scripted experiments").
+    drop_actions: int = 12
+    drop_rest_actions: int = 18
+
+    def act_actions(self, experiment: str) -> int:
+        """How long the experiment acts on the grabbed puck before letting go."""
+        return {"encroach": self.hold_actions, "throw": self.throw_actions, "drop": self.drop_actions}[experiment]
+
+    def rest_after(self, experiment: str) -> int:
+        """How long the experiment rests, cursor idle, after letting go."""
+        return {"encroach": self.rest_actions, "throw": self.throw_rest_actions, "drop": self.drop_rest_actions}[
+            experiment
+        ]
 
 
 def question_pair(question: str | None) -> tuple[int, int] | None:
@@ -65,6 +83,8 @@ def _skills_named(verb: str) -> np.ndarray:
 _REACH_SKILL = _skills_named("reach")
 _BRING_SKILL = _skills_named("bring_to")
 _THROW_SKILL = _skills_named("throw_at")
+#: The skill an experiment plays, per target puck, while holding the grabbed one.
+_ACT_SKILL = {"encroach": _BRING_SKILL, "throw": _THROW_SKILL, "drop": _BRING_SKILL}
 _WAIT = skill_index("wait")
 _RELEASE = skill_index("release")
 
@@ -118,18 +138,17 @@ class ScriptedExperimenter:
                 if not settled:
                     self.count[world] += 1
                     return _WAIT
-            limit = timing.hold_actions if self.experiment == "encroach" else timing.throw_actions
-            if held != grab or count >= limit:
+            if held != grab or count >= timing.act_actions(self.experiment):
                 self.phase[world], self.count[world] = REST, 1
                 return _RELEASE if held >= 0 else _WAIT
-        elif count >= (timing.rest_actions if self.experiment == "encroach" else timing.throw_rest_actions):
+        elif count >= timing.rest_after(self.experiment):
             self._next(world)
             return self._choose(world, held, held_speed)
         self.phase[world], self.count[world] = phase, count + 1
         if phase == REACH:
             return int(_REACH_SKILL[grab])
         if phase == ACT:
-            return int((_BRING_SKILL if self.experiment == "encroach" else _THROW_SKILL)[target])
+            return int(_ACT_SKILL[self.experiment][target])
         return _RELEASE if held >= 0 else _WAIT
 
     def act(self, frames: np.ndarray) -> np.ndarray:

@@ -14,8 +14,9 @@ An agent is named by an :class:`AgentSpec` (``name``, ``kind``, ``checkpoint``):
 * ``catch``: the catch-pretrained RQN (a ``pretrain-catch`` checkpoint; ``checkpoint: ''`` pre-trains one in the
   run directory, :mod:`physlearn.judge.pretraining`);
 * ``rqn``: any RQN checkpoint (``{"network": state dict}``: catch pre-training's, ``train``'s, figure 6.3's);
-* ``encroach``, ``throw``: the scripted experimenters (:mod:`physlearn.agents.experiments`): people's two experiments
-  played with the stateless skills, no training; the headroom check (docs/judgements.md);
+* ``encroach``, ``throw``, ``drop``: the scripted experimenters (:mod:`physlearn.agents.experiments`): people's two
+  experiments and a short bring-and-release, played with the stateless skills, no training; the headroom check
+  (docs/judgements.md);
 * ``experimenter``: ``physlearn.experimenter.load_policy(checkpoint)``, imported only for this kind, which returns
   a :class:`TrialPolicy` itself; ``checkpoint: ''`` trains one in the run directory against the judge's own learner
   (:mod:`physlearn.judge.pretraining`), on the reward ``reward`` names (``reward_scale`` times it) and, with

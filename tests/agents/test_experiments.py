@@ -8,6 +8,8 @@ from physlearn.experiments.pretraining import held_out_worlds
 from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy, check_specs
 from physlearn.observer.strategies import code_trial
+from physlearn.world.constants import FPS, PUCK_RADIUS
+from physlearn.world.layout import POS, puck_view
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
 
@@ -46,9 +48,30 @@ def test_throw_cycles_over_pucks_and_its_periods_end_fast():
     assert thrown >= 0.7 * len(periods), [p.flags for p in periods]
 
 
-@pytest.mark.parametrize("kind", ["encroach", "throw"])
+@pytest.mark.parametrize("kind", ["encroach", "throw", "drop"])
 def test_the_judge_builds_the_scripted_kinds_with_no_checkpoint(kind):
     spec = AgentSpec(kind, kind)
     check_specs([spec])
     policy = build_policy(spec, 0)
     assert isinstance(policy, ScriptedExperimenter) and policy.experiment == kind and not spec.trained_in_run
+
+
+def test_drop_carries_the_asked_pucks_briefly_and_lets_go_near_the_partner():
+    setups = [WorldSetup.parse(w) for w in held_out_worlds(N_WORLDS, 0)]
+    starts = [sample_start(np.random.default_rng(k)) for k in range(N_WORLDS)]
+    questions = [{"kind": "force", "pair": "AC"}] * N_WORLDS
+    trials = play_trial(ScriptedExperimenter("drop", "drop"), setups, starts, questions, FRAMES)
+    gaps, codes = [], []
+    for frames in trials:
+        periods = code_trial(frames)
+        assert len(periods) >= 5  # a 2.5 s cycle: many more periods than encroach's long holds
+        pucks = puck_view(frames)[:, :, POS]
+        # At first every puck is fast (the first carry chases its partner); the last may be cut by the trial's end.
+        for period in [p for p in periods[1:] if p.end < len(frames)]:
+            assert period.puck in (0, 2) and period.end - period.start <= 1.2 * FPS
+            partner = 2 - period.puck
+            gaps.append(np.linalg.norm(pucks[period.end, period.puck] - pucks[period.end, partner]) - 2 * PUCK_RADIUS)
+            codes.append(period.code)
+    assert np.median(gaps) <= 0.3, np.round(gaps, 2)  # let go near the partner (rim to rim, m) ...
+    assert "throwing" not in codes  # ... not thrown at it
+    assert max(set(codes), key=codes.count) == "encroaching", codes  # the coder: mostly brought towards it
