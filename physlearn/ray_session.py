@@ -184,3 +184,18 @@ def bounded_map(
 
 
 _END = object()
+
+
+def map_tasks(fn: Callable[[T], Any], items: Iterable[T], parallel: int, stop: Callable[[], bool] | None = None):
+    """``fn(item)`` for every item: one by one in this process when ``parallel`` <= 1, otherwise as Ray tasks of a
+    local runtime with ``parallel`` CPUs, at most ``parallel`` in flight (:func:`bounded_map`, whose ``stop`` this
+    passes on). The same function runs either way, so the two give the same results; Ray's come in the order they
+    finish."""
+    if parallel <= 1:
+        for item in items:
+            if stop and stop():
+                return
+            yield fn(item)
+        return
+    init_ray(num_cpus=parallel)
+    yield from bounded_map(fn, items, parallel, stop=stop)

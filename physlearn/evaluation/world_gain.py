@@ -35,7 +35,6 @@ from physlearn.data.windows import WindowedSamples
 from physlearn.errors import InputError
 from physlearn.evaluation.predictor_table import LoadedPredictor, load_predictor
 from physlearn.evaluation.statistics import mean_interval
-from physlearn.judge.tasks import map_stage
 from physlearn.models.lstm import weighted_loss
 from physlearn.training.intrinsic import OnlinePredictor
 from physlearn.world.constants import TRIAL_FRAMES
@@ -210,12 +209,6 @@ def _progress(done: int, total: int, result: dict[str, Any], labels: dict[str, s
     return f"world_gain: [{done}/{total}] seed {seed}, {where}, {frames:,} frames: loss {losses}"
 
 
-def _name(task: Continuation) -> str:
-    """A continuation in words (map_stage's name for the stage it stopped before)."""
-    where = "the general control" if task.world is None else f"world {task.world}"
-    return f"seed {task.seed}, {where}, {task.frames:,} frames of {', '.join(task.checkpoints)}"
-
-
 def run_world_gain(config: WorldGainConfig) -> dict[str, Any]:
     """Run every (checkpoint, frames, seed, world) continuation; returns and writes the results.
 
@@ -282,7 +275,9 @@ def run_world_gain(config: WorldGainConfig) -> dict[str, Any]:
                     )
     labels = {p.path: p.label for p in loaded}
     finished: dict[tuple[tuple[str, ...], int, int, int | None], dict[str, dict[int, float]]] = {}
-    for result in map_stage(continue_and_score, tasks, config.parallel, False, _name):
+    from physlearn.ray_session import map_tasks  # imports Ray, which a serial run does not need at import time
+
+    for result in map_tasks(continue_and_score, tasks, config.parallel):
         finished[result["key"]] = result["losses"]
         print(_progress(len(finished), len(tasks), result, labels, worlds), flush=True)
     group_of = {path: group for group in groups for path in group}

@@ -33,8 +33,7 @@ def map_stage(
             check_stop(stop, describe(item))
             yield fn(item)
         return
-    from physlearn.ray_session import bounded_map, init_ray
+    from physlearn.ray_session import map_tasks
 
-    init_ray(num_cpus=parallel)
-    yield from bounded_map(fn, items, parallel, stop=lambda: bool(stop))
+    yield from map_tasks(fn, items, parallel, stop=lambda: bool(stop))
     check_stop(stop, describe(items[-1]))
