@@ -29,7 +29,7 @@ import numpy as np
 
 from physlearn.agents.skills import skill_actions, skill_index
 from physlearn.world.constants import PUCK_NAMES
-from physlearn.world.layout import HELD, VEL, puck_view
+from physlearn.world.layout import VEL, held_puck, puck_view
 
 #: The pairs in the order the undirected agents cycle them: every puck in the first two, then the rest.
 PAIR_CYCLE = ((0, 1), (2, 3), (0, 2), (1, 3), (0, 3), (1, 2))
@@ -52,8 +52,8 @@ class Timing:
     settle_actions: int = 24
     #: A throw's period is short: a longer rest keeps throw's periods a trial near people's.
     throw_rest_actions: int = 120
-    #: drop: a 1 s carry and a 1.5 s rest, as the experimenter's hand script that beat passive play
-    #: (docs/judgements.md, "Headroom: scripted experiments").
+    #: drop: a 1 s carry and a 1.5 s rest, the timing of the experimenter's hand script (docs/experimenter.md,
+    #: "What the skills give before any learning"; on the judge's worlds it does not beat passive play either).
     drop_actions: int = 12
     drop_rest_actions: int = 18
 
@@ -154,8 +154,7 @@ class ScriptedExperimenter:
     def act(self, frames: np.ndarray) -> np.ndarray:
         """Each world's observation (n, 5, 22) -> one action per world."""
         last = np.asarray(frames)[:, -1]
-        flags = last[:, HELD] > 0.5
-        held = np.where(flags.any(axis=1), flags.argmax(axis=1), -1)
+        held = held_puck(last)
         speed = np.linalg.norm(puck_view(last)[np.arange(len(last)), np.maximum(held, 0)][:, VEL], axis=-1)
         skills = np.array([self._choose(k, int(h), float(v)) for k, (h, v) in enumerate(zip(held, speed))])
         return skill_actions(skills, frames)

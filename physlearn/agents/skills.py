@@ -52,7 +52,7 @@ from physlearn.world.constants import (
     PUCK_RADIUS,
 )
 from physlearn.world.cursor import Action
-from physlearn.world.layout import CURSOR, HELD, POS, VEL, puck_view
+from physlearn.world.layout import CURSOR, POS, VEL, held_puck, puck_view
 
 TARGETED = ("reach", "bring_to", "throw_at")
 #: The menu: wait, then reach / bring_to / throw_at each puck, then release.
@@ -242,8 +242,7 @@ def skill_actions(skills: np.ndarray, frames: np.ndarray) -> np.ndarray:
         raise ValueError(f"skills must be ({len(last)},) indices 0..{N_SKILLS - 1}, got {skills!r}")
     verb, target = _VERB_OF[skills], _TARGET_OF[skills]
     rows = np.arange(len(last))
-    held_flags = last[:, HELD] > 0.5
-    held = np.where(held_flags.any(axis=1), held_flags.argmax(axis=1), -1)
+    held = held_puck(last)
     holding = held >= 0
     pucks = puck_view(last)
     pos, vel = pucks[..., POS], pucks[..., VEL]

@@ -19,9 +19,9 @@ from physlearn.data.shards import TrialSet
 from physlearn.data.windows import INPUT_FRAMES
 from physlearn.world.constants import CURSOR_DECAY, DT
 from physlearn.world.cursor import Action
-from physlearn.world.layout import CURSOR, HELD, POS, VEL, puck_view
+from physlearn.world.layout import CURSOR, POS, VEL, held_puck, puck_view
 from physlearn.world.setups import WorldSetup
-from physlearn.world.simulator import NOTHING_HELD, BatchedWorlds
+from physlearn.world.simulator import BatchedWorlds
 from physlearn.world.start_states import sample_starts
 
 #: Windows an oracle simulates side by side in one batched space: the batch width of both oracles, this module's
@@ -41,12 +41,6 @@ def trial_setups(trials: TrialSet) -> list[WorldSetup] | None:
     return [WorldSetup.parse(s, f"setups[{k}]") for k, s in enumerate(setups)]
 
 
-def _held_index(frames: np.ndarray) -> np.ndarray:
-    """The held puck (M,) of frames (M, 22), or NOTHING_HELD."""
-    flags = frames[:, HELD] > 0.5
-    return np.where(flags.any(axis=1), flags.argmax(axis=1), NOTHING_HELD)
-
-
 def _simulate(worlds: BatchedWorlds, setups: list[WorldSetup], windows: np.ndarray, horizon: int) -> np.ndarray:
     """Pucks (M, horizon, 4, 4) of the frames after ``windows`` (M, 5 + horizon, 22), in ``worlds``' first M slots."""
     n = len(windows)
@@ -57,7 +51,7 @@ def _simulate(worlds: BatchedWorlds, setups: list[WorldSetup], windows: np.ndarr
     worlds.pos[slots] = pucks[..., POS]
     worlds.vel[slots] = pucks[..., VEL]
     worlds.cursor_pos[slots] = last[:, CURSOR]
-    worlds.held[slots] = _held_index(last)
+    worlds.held[slots] = held_puck(last)
     # The impulse the simulator gives the held puck right after recording a frame (module doc).
     worlds.drag_held_pucks()
     worlds.forget_contacts()  # the windows simulated before in these slots leave no contact history
@@ -66,7 +60,7 @@ def _simulate(worlds: BatchedWorlds, setups: list[WorldSetup], windows: np.ndarr
         following = windows[:, INPUT_FRAMES + h].astype(np.float64)
         worlds.cursor_vel[slots] = (following[:, CURSOR] - worlds.cursor_pos[slots]) / (DT * CURSOR_DECAY)
         actions = np.full(worlds.n_worlds, Action.NONE)
-        actions[slots] = np.where(_held_index(following) != worlds.held[slots], Action.CLICK, Action.NONE)
+        actions[slots] = np.where(held_puck(following) != worlds.held[slots], Action.CLICK, Action.NONE)
         out[:, h] = puck_view(worlds.step_frame(actions, first_of_action=True)[:n])
     return out
 

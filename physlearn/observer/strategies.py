@@ -37,7 +37,7 @@ import numpy as np
 from physlearn.paths import BRAMLEY_STRATEGIES
 from physlearn.userfiles import read_json
 from physlearn.world.constants import N_PUCKS, PUCK_RADIUS
-from physlearn.world.layout import HELD, POS, VEL, puck_view
+from physlearn.world.layout import POS, VEL, held_puck, puck_view
 
 CODES = (
     "encroaching",
@@ -94,8 +94,7 @@ class ControlPeriod:
 
 def control_periods(frames: np.ndarray) -> list[tuple[int, int, int]]:
     """(start, end, puck) of every hold in frames (T, 22): start is the first held frame, end the first after."""
-    held = frames[:, HELD] > 0.5
-    which = np.where(held.any(axis=1), held.argmax(axis=1), -1)
+    which = held_puck(frames)
     periods = []
     t, n = 0, len(frames)
     while t < n:

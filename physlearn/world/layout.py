@@ -34,6 +34,16 @@ def puck_view(frames: np.ndarray) -> np.ndarray:
     return frames[..., PUCKS].reshape(*frames.shape[:-1], N_PUCKS, len(PUCK_FIELDS))
 
 
+#: The held index of a frame in which no puck is held.
+NOTHING_HELD = -1
+
+
+def held_puck(frames: np.ndarray) -> np.ndarray:
+    """The held puck (0-3) of each frame (..., 22), or :data:`NOTHING_HELD`: the held flags read back as an index."""
+    flags = np.asarray(frames)[..., HELD] > 0.5
+    return np.where(flags.any(axis=-1), flags.argmax(axis=-1), NOTHING_HELD)
+
+
 def held_so_far(frames: np.ndarray) -> np.ndarray:
     """Per frame (T, 4) bool: whether each puck has been held in this or any earlier frame of ``frames`` (T, 22), a
     world's frames from its start. The reference never gives a released puck back its free damping

@@ -42,13 +42,12 @@ from physlearn.world.constants import (
 from physlearn.world.contacts import ContactState, solve_contacts
 from physlearn.world.cursor import Action, move_cursors
 from physlearn.world.forces import pair_accelerations
-from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, POS, VEL, pack_frames, puck_view
+from physlearn.world.layout import CURSOR, FRAME_SIZE, HELD, NOTHING_HELD, POS, VEL, pack_frames, puck_view
 from physlearn.world.setups import WorldSetup, setup_batch_arrays
 from physlearn.world.start_states import StartState
 
 #: The most worlds one simulator holds (a bound on what a caller may ask for, e.g. the specs of one replay).
 MAX_WORLDS = 128 * 128
-NOTHING_HELD = -1
 _PARKED = np.array([[1.5, 1.2], [4.5, 1.2], [1.5, 2.8], [4.5, 2.8]])
 #: Box2D's linear damping per step: v *= max(0, 1 - dt c).
 _FREE_DAMPING_FACTOR = max(0.0, 1.0 - DT * FREE_DAMPING)
