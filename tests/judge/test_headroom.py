@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from _judge_reader import read_with
 
 from physlearn.config import load_config
 from physlearn.inference.base import WorldJudgement
@@ -33,14 +34,7 @@ class RightIfItActed:
 
 
 def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_family(tmp_path, monkeypatch):
-    reader = RightIfItActed()
-    original = judge_run.read_trial
-
-    def read(r, frames, truth, question, read_frames):
-        reader.truth = truth
-        return original(reader, frames, truth, question, read_frames)
-
-    monkeypatch.setattr(judge_run, "read_trial", read)
+    read_with(monkeypatch, RightIfItActed())
     config = load_config(
         JudgeConfig,
         None,

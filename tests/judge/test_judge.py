@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 from _fixed_z import FixedZInference
+from _judge_reader import read_with
 
 from physlearn.agents.rqn import RQNetwork
 from physlearn.cli.main import main
@@ -182,14 +183,7 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
         def uncertainty(self):
             return 0.0
 
-    reader = ByWorld()
-    original = judge_run.read_trial
-
-    def read_with_truth(r, frames, truth, question, read_frames):
-        reader.truth = truth
-        return original(reader, frames, truth, question, read_frames)
-
-    monkeypatch.setattr(judge_run, "read_trial", read_with_truth)
+    read_with(monkeypatch, ByWorld())
     lines: list[str] = []
     report = judge_run.judge(_tiny(tmp_path), progress=False, log=lines.append)
     summary = json.loads((report.parent / "summary.json").read_text())
