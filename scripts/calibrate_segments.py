@@ -4,10 +4,11 @@ Passive and random agents play one trial in each of ``--worlds`` worlds per seed
 held-out worlds but with another ``--world-seed`` (so the judge's own worlds are not the calibration set). The
 segments observer reads each trial once: its evidence (:meth:`SegmentObserver.evidence`: the segments' squared
 error and noise term per setup, the ideal observer's sufficient statistics, and the perceived collisions' sums)
-does not depend on sigma, so every sigma of the grid is scored from one pass. ``--collisions`` and ``--held`` set
-the observer's two flags (docs/perceiving.md); ``--collision-scales`` scores the collisions with that multiple of
-the positions' sigma too (1: one perceptual noise). Prints, per play, sigma and scale, the force and mass accuracy
-at each reading time, with the frames scored and collisions read per trial, and writes them as JSON.
+does not depend on sigma, so every sigma of the grid is scored from one pass. ``--collisions``, ``--held`` and
+``--contacts`` set the observer's three flags (docs/perceiving.md); ``--collision-scales`` scores the collisions
+with that multiple of the positions' sigma too (1: one perceptual noise). Prints, per play, sigma and scale, the
+force and mass accuracy at each reading time, with the frames scored and collisions read per trial, and writes
+them as JSON.
 
     python scripts/calibrate_segments.py --worlds 20 --seeds 2 --collisions --held --out /tmp/w10/calibration.json
 """
@@ -56,6 +57,9 @@ def main() -> None:
     parser.add_argument("--plays", default="passive,random")
     parser.add_argument("--collisions", action="store_true", help="read collisions through the noise")
     parser.add_argument("--held", action="store_true", help="segments go on while a puck is held")
+    parser.add_argument(
+        "--contacts", action="store_true", help="segments go on through contacts: touching pucks are driven as seen"
+    )
     parser.add_argument("--collision-scales", default="1", help="comma-separated multiples of sigma for collisions")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
@@ -63,7 +67,7 @@ def main() -> None:
     scales = [float(x) for x in args.collision_scales.split(",")]
     config = JudgeConfig(world_seed=args.world_seed, trial_frames=max(READ_FRAMES))
     config.learner = InferenceConfig(
-        method="segments", segments=SegmentConfig(collisions=args.collisions, held=args.held)
+        method="segments", segments=SegmentConfig(collisions=args.collisions, held=args.held, contacts=args.contacts)
     )
     observer = build_learner(config)
     worlds = held_out_worlds(args.worlds, args.world_seed)
@@ -74,6 +78,7 @@ def main() -> None:
         "read_frames": list(READ_FRAMES),
         "collisions": args.collisions,
         "held": args.held,
+        "contacts": args.contacts,
         "worlds": worlds,
         "plays": {},
     }

@@ -86,6 +86,12 @@ class SegmentConfig:
         "a segment goes on while a puck is held: the held puck moves as seen, the others by the free step, and only "
         "those others are scored (a wall or puck contact still ends it)",
     )
+    contacts: bool = option(
+        False,
+        "a segment goes on through contacts: a puck touching a wall or another puck is driven as seen (as a held "
+        "one is), the pucks in free motion are rolled and scored, and a segment ends only where one of those touches "
+        "something (held pucks are driven too, whatever held says)",
+    )
 
 
 @dataclass

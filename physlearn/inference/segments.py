@@ -95,36 +95,50 @@ class SegmentObserver(PosteriorReadings):
         self.history.append(frames)
         self.frames_seen = len(self.history)
         k, last = self.config.segment_frames, len(self.history) - 1
-        rollable = self.history.untouched if self.config.held else self.history.free
+        rollable = self._rollable()
         while self.next_start < last:
             start = self.next_start
-            free = rollable[start + 1 : min(start + k, last) + 1]
-            if not free[0]:  # no rollout can start here: try the next frame
+            scored_pucks = rollable[start + 1]
+            free = rollable[start + 1 : min(start + k, last) + 1][:, scored_pucks].all(axis=1)
+            if not scored_pucks.any():  # no rollout can start here: try the next frame
                 self.next_start += 1
                 continue
             if free.all() and len(free) < k:
                 break  # free so far but not yet a whole segment: wait for the next frames
             scored = len(free) if free.all() else int(np.argmin(free))  # up to its first window not in free motion
-            self._score(start, scored)
+            self._score(start, scored, ~scored_pucks)
             self.next_start = start + scored
         if self.config.collisions:
             held = self.history.held_so_far
             self.collisions.update(self.history.frames, held[np.maximum(np.arange(len(held)) - 1, 0)])
         self.model.set_world(torch.from_numpy(self.z))
 
+    def _rollable(self) -> np.ndarray:
+        """(T, 4) bool: the pucks a segment may roll and score through the window ending at each frame.
+
+        Without ``contacts`` a segment needs every puck rollable (free, or with ``held`` untouched), so a row is
+        all true or all false; with it, each puck that touches nothing is rollable on its own.
+        """
+        if self.config.contacts:
+            return self.history.puck_untouched
+        whole = self.history.untouched if self.config.held else self.history.free
+        return np.repeat(whole[:, None], N_PUCKS, axis=1)
+
     @torch.no_grad()
-    def _score(self, start: int, k: int) -> None:
-        """Roll every setup's free step ``k`` frames from frame ``start`` and add the seen positions' evidence."""
+    def _score(self, start: int, k: int, driven: np.ndarray) -> None:
+        """Roll every setup's free step ``k`` frames from frame ``start`` and add the seen positions' evidence;
+        ``driven`` (4,) bool: the pucks that move as seen throughout (in contact), besides those held."""
         window = torch.from_numpy(self.history.frames[start - INPUT_FRAMES + 1 : start + k + 1].copy())
         h = len(self.latents)
         seq = window.unsqueeze(0).repeat(h, 1, 1)
         damped = torch.from_numpy(self.history.damped(np.array([start + 1]))).repeat(h, 1)
+        drive = self.config.held or self.config.contacts
         for step in range(k):
-            if self.config.held:
+            if drive:
                 damped = torch.from_numpy(self.history.damped(np.array([start + step + 1]))).repeat(h, 1)
             pucks = self.model.free_step(seq[:, step : step + INPUT_FRAMES], self.latents, damped)
-            if self.config.held:
-                pucks = self._drive_held(pucks, window[INPUT_FRAMES + step - 1 : INPUT_FRAMES + step + 1])
+            if drive:
+                pucks = self._drive(pucks, window[INPUT_FRAMES + step - 1 : INPUT_FRAMES + step + 1], driven)
             seq[:, INPUT_FRAMES + step, PUCKS] = pucks
         predicted = puck_view(seq[:, INPUT_FRAMES:])[..., POS].reshape(h, k, -1)
         truth = puck_view(window[INPUT_FRAMES:])[..., POS].reshape(1, k, -1)
@@ -134,10 +148,10 @@ class SegmentObserver(PosteriorReadings):
         self.frames_scored += k
 
     @staticmethod
-    def _drive_held(pucks: torch.Tensor, step_frames: torch.Tensor) -> torch.Tensor:
-        """The rolled pucks (H, 16) with those held in either of ``step_frames`` (2, 22: the step's two frames) set
-        to the target frame's state: the cursor moves them, as seen."""
-        driven = np.flatnonzero((step_frames[:, HELD] > 0.5).any(dim=0).numpy())
+    def _drive(pucks: torch.Tensor, step_frames: torch.Tensor, driven: np.ndarray) -> torch.Tensor:
+        """The rolled pucks (H, 16) with those ``driven`` (4,) and those held in either of ``step_frames`` (2, 22: the
+        step's two frames) set to the target frame's state: the cursor or a contact moves them, as seen."""
+        driven = np.flatnonzero(driven | (step_frames[:, HELD] > 0.5).any(dim=0).numpy())
         if not len(driven):
             return pucks
         pucks = pucks.clone().reshape(len(pucks), N_PUCKS, -1)

@@ -31,6 +31,10 @@ COLLISION_START = StartState(
 ATTRACTING = WorldSetup.parse([3, 0, 0, 0, 0, 0, "same"])
 HOLD_START = StartState(pos=np.array([[3.0, 2.0], [4.3, 2.0], [0.8, 0.8], [5.2, 3.2]]), vel=np.zeros((4, 2)))
 HOLD_ACTIONS = [int(Action.CLICK)] + [int(Action.NONE)] * 23
+#: A and B rest 1.3 m apart and fall toward each other; C rests against D (1 cm apart, rim to rim), away from both.
+RESTING_CONTACT_START = StartState(
+    pos=np.array([[2.5, 2.0], [3.8, 2.0], [1.0, 3.2], [1.51, 3.2]]), vel=np.zeros((4, 2))
+)
 LOG2_MASSES = all_latents()[:, MASSES].astype(np.float64)
 #: The perceptual noise (m) the claims are made at: the perceiving learner's before wave 10's calibration (its
 #: default now reads one collision more weakly still).
@@ -41,9 +45,10 @@ def _frames(setup: WorldSetup, start: StartState, actions: list[int]) -> np.ndar
     return replay([TrialSpec(setup, start, np.array(actions, dtype=np.int64))])[0]
 
 
-def _observer(frames: np.ndarray, collisions: bool = False, held: bool = False):
-    """The perceiving learner at SIGMA after ``frames``; both flags off: the learner before wave 10."""
-    config = LearnerConfig(method="segments", segments=SegmentConfig(sigma=SIGMA, collisions=collisions, held=held))
+def _observer(frames: np.ndarray, collisions: bool = False, held: bool = False, contacts: bool = False):
+    """The perceiving learner at SIGMA after ``frames``; every flag off: the learner before wave 10."""
+    segments = SegmentConfig(sigma=SIGMA, collisions=collisions, held=held, contacts=contacts)
+    config = LearnerConfig(method="segments", segments=segments)
     inference = load_learner(config).inference()
     for k in range(0, len(frames), 5):  # as the experimenter feeds it: one action at a time
         inference.observe(frames[k : k + 5])
@@ -129,9 +134,24 @@ def test_holding_a_puck_near_another_shows_their_force_where_the_old_observer_sa
     assert expected_log_odds > 1.0
 
 
+def test_pucks_resting_in_contact_no_longer_hide_a_free_pair_from_the_learner():
+    frames = _frames(ATTRACTING, RESTING_CONTACT_START, [int(Action.NONE)] * 24)
+    old, new = _observer(frames, collisions=True, held=True), _observer(frames, collisions=True, contacts=True)
+    assert old.frames_scored == 0  # C against D ends every segment of the whole world
+    assert new.frames_scored > 60
+    space = full_space()
+    truth = space.index(ATTRACTING)
+    assert new.sq_error[truth] < 1e-8  # A and B rolled by the free step, C and D driven as seen
+    repelling = space.index(WorldSetup.parse([-3, 0, 0, 0, 0, 0, "same"]))
+    assert (new.sq_error[repelling] - new.sq_error[truth]) / (2 * SIGMA**2) > 1.0
+    # C and D are never scored: setups that differ only in their pair's force read alike
+    cd_repels = space.index(WorldSetup.parse([3, 0, 0, 0, 0, -3, "same"]))
+    assert new.sq_error[cd_repels] == pytest.approx(new.sq_error[truth], abs=1e-9)
+
+
 def test_with_no_hold_and_no_collision_the_flags_change_nothing():
     frames = _frames(ATTRACTING, StartState(pos=HOLD_START.pos, vel=np.zeros((4, 2))), [int(Action.NONE)] * 12)
-    old, new = _observer(frames), _observer(frames, collisions=True, held=True)
+    old, new = _observer(frames), _observer(frames, collisions=True, held=True, contacts=True)
     assert new.collisions_read == 0 and old.frames_scored == new.frames_scored > 0
     assert np.array_equal(old.evidence().positions.sq_error, new.evidence().positions.sq_error)
     assert np.array_equal(old.log_probabilities(), new.log_probabilities())
