@@ -20,20 +20,28 @@ from physlearn.evaluation.curves import world_key
 from physlearn.evaluation.statistics import HOLM_LEVEL, holm, mean_interval, sign_test
 from physlearn.observer.strategies import CODES
 
-#: The measures compared between agents (the learner's answers to every force and mass question).
-COMPARED = ("force", "mass")
+#: The asked question's score on the trials asked it, as people were scored (each of Bramley et al.'s trials was
+#: judged on its own question): measure -> the question kind whose trials it averages. A question-directed agent
+#: plays for the asked question, so these are where its experiments show.
+ASKED = {"force_asked": "force", "mass_asked": "mass"}
+#: The measures compared between agents: the learner's answers to every force and mass question, and to the asked one.
+COMPARED = ("force", "mass", *ASKED)
 #: Who reads a trial's frames.
 READERS = ("learner", "ideal")
 
 
 def world_means(units: Sequence[Mapping[str, Any]], agent: str, reader: str, measure: str, frame: int) -> dict:
-    """world key -> ``reader``'s ``measure`` at ``frame`` averaged over the world's seeds, for ``agent``."""
+    """world key -> ``reader``'s ``measure`` (a score, or one of :data:`ASKED`) at ``frame`` averaged over the
+    world's seeds, for ``agent``."""
+    kind = ASKED.get(measure)
     by_world: dict[str, list[float]] = {}
     for unit in units:
         if unit["agent"] != agent or reader not in unit["readings"]:
             continue
+        if kind is not None and unit["question"]["kind"] != kind:
+            continue
         row = next(r for r in unit["readings"][reader] if r["frame"] == frame)
-        by_world.setdefault(world_key(unit["world"]), []).append(row[measure])
+        by_world.setdefault(world_key(unit["world"]), []).append(row["asked" if kind else measure])
     return {w: float(np.mean(v)) for w, v in by_world.items()}
 
 
@@ -110,9 +118,9 @@ def strategy_shares(units: Sequence[Mapping[str, Any]], agents: Sequence[str]) -
 def against_baselines(
     tests: Mapping[str, Any], agents: Sequence[str], baselines: Sequence[str], frame: int
 ) -> dict[str, Any]:
-    """The verdict's own family: each of ``agents`` against each baseline (random, passive) at ``frame``, on force
-    and on mass, the learner's, oriented so that ``difference`` > 0 and ``higher`` count for the agent; Holm's
-    correction over these comparisons alone (``holm_p``) beside the run-wide one (``holm_p_all``)."""
+    """The verdict's own family: each of ``agents`` against each baseline (random, passive) at ``frame``, on every
+    :data:`COMPARED` measure, the learner's, oriented so that ``difference`` > 0 and ``higher`` count for the agent;
+    Holm's correction over these comparisons alone (``holm_p``) beside the run-wide one (``holm_p_all``)."""
     chosen = []
     for agent in agents:
         for baseline in baselines:

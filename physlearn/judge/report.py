@@ -21,7 +21,7 @@ from physlearn.agents.experiments import EXPERIMENTS
 from physlearn.atomic import write_text
 from physlearn.config import config_to_dict
 from physlearn.evaluation.curves import world_key
-from physlearn.judge.comparisons import accuracy_table, against_baselines, pairwise_tests, strategy_shares
+from physlearn.judge.comparisons import ASKED, accuracy_table, against_baselines, pairwise_tests, strategy_shares
 from physlearn.judge.judging import SCORES
 from physlearn.judge.pretraining import training_notes
 from physlearn.observer.strategies import CODES, people
@@ -101,21 +101,22 @@ def _accuracy_section(table: Mapping[str, Any], frames: Sequence[int]) -> str:
 def _questions_section(table: Mapping[str, Any], frames: Sequence[int], reference: Mapping[str, Any]) -> str:
     last = str(frames[-1])
     rows = [
-        [agent, _fmt(readers["learner"]["asked"][last]), _fmt(readers["learner"]["other"][last])]
+        [agent, *(_fmt(readers["learner"][m][last]) for m in ASKED), _fmt(readers["learner"]["other"][last])]
         for agent, readers in table.items()
     ]
     rows.append(
         [
-            "people (force / mass)",
-            f"active {reference['force']['active']:.2f} / {reference['mass']['active']:.2f}",
-            f"yoked {reference['force']['yoked']:.2f} / {reference['mass']['yoked']:.2f}",
+            "people, active / yoked",
+            *(f"{reference[kind]['active']:.2f} / {reference[kind]['yoked']:.2f}" for kind in ASKED.values()),
+            "",
         ]
     )
     return (
-        f"At {frames[-1] / FPS:g} s, the learner on each trial's own question (asked; a question-directed agent played "
-        "for it) and on the other one (a yoked viewer of the same frames asked what the agent was not). Force and mass "
-        "questions alternate over worlds and seeds, so each column mixes both.\n\n"
-        + _table(["agent", "asked question", "other question (yoked)"], rows)
+        f"At {frames[-1] / FPS:g} s, the learner on each trial's own question, as people were scored: the asked pair "
+        "on the force trials (force_asked), the heavy puck on the mass trials (mass_asked); a question-directed agent "
+        "played for it. The other question is a yoked viewer of the same frames asked what the agent was not (force "
+        "and mass trials mixed). People's active players knew their question; yoked viewers were asked the other.\n\n"
+        + _table(["agent", "force question (asked)", "mass question (asked)", "other question (yoked)"], rows)
     )
 
 
@@ -146,7 +147,7 @@ def _verdict(table: Mapping[str, Any], tests: Mapping[str, Any], frames: Sequenc
 
 
 def _against_baselines(verdict: Mapping[str, Any], who: str = "Each experimenter") -> str:
-    """One line per experimenter: whether it beats random and passive at the last time on both measures, with each
+    """One line per experimenter: whether it beats random and passive at the last time on every measure, with each
     comparison (oriented for the experimenter) under the verdict family's Holm and the run-wide one."""
     by_agent: dict[str, list] = {}
     for t in verdict["tests"]:
@@ -162,7 +163,7 @@ def _against_baselines(verdict: Mapping[str, Any], who: str = "Each experimenter
         ]
         lines.append(
             f"- **{agent}** {'beats' if beats else 'does not beat'} {baselines} at {rows[0]['frame'] / FPS:g} s on "
-            "both measures: " + "; ".join(parts) + "."
+            "every measure: " + "; ".join(parts) + "."
         )
     if lines:
         lines.insert(
@@ -253,7 +254,7 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
     agents = [spec.name for spec in config.agents]
     frames = config.read_frames()
     reference = people()["judgement_accuracy_experiment_1"]
-    table = accuracy_table(units, agents, frames, SCORES)
+    table = accuracy_table(units, agents, frames, (*SCORES, *ASKED))
     tests = pairwise_tests(units, agents, frames)
     shares = strategy_shares(units, agents)
     experimenters = [s.name for s in config.agents if s.kind == "experimenter"]

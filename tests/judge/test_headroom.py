@@ -10,6 +10,7 @@ from _judge_reader import read_with
 from physlearn.config import load_config
 from physlearn.inference.base import WorldJudgement
 from physlearn.judge import run as judge_run
+from physlearn.judge.comparisons import COMPARED
 from physlearn.judge.config import JudgeConfig
 from physlearn.models.world_latent import setup_latent
 from physlearn.world.layout import HELD
@@ -53,9 +54,9 @@ def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_
     summary = json.loads((report.parent / "summary.json").read_text())
     assert summary["against_baselines"]["tests"] == []  # no trained experimenter here
     rows = {t["measure"]: t for t in summary["headroom"]["tests"]}
-    assert set(rows) == {"force", "mass"} and all(
-        t["agent"] == "enc" and t["baseline"] == "still" for t in rows.values()
-    )
+    assert set(rows) == set(COMPARED) and all(t["agent"] == "enc" and t["baseline"] == "still" for t in rows.values())
     # it grabbed in every trial, so it is right where passive is wrong: higher in both worlds (paired by world)
     assert rows["force"]["higher"] == 2 and rows["force"]["difference"] > 0
+    # each world had one force trial and one mass trial (2 seeds): the asked measures read each kind's own trial
+    assert rows["force_asked"]["higher"] == rows["mass_asked"]["higher"] == 2
     assert "Headroom: each scripted experiment" in report.read_text()

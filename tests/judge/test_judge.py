@@ -113,12 +113,14 @@ def test_the_judges_learner_is_the_perceiving_one_and_round_trips(name, tmp_path
 
 
 def _units(values: dict[str, list[float]]) -> list[dict]:
-    """One unit per agent and world, the learner's force and mass accuracy at frame 60 as given."""
+    """One unit per agent and world, the learner's force, mass and asked accuracy at frame 60 as given; the worlds
+    are asked force and mass questions by turns."""
     return [
         {
             "agent": agent,
             "world": [k, 0, 0, 0, 0, 0, "same"],
-            "readings": {"learner": [{"frame": 60, "force": v, "mass": v}]},
+            "question": {"kind": ("force", "mass")[k % 2]},
+            "readings": {"learner": [{"frame": 60, "force": v, "mass": v, "asked": v}]},
         }
         for agent, per_world in values.items()
         for k, v in enumerate(per_world)
@@ -129,7 +131,9 @@ def test_the_sign_tests_between_agents_are_holm_corrected_as_one_family():
     units = _units({"a": [0.9] * 6, "b": [0.5] * 6, "c": [0.5, 0.6, 0.4, 0.5, 0.6, 0.4]})
     result = pairwise_tests(units, ["a", "b", "c"], [60])
     tests = result["tests"]
-    assert result["holm"]["family"] == len(tests) == 6  # 3 pairs x force and mass, the learner alone
+    assert result["holm"]["family"] == len(tests) == 12  # 3 pairs x 4 measures, the learner alone
+    asked = next(t for t in tests if (t["agent_a"], t["agent_b"], t["measure"]) == ("a", "b", "force_asked"))
+    assert asked["n"] == 3  # the force trials' worlds only
     a_b = next(t for t in tests if (t["agent_a"], t["agent_b"], t["measure"]) == ("a", "b", "force"))
     assert (a_b["higher"], a_b["lower"], a_b["sign_p"]) == (6, 0, 2 / 64)
     assert a_b["sign_p"] < 0.05 < a_b["holm_p"]  # significant alone, not after the family's correction
@@ -139,14 +143,14 @@ def test_the_sign_tests_between_agents_are_holm_corrected_as_one_family():
 
 
 def test_the_verdicts_family_orients_each_experimenter_against_the_baselines():
-    units = _units({"rand": [0.5] * 8, "x": [0.9] * 8, "y": [0.4] * 8})
+    units = _units({"rand": [0.5] * 10, "x": [0.9] * 10, "y": [0.4] * 10})
     tests = pairwise_tests(units, ["rand", "x", "y"], [60])  # rand is agent a in both of its pairs
     verdict = against_baselines(tests, ["x", "y"], ["rand"], 60)
-    assert verdict["holm"]["family"] == 4  # 2 experimenters x 1 baseline x force and mass
+    assert verdict["holm"]["family"] == 8  # 2 experimenters x 1 baseline x 4 measures
     x, y = (next(t for t in verdict["tests"] if (t["agent"], t["measure"]) == (a, "force")) for a in "xy")
-    assert (round(x["difference"], 6), x["higher"], x["lower"], x["beats"]) == (0.4, 8, 0, True)
-    assert x["holm_p"] == 4 * 2 / 2**8 < x["holm_p_all"]  # its own family of 4, not the run's 6
-    assert (round(y["difference"], 6), y["higher"], y["lower"], y["beats"]) == (-0.1, 0, 8, False)
+    assert (round(x["difference"], 6), x["higher"], x["lower"], x["beats"]) == (0.4, 10, 0, True)
+    assert x["holm_p"] == 8 * 2 / 2**10 < x["holm_p_all"]  # its own family of 8, not the run's 12
+    assert (round(y["difference"], 6), y["higher"], y["lower"], y["beats"]) == (-0.1, 0, 10, False)
 
 
 def _tiny(tmp_path, *extra: str) -> JudgeConfig:
