@@ -40,12 +40,13 @@ from physlearn.inference.collisions import CollisionEvidence, PerceivedCollision
 from physlearn.inference.config import SegmentConfig
 from physlearn.inference.history import FrameHistory
 from physlearn.inference.ideal import PosteriorReadings
+from physlearn.inference.rollout import SetupRollout
 from physlearn.models.relational import RelationalPredictor
 from physlearn.models.world_latent import MASSES, all_latents
 from physlearn.observer.hypotheses import full_space
 from physlearn.observer.posterior import Evidence, log_posterior_from
 from physlearn.world.constants import N_PUCKS
-from physlearn.world.layout import HELD, POS, PUCKS, puck_view
+from physlearn.world.layout import HELD, POS, VEL, puck_view
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,8 @@ class SegmentObserver(PosteriorReadings):
         self.config = config or SegmentConfig()
         self.space = full_space()
         self.latents = torch.from_numpy(all_latents().copy())
+        #: The free step under every setup at once (the model's ``free_step``, setups last).
+        self.rollout = SetupRollout(self.latents)
         self.reset()
 
     def reset(self) -> None:
@@ -127,36 +130,30 @@ class SegmentObserver(PosteriorReadings):
     @torch.no_grad()
     def _score(self, start: int, k: int, driven: np.ndarray) -> None:
         """Roll every setup's free step ``k`` frames from frame ``start`` and add the seen positions' evidence;
-        ``driven`` (4,) bool: the pucks that move as seen throughout (in contact), besides those held."""
-        window = torch.from_numpy(self.history.frames[start - INPUT_FRAMES + 1 : start + k + 1].copy())
-        h = len(self.latents)
-        seq = window.unsqueeze(0).repeat(h, 1, 1)
-        damped = torch.from_numpy(self.history.damped(np.array([start + 1]))).repeat(h, 1)
+        ``driven`` (4,) bool: the pucks that move as seen throughout (in contact), besides those held.
+
+        Only the pucks' state is rolled (the free step reads nothing else), from the frame's, setups last
+        (:class:`~physlearn.inference.rollout.SetupRollout`); every setup shares the frames' damping."""
+        seen = torch.from_numpy(puck_view(self.history.frames[start : start + k + 1]).copy())  # (k + 1, 4, 4)
+        pos, vel = self.rollout.start(seen[0])
         drive = self.config.held or self.config.contacts
+        held = self.history.frames[start : start + k + 1, HELD] > 0.5
+        predicted = torch.empty(k, N_PUCKS, 2, self.rollout.setups, dtype=seen.dtype)
         for step in range(k):
+            damped = torch.from_numpy(self.history.damped(np.array([start + (step + 1 if drive else 1)]))[0])
+            pos, vel = self.rollout.step(pos, vel, damped)
             if drive:
-                damped = torch.from_numpy(self.history.damped(np.array([start + step + 1]))).repeat(h, 1)
-            pucks = self.model.free_step(seq[:, step : step + INPUT_FRAMES], self.latents, damped)
-            if drive:
-                pucks = self._drive(pucks, window[INPUT_FRAMES + step - 1 : INPUT_FRAMES + step + 1], driven)
-            seq[:, INPUT_FRAMES + step, PUCKS] = pucks
-        predicted = puck_view(seq[:, INPUT_FRAMES:])[..., POS].reshape(h, k, -1)
-        truth = puck_view(window[INPUT_FRAMES:])[..., POS].reshape(1, k, -1)
-        error = (predicted - truth).double().numpy()
+                moved = np.flatnonzero(driven | held[step] | held[step + 1])
+                if len(moved):  # the cursor or a contact moves them: their state is the frame's
+                    pos[moved] = seen[step + 1, moved][:, POS, None]
+                    vel[moved] = seen[step + 1, moved][:, VEL, None]
+            predicted[step] = pos
+        h = self.rollout.setups
+        predicted = predicted.permute(3, 0, 1, 2)  # (H, k, 4, 2)
+        error = (predicted - seen[1:, :, POS]).reshape(h, k, -1).double().numpy()
         self.sq_error += (error**2).sum(axis=(1, 2))
         self.noise_dot += np.einsum("hkd,kd->h", error, self.rng.standard_normal(error.shape[1:]))
         self.frames_scored += k
-
-    @staticmethod
-    def _drive(pucks: torch.Tensor, step_frames: torch.Tensor, driven: np.ndarray) -> torch.Tensor:
-        """The rolled pucks (H, 16) with those ``driven`` (4,) and those held in either of ``step_frames`` (2, 22: the
-        step's two frames) set to the target frame's state: the cursor or a contact moves them, as seen."""
-        driven = np.flatnonzero(driven | (step_frames[:, HELD] > 0.5).any(dim=0).numpy())
-        if not len(driven):
-            return pucks
-        pucks = pucks.clone().reshape(len(pucks), N_PUCKS, -1)
-        pucks[:, driven] = puck_view(step_frames[-1])[driven]
-        return pucks.reshape(len(pucks), -1)
 
     @property
     def collisions_read(self) -> int:

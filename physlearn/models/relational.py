@@ -88,6 +88,9 @@ from physlearn.world.setups import PAIRS
 if TYPE_CHECKING:
     from physlearn.models.config import ModelConfig
 
+#: Centre distances (m) are taken as at least this in the inverse-square terms: overlapping centres (only in
+#: made-up inputs; the world keeps pucks 0.5 m apart) give a large force, not an infinite one.
+MIN_DISTANCE = 1e-3
 #: Wall distances beyond this (m) are clipped: a far wall has no effect on the next frame.
 WALL_REACH = 0.5
 #: Rim gaps beyond this (m) are clipped: pucks that far apart cannot touch within a frame.
@@ -199,7 +202,7 @@ def to_edges(per_puck: torch.Tensor, matrix: torch.Tensor) -> torch.Tensor:
 def pair_geometry(last_pos: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Relative positions sender - receiver (B, 12, 2) and distances (B, 12, 1) of the ordered pairs."""
     rel = to_edges(last_pos, DIFFERENCE_MATRIX)
-    return rel, rel.norm(dim=-1, keepdim=True).clamp(min=1e-3)
+    return rel, rel.norm(dim=-1, keepdim=True).clamp(min=MIN_DISTANCE)
 
 
 def edge_features(frames: torch.Tensor, geometry: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
@@ -285,6 +288,32 @@ def free_step_velocity(
     return (vel + force) * FREE_DAMPING_FACTOR
 
 
+def inverse_square_change(rel: torch.Tensor, dist: torch.Tensor, coefficients: torch.Tensor) -> torch.Tensor:
+    """The pair forces' velocity change (B, 4, 2) over one step: sum over senders of ``k_ij d/r^3``, from
+    :func:`pair_geometry`'s ``rel`` and ``dist`` and the coefficients (B, 12) or (12,) of
+    :func:`~physlearn.models.world_latent.pair_coefficients`."""
+    per_edge = coefficients[..., None] * rel * dist.pow(-3)
+    return per_edge.reshape(len(rel), N_PUCKS, SENDERS_PER_PUCK, 2).sum(dim=2)
+
+
+def damping_factors(damped: torch.Tensor | None, dtype: torch.dtype) -> torch.Tensor | float:
+    """Each puck's velocity factor over one step, (..., 4, 1): the held damping's for the ``damped`` (..., 4) bool
+    (held now or before), the free one's for the rest; None: every puck's is the free one."""
+    if damped is None:
+        return FREE_DAMPING_FACTOR
+    return torch.where(damped, HELD_DAMPING_FACTOR, FREE_DAMPING_FACTOR).to(dtype)[..., None]
+
+
+def free_step_pucks(
+    pos: torch.Tensor, vel: torch.Tensor, coefficients: torch.Tensor, factor: torch.Tensor | float
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The world's free step on the pucks' positions and velocities (B, 4, 2): ``v' = (v + K(x))(1 - dt c)``,
+    ``x' = x + dt v'``, ``K`` the pair forces of ``coefficients`` and ``factor`` :func:`damping_factors`. The
+    world's own step for pucks that touch nothing; the segment observer rolls thousands of setups with it."""
+    vel = (vel + inverse_square_change(*pair_geometry(pos), coefficients)) * factor
+    return pos + DT * vel, vel
+
+
 def _std(values: torch.Tensor) -> torch.Tensor:
     """Standard deviation per column; a constant column gets 1 (it carries no scale)."""
     std = values.std(dim=0)
@@ -346,11 +375,6 @@ class RelationalPredictor(nn.Module):
         if z is None:
             return self.pair_force
         return self.pair_force + pair_coefficients(z, EDGES, PAIR_OF_EDGE)
-
-    def _inverse_square(self, rel: torch.Tensor, dist: torch.Tensor, coefficients: torch.Tensor) -> torch.Tensor:
-        """The pair forces' velocity change (B, 4, 2): sum over senders of ``k_ij d/r^3``."""
-        per_edge = coefficients[..., None] * rel * dist.pow(-3)
-        return per_edge.reshape(len(rel), N_PUCKS, SENDERS_PER_PUCK, 2).sum(dim=2)
 
     @staticmethod
     def _latent_features(z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -414,8 +438,8 @@ class RelationalPredictor(nn.Module):
         follows the force as the distances change.
         """
         previous_pos = puck_view(frames[:, -2])[..., POS]
-        before = self._inverse_square(*pair_geometry(previous_pos), coefficients)
-        return free_step_velocity(frames, self._inverse_square(*geometry, coefficients), before)
+        before = inverse_square_change(*pair_geometry(previous_pos), coefficients)
+        return free_step_velocity(frames, inverse_square_change(*geometry, coefficients), before)
 
     def free_step(self, frames: torch.Tensor, z: torch.Tensor, damped: torch.Tensor | None = None) -> torch.Tensor:
         """Next pucks (B, 16) by the world's free step with z's pair forces, ``v' = (v + K_z(x))(1 - dt c)``,
@@ -424,13 +448,8 @@ class RelationalPredictor(nn.Module):
         held at or before the last input frame, which keep the held damping ``c``
         (:func:`physlearn.world.layout.held_so_far`); None: none was."""
         last = puck_view(frames[:, -1])
-        geometry = pair_geometry(last[..., POS])
-        force = self._inverse_square(*geometry, pair_coefficients(self._latent(z, len(frames)), EDGES, PAIR_OF_EDGE))
-        factor = FREE_DAMPING_FACTOR
-        if damped is not None:
-            factor = torch.where(damped, HELD_DAMPING_FACTOR, FREE_DAMPING_FACTOR).to(force.dtype)[..., None]
-        vel = (last[..., VEL] + force) * factor
-        pos = last[..., POS] + DT * vel
+        coefficients = pair_coefficients(self._latent(z, len(frames)), EDGES, PAIR_OF_EDGE)
+        pos, vel = free_step_pucks(last[..., POS], last[..., VEL], coefficients, damping_factors(damped, last.dtype))
         return torch.cat([pos, vel], dim=-1).reshape(len(frames), -1)
 
     def forward(self, frames: torch.Tensor, z: torch.Tensor | None = None) -> torch.Tensor:
@@ -440,7 +459,7 @@ class RelationalPredictor(nn.Module):
         z = self._latent(z, len(frames))
         coefficients = self._coefficients(z)
         change = self._decoded_change(frames, geometry, z) * self.change_std + self.change_mean
-        vel = last[..., VEL] + change[..., VEL] + self._inverse_square(*geometry, coefficients)
+        vel = last[..., VEL] + change[..., VEL] + inverse_square_change(*geometry, coefficients)
         dpos = change[..., POS]
         if self.uses_free_motion:
             gate = contact_gate(frames)
