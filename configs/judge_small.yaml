@@ -24,6 +24,7 @@ experimenter:
 learner:
   method: segments
   segments:
-    sigma: 0.5
+    sigma: 0.8
     collisions: true   # collisions read through the noise (docs/perceiving.md)
     held: true         # segments go on while a puck is held
+    contacts: true     # and through contacts: touching pucks move as seen, the free ones are scored

@@ -10,12 +10,13 @@ from physlearn.observer.config import DEFAULT_SEGMENT_FRAMES, DEFAULT_SIGMA, MAX
 METHODS = ("gradient", "observer", "segments", "ideal")
 ADAPT = ("world", "world+network")
 WINDOWS = ("network", "free", "both")
-#: The perceiving learner's perceptual noise (m): the ``segments`` inference (collisions and held pucks read, the
-#: defaults) at this sigma reads passive play about as well as Bramley et al.'s passive viewers (force 0.61, mass
-#: 0.45 after one 30 s trial). Measured with scripts/calibrate_segments.py --collisions --held on 40 passive trials
-#: (20 worlds x 2 starts): 0.58 / 0.50 at 0.5, against 0.63 / 0.62 at 0.4 and 0.55 / 0.45 at 0.6
-#: (docs/perceiving.md). Before collisions and held pucks were read it was 0.3 (0.66 / 0.47).
-PERCEIVING_SIGMA = 0.5
+#: The perceiving learner's perceptual noise (m): the ``segments`` inference (collisions, held pucks and contacts
+#: read, the defaults) at this sigma reads passive play about as well as Bramley et al.'s passive viewers (force
+#: 0.61, mass 0.45 after one 30 s trial). Measured with scripts/calibrate_segments.py --collisions --held --contacts
+#: on 40 passive trials (20 worlds x 2 starts): 0.57 / 0.47 at 0.8, against 0.61 / 0.53 at 0.6 and 0.54 / 0.45 at
+#: 1.0 (docs/perceiving.md). It was 0.5 before contacts were read (0.58 / 0.50 then), 0.3 before collisions and
+#: held pucks were.
+PERCEIVING_SIGMA = 0.8
 
 
 @dataclass
@@ -87,7 +88,7 @@ class SegmentConfig:
         "those others are scored (a wall or puck contact still ends it)",
     )
     contacts: bool = option(
-        False,
+        True,
         "a segment goes on through contacts: a puck touching a wall or another puck is driven as seen (as a held "
         "one is), the pucks in free motion are rolled and scored, and a segment ends only where one of those touches "
         "something (held pucks are driven too, whatever held says)",

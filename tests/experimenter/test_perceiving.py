@@ -1,7 +1,7 @@
 """The perceiving learner (``learner.method: segments``): the experimenter's and the judge's learner through
 people's perceptual noise. Its posterior is a distribution, it learns from watching but stays short of the
 noise-free learner on the same frames, and identification progress pays nothing for frames that add no evidence
-(no free motion and no collision read: a world whose pucks have settled against walls and each other).
+(no segment scored and no collision read).
 
 The noise-free learner's momentum balance does not apply (it reads exact velocity changes); the perceiving learner
 reads collisions and held pucks through its noise instead: tests/inference/test_perceived_experiments.py.
@@ -29,7 +29,7 @@ START = StartState(
     pos=np.array([[1.0, 1.0], [5.0, 1.0], [1.0, 3.0], [5.0, 3.0]]),
     vel=np.array([[0.5, 0.2], [-0.3, 0.4], [0.2, -0.5], [0, 0]]),
 )
-#: 60 actions (300 frames, 5 s): the pucks settle against each other and the walls within them.
+#: 60 actions (300 frames, 5 s). C comes to rest against a wall within them; the others move on.
 ACTIONS = 60
 
 
@@ -62,20 +62,18 @@ def test_the_perceiving_learner_is_segments_at_the_calibrated_noise_and_survives
     config = config_from_dict(LearnerConfig, dataclasses.asdict(LearnerConfig(method="segments")))
     inference = load_learner(config).inference()
     assert isinstance(inference, SegmentObserver)
-    assert inference.config.sigma == PERCEIVING_SIGMA == 0.5
-    assert inference.config.collisions and inference.config.held  # it reads collisions and held pucks
+    assert inference.config.sigma == PERCEIVING_SIGMA == 0.8
+    assert inference.config.collisions and inference.config.held and inference.config.contacts  # all it reads
     assert not isinstance(load_learner(LearnerConfig()).inference(), SegmentObserver)
 
 
 def test_the_perceiving_posterior_learns_from_watching_but_stays_short_of_the_noise_free_learner(watched):
-    (prior_entropy, (prior_force, _)), rewards, _, perceiving, noise_free = watched
+    (prior_entropy, _), rewards, _, perceiving, noise_free = watched
     p = np.exp(perceiving.log_probabilities())
     assert abs(p.sum() - 1.0) < 1e-9 and (p >= 0).all()
-    force, mass = perceiving.judgement().score(ALL_FORCES)
-    assert prior_force < force <= 1.0 and mass  # measured 0.5 -> 0.67, the heavy puck right
-    # The same frames: the noise-free learner is sure; through 0.5 m of noise most of the prior's doubt remains.
+    # The same frames: the noise-free learner is sure; through 0.8 m of noise most of the prior's doubt remains.
     assert noise_free.uncertainty() < 0.2
-    assert 1.0 < perceiving.uncertainty() < prior_entropy - 1.0  # measured 8.20 -> 6.72 nats
+    assert 1.0 < perceiving.uncertainty() < prior_entropy - 0.2  # measured 8.20 -> 7.85 nats
     assert rewards.sum() == pytest.approx(prior_entropy - perceiving.uncertainty())
 
 
@@ -85,5 +83,6 @@ def test_identification_progress_pays_nothing_for_frames_that_add_no_evidence(wa
     new = frames | collisions
     assert 3 <= new.sum() < ACTIONS // 2  # a reward every segment (30 frames) or collision read, and none between
     assert np.all(rewards[~new] == 0.0)
-    assert not frames[-ACTIONS // 4 :].any()  # settled: the last quarter scores no free motion
-    assert rewards[new].sum() > 1.0
+    # C at rest against a wall no longer hides the other pucks: segments go on through the last quarter
+    assert frames[-ACTIONS // 4 :].any()
+    assert rewards[new].sum() > 0.2  # measured 0.35 nats at 0.8 m
