@@ -19,6 +19,7 @@ BENCHES = {
     "observer": "the ideal observer's replay over all 3,645 setups batched against one setup at a time",
     "infogain": "training rewarded by the observer's information gain against the concurrent framework",
     "rqn": "the RQN's replay sample and update at the agent's batch size against batch 1",
+    "segments": "the perceiving learner's rollout of all 3,645 setups, setups last against batch first",
 }
 
 

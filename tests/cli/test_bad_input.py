@@ -505,6 +505,7 @@ def test_frames_files_must_be_real_and_hold_a_trial(tmp_path, capsys, array, exp
         (["bench", "predictor", "--seconds", "1e-9"], "in [0.1, 3600] seconds"),
         (["bench", "rqn", "--seconds", "1e-9"], "in [0.1, 3600] seconds"),
         (["bench", "observer", "--seconds", "1e-9"], "in [0.1, 3600] seconds"),
+        (["bench", "segments", "--seconds", "1e-9"], "in [0.1, 3600] seconds"),
     ],
 )
 def test_cli_numbers_outside_their_range(capsys, argv, expected):
