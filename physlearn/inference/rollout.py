@@ -6,8 +6,8 @@ layout most of a step goes to batched 12 x 4 gathers and to sums over short axes
 (4 pucks, 2, H setups), so each operation runs along the setups: the same step, ``v' = (v + K(x))(1 - dt c)``,
 ``x' = x + dt v'``, with ``K`` summed over the six unordered pairs (each pair's ``d / r^3`` computed once and
 given to both pucks with their own coefficients). It agrees with ``free_step`` to float32 rounding
-(``tests/inference/test_rollout.py``) and is about 7 times faster at 3,645 setups (measured on this machine,
-one thread: 0.27 ms a step against 2.0 ms).
+(``tests/inference/test_rollout.py``) and is about 10 times faster at 3,645 setups than ``free_step`` on windows
+(``physlearn bench segments``: 0.41 ms a step against 4.1 ms on one thread of this machine).
 """
 
 from __future__ import annotations
