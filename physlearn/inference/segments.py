@@ -12,8 +12,8 @@ evidence is kept as the same two sums the ideal observer keeps.
 
 A segment starts at the first frame from which the motion is free and runs ``segment_frames`` frames or up to its
 first window not in free motion (a contact or a held puck: the free step knows no collisions), so this observer
-sees fewer frames than the ideal one, which replays contacts too. Two additions read what an experiment shows
-(docs/perceiving.md), each a flag of :class:`~physlearn.inference.config.SegmentConfig`:
+sees fewer frames than the ideal one, which replays contacts too. Three additions read what an experiment shows
+(docs/perceiving.md), each a flag of :class:`~physlearn.inference.config.SegmentConfig`, all on by default:
 
 - ``held``: a segment goes on while a puck is held (only a wall or puck contact ends it). The held puck moves as
   seen (it follows the cursor, which the observer sees): at each rolled step its state is the frame's, the other
@@ -22,6 +22,10 @@ sees fewer frames than the ideal one, which replays contacts too. Two additions 
   are scored (the held puck's error is zero). Encroaching, holding one puck near another, then shows the forces.
 - ``collisions``: each clean two-puck collision is read through the noise by the momentum balance of velocities
   fitted to the seen positions on each side (:mod:`physlearn.inference.collisions`, whose docstring derives it).
+- ``contacts``: a contact ends a segment only for the pucks that touch. A segment rolls and scores the pucks that
+  touch nothing at its first step (:attr:`~physlearn.inference.history.FrameHistory.puck_untouched`) and drives the
+  others by the frames, as held pucks are driven; it ends where one of the rolled pucks touches something. Without
+  it one puck resting against a wall hid every other puck.
 
 The evidence is kept as sigma-free sums (:meth:`SegmentObserver.evidence`), so a calibration scores every sigma
 from one pass. z is the posterior mean, the judgements the marginals' most probable answers, ``uncertainty()`` the
