@@ -18,11 +18,9 @@ import torch
 
 from physlearn.bench import print_result, print_table
 from physlearn.data.windows import INPUT_FRAMES
-from physlearn.inference.config import perceiving_learner
-from physlearn.inference.factory import build_inference
 from physlearn.inference.rollout import SetupRollout
-from physlearn.models.config import ModelConfig
-from physlearn.models.factory import build_predictor
+from physlearn.judge.config import JudgeConfig
+from physlearn.judge.run import build_learner
 from physlearn.models.world_latent import all_latents
 from physlearn.world.layout import PUCKS
 from physlearn.world.setups import random_setup
@@ -32,12 +30,6 @@ from physlearn.world.trials import TrialSpec, replay
 ROUNDS = 3
 SEGMENT_FRAMES = 30
 TRIAL_FRAMES = 2700
-
-
-def _model():
-    config = ModelConfig(kind="relational")
-    config.relational.conditioned = True
-    return build_predictor(config)
 
 
 def _measure(segment, seconds: float) -> float:
@@ -55,7 +47,8 @@ def run(args) -> int:
     start = sample_start(rng)
     pucks = torch.from_numpy(np.concatenate([start.pos, start.vel], axis=1)).float()
     latents = torch.from_numpy(all_latents().copy())
-    h, model, rollout = len(latents), _model(), SetupRollout(latents)
+    learner = build_learner(JudgeConfig())  # the judge's default: the perceiving learner on a fresh model
+    h, model, rollout = len(latents), learner.model, SetupRollout(latents)
     damped = torch.zeros(4, dtype=torch.bool)
 
     def setups_last() -> int:
@@ -84,7 +77,6 @@ def run(args) -> int:
             first_runs.append(_measure(batch_first, seconds))
     last_rate, first_rate = statistics.median(last_runs), statistics.median(first_runs)
     frames = replay([TrialSpec(random_setup(rng), sample_start(rng), np.zeros(TRIAL_FRAMES // 5, dtype=np.int64))])
-    learner = build_inference(perceiving_learner(), model, torch.full((4,), 0.25))
     cpu = time.thread_time()
     learner.observe(frames[0][:TRIAL_FRAMES])
     read_seconds = time.thread_time() - cpu

@@ -19,14 +19,17 @@ class FrameHistory:
         self.frames = np.zeros((0, 0), dtype=np.float32)
         #: Per frame index: whether the window ending there is free motion (every puck free and unheld).
         self.free = np.zeros(0, dtype=bool)
-        #: Per frame index: whether the window ending there touches nothing (no puck near a wall or a puck), held
-        #: pucks or not: free motion for every puck that is not held.
-        self.untouched = np.zeros(0, dtype=bool)
         #: Per frame index and puck (T, 4): whether that puck touches nothing in the window ending there (held or
         #: not): ``untouched`` is this for every puck at once.
         self.puck_untouched = np.zeros((0, N_PUCKS), dtype=bool)
         #: Per frame (T, 4): the pucks held in it or before, which move with the held damping from then on.
         self.held_so_far = np.zeros((0, N_PUCKS), dtype=bool)
+
+    @property
+    def untouched(self) -> np.ndarray:
+        """Per frame index: whether the window ending there touches nothing (no puck near a wall or a puck), held
+        pucks or not: free motion for every puck that is not held."""
+        return self.puck_untouched.all(axis=1)
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -37,19 +40,17 @@ class FrameHistory:
         before = len(self.frames)
         self.frames = new if before == 0 else np.concatenate([self.frames, new])
         targets = np.arange(max(before, INPUT_FRAMES), len(self.frames))
-        free, untouched = (np.zeros(len(self.frames), dtype=bool) for _ in range(2))
+        free = np.zeros(len(self.frames), dtype=bool)
         puck_untouched = np.zeros((len(self.frames), N_PUCKS), dtype=bool)
-        free[: len(self.free)], untouched[: len(self.untouched)] = self.free, self.untouched
-        puck_untouched[: len(self.puck_untouched)] = self.puck_untouched
+        free[: len(self.free)], puck_untouched[: len(self.puck_untouched)] = self.free, self.puck_untouched
         if len(targets):
             inputs = torch.from_numpy(self.windows(targets)[0])
             # contact_gate is 0 exactly where both of its parts are: the surface gate is computed once for all flags
             clear_pucks = surface_gate(inputs) == 0
             clear = clear_pucks.all(dim=1)
             puck_untouched[targets] = clear_pucks.numpy()
-            untouched[targets] = clear.numpy()
             free[targets] = (clear & (held_gate(inputs) == 0).all(dim=1)).numpy()
-        self.free, self.untouched, self.puck_untouched = free, untouched, puck_untouched
+        self.free, self.puck_untouched = free, puck_untouched
         self.held_so_far = held_so_far(self.frames)
         return targets
 

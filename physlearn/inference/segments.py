@@ -140,17 +140,16 @@ class SegmentObserver(PosteriorReadings):
         (:class:`~physlearn.inference.rollout.SetupRollout`); every setup shares the frames' damping."""
         seen = torch.from_numpy(puck_view(self.history.frames[start : start + k + 1]).copy())  # (k + 1, 4, 4)
         pos, vel = self.rollout.start(seen[0])
-        drive = self.config.held or self.config.contacts
+        # Without held and contacts a segment holds no held puck and drives none, so these change nothing there.
         held = self.history.frames[start : start + k + 1, HELD] > 0.5
+        damped = torch.from_numpy(self.history.damped(np.arange(start + 1, start + k + 1)))  # (k, 4), per step
         predicted = torch.empty(k, N_PUCKS, 2, self.rollout.setups, dtype=seen.dtype)
         for step in range(k):
-            damped = torch.from_numpy(self.history.damped(np.array([start + (step + 1 if drive else 1)]))[0])
-            pos, vel = self.rollout.step(pos, vel, damped)
-            if drive:
-                moved = np.flatnonzero(driven | held[step] | held[step + 1])
-                if len(moved):  # the cursor or a contact moves them: their state is the frame's
-                    pos[moved] = seen[step + 1, moved][:, POS, None]
-                    vel[moved] = seen[step + 1, moved][:, VEL, None]
+            pos, vel = self.rollout.step(pos, vel, damped[step])
+            moved = np.flatnonzero(driven | held[step] | held[step + 1])
+            if len(moved):  # the cursor or a contact moves them: their state is the frame's
+                pos[moved] = seen[step + 1, moved][:, POS, None]
+                vel[moved] = seen[step + 1, moved][:, VEL, None]
             predicted[step] = pos
         h = self.rollout.setups
         predicted = predicted.permute(3, 0, 1, 2)  # (H, k, 4, 2)

@@ -304,16 +304,6 @@ def damping_factors(damped: torch.Tensor | None, dtype: torch.dtype) -> torch.Te
     return torch.where(damped, HELD_DAMPING_FACTOR, FREE_DAMPING_FACTOR).to(dtype)[..., None]
 
 
-def free_step_pucks(
-    pos: torch.Tensor, vel: torch.Tensor, coefficients: torch.Tensor, factor: torch.Tensor | float
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """The world's free step on the pucks' positions and velocities (B, 4, 2): ``v' = (v + K(x))(1 - dt c)``,
-    ``x' = x + dt v'``, ``K`` the pair forces of ``coefficients`` and ``factor`` :func:`damping_factors`. The
-    world's own step for pucks that touch nothing; the segment observer rolls thousands of setups with it."""
-    vel = (vel + inverse_square_change(*pair_geometry(pos), coefficients)) * factor
-    return pos + DT * vel, vel
-
-
 def _std(values: torch.Tensor) -> torch.Tensor:
     """Standard deviation per column; a constant column gets 1 (it carries no scale)."""
     std = values.std(dim=0)
@@ -449,7 +439,9 @@ class RelationalPredictor(nn.Module):
         (:func:`physlearn.world.layout.held_so_far`); None: none was."""
         last = puck_view(frames[:, -1])
         coefficients = pair_coefficients(self._latent(z, len(frames)), EDGES, PAIR_OF_EDGE)
-        pos, vel = free_step_pucks(last[..., POS], last[..., VEL], coefficients, damping_factors(damped, last.dtype))
+        force = inverse_square_change(*pair_geometry(last[..., POS]), coefficients)
+        vel = (last[..., VEL] + force) * damping_factors(damped, last.dtype)
+        pos = last[..., POS] + DT * vel
         return torch.cat([pos, vel], dim=-1).reshape(len(frames), -1)
 
     def forward(self, frames: torch.Tensor, z: torch.Tensor | None = None) -> torch.Tensor:
