@@ -15,9 +15,11 @@ from physlearn.observer.posterior import Posterior, entropy_of, judge
 
 
 def posterior_judgement(log_post: np.ndarray, space) -> WorldJudgement:
-    """The marginals' most probable answers of a log posterior over ``space``."""
+    """The marginals' most probable answers of a log posterior over ``space``, with the marginals."""
     judged = judge(log_post, space)
-    return WorldJudgement(judged.force_answers, int(judged.heavy_marginal.argmax()))
+    return WorldJudgement(
+        judged.force_answers, int(judged.heavy_marginal.argmax()), judged.force_marginals, judged.heavy_marginal
+    )
 
 
 def posterior_mean_latent(log_post: np.ndarray) -> np.ndarray:

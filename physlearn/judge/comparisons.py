@@ -21,19 +21,25 @@ from physlearn.evaluation.statistics import HOLM_LEVEL, holm, mean_interval, sig
 from physlearn.observer.strategies import CODES
 
 #: The asked question's score on the trials asked it, as people were scored (each of Bramley et al.'s trials was
-#: judged on its own question): measure -> the question kind whose trials it averages. A question-directed agent
-#: plays for the asked question, so these are where its experiments show.
-ASKED = {"force_asked": "force", "mass_asked": "mass"}
-#: The measures compared between agents: the learner's answers to every force and mass question, and to the asked one.
-COMPARED = ("force", "mass", *ASKED)
+#: judged on its own question): measure -> the question kind whose trials it averages, and the reading's score. A
+#: question-directed agent plays for the asked question, so these are where its experiments show.
+ASKED = {"force_asked": ("force", "asked"), "mass_asked": ("mass", "asked")}
+#: The same judgements scored by the log probability of the true answer (``asked_log_p``): it resolves smaller
+#: leads than right-or-wrong, as a belief can move toward the truth without its answer flipping.
+LOG_SCORES = {"force_asked_log_p": ("force", "asked_log_p"), "mass_asked_log_p": ("mass", "asked_log_p")}
+#: Every measure read on the trials of one question kind only.
+ON_ASKED_TRIALS = {**ASKED, **LOG_SCORES}
+#: The measures compared between agents: the learner's answers to every force and mass question, to the asked one,
+#: and the asked one's log score.
+COMPARED = ("force", "mass", *ASKED, *LOG_SCORES)
 #: Who reads a trial's frames.
 READERS = ("learner", "ideal")
 
 
 def world_means(units: Sequence[Mapping[str, Any]], agent: str, reader: str, measure: str, frame: int) -> dict:
-    """world key -> ``reader``'s ``measure`` (a score, or one of :data:`ASKED`) at ``frame`` averaged over the
-    world's seeds, for ``agent``."""
-    kind = ASKED.get(measure)
+    """world key -> ``reader``'s ``measure`` (a score, or one of :data:`ON_ASKED_TRIALS`) at ``frame`` averaged over
+    the world's seeds, for ``agent``."""
+    kind, score = ON_ASKED_TRIALS.get(measure, (None, measure))
     by_world: dict[str, list[float]] = {}
     for unit in units:
         if unit["agent"] != agent or reader not in unit["readings"]:
@@ -41,7 +47,7 @@ def world_means(units: Sequence[Mapping[str, Any]], agent: str, reader: str, mea
         if kind is not None and unit["question"]["kind"] != kind:
             continue
         row = next(r for r in unit["readings"][reader] if r["frame"] == frame)
-        by_world.setdefault(world_key(unit["world"]), []).append(row["asked" if kind else measure])
+        by_world.setdefault(world_key(unit["world"]), []).append(row[score])
     return {w: float(np.mean(v)) for w, v in by_world.items()}
 
 
@@ -64,7 +70,7 @@ def accuracy_table(
 
 def paired_accuracy(a: Mapping[str, float], b: Mapping[str, float]) -> dict[str, Any]:
     """Agent a against b on the worlds both have: means, the difference, worlds a is higher / tied / lower in, and
-    the sign test's p (higher accuracy is better)."""
+    the sign test's p (a higher score is better)."""
     worlds = sorted(set(a) & set(b))
     diffs = np.array([a[w] - b[w] for w in worlds])
     higher, lower = int(np.sum(diffs > 0)), int(np.sum(diffs < 0))

@@ -12,7 +12,11 @@ the trial's frames in order, up to each reading point, and scored there on
   right: the answers to everything, as :meth:`~physlearn.inference.base.WorldJudgement.score` gives them;
 * ``asked``: the trial's own question answered right; ``other``: the other question's (for a force trial the
   mass question; for a mass trial the share of the six pairs). The reader watches and never acts, so it stands
-  where Bramley's **yoked** viewers stood; ``other`` is a yoked viewer asked the question the agent was not.
+  where Bramley's **yoked** viewers stood; ``other`` is a yoked viewer asked the question the agent was not;
+* ``asked_log_p``: the log probability (nats) the reader gives the true answer of the trial's own question
+  (:meth:`~physlearn.inference.base.WorldJudgement.log_scores`): a finer measure of the same judgement, which sees a
+  belief that moved toward the truth before the answer flips (the prior's is log 1/3 = -1.10 on a pair question,
+  log 1/5 = -1.61 on the mass question). A reader with a point estimate scores 0 when right and the floor when wrong.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from physlearn.world.setups import PAIR_NAMES, WorldSetup
 
 QUESTION_KINDS = ("force", "mass")
 #: The scores of a reading (module doc).
-SCORES = ("force", "mass", "asked", "other")
+SCORES = ("force", "mass", "asked", "other", "asked_log_p")
 
 
 def trial_question(world_index: int, seed: int) -> dict[str, str]:
@@ -48,14 +52,16 @@ def question_name(question: Mapping[str, str]) -> str:
 
 
 def score(judgement: WorldJudgement, truth: WorldSetup, question: Mapping[str, str]) -> dict[str, float]:
-    """The four scores of one reading (module doc)."""
+    """The scores of one reading (module doc)."""
     force, mass = judgement.score(truth)
+    pair_log_p, heavy_log_p = judgement.log_scores(truth)
     if question["kind"] == "mass":
-        asked, other = float(mass), force
+        asked, other, asked_log_p = float(mass), force, heavy_log_p
     else:
         pair = PAIR_NAMES.index(question["pair"])
         asked, other = float(judgement.force_codes[pair] == setup_codes(truth)[0][pair]), float(mass)
-    return {"force": force, "mass": float(mass), "asked": asked, "other": other}
+        asked_log_p = float(pair_log_p[pair])
+    return {"force": force, "mass": float(mass), "asked": asked, "other": other, "asked_log_p": asked_log_p}
 
 
 def read_trial(

@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from matplotlib.figure import Figure
 
@@ -21,7 +22,15 @@ from physlearn.agents.experiments import EXPERIMENTS
 from physlearn.atomic import write_text
 from physlearn.config import config_to_dict
 from physlearn.evaluation.curves import world_key
-from physlearn.judge.comparisons import ASKED, accuracy_table, against_baselines, pairwise_tests, strategy_shares
+from physlearn.judge.comparisons import (
+    ASKED,
+    LOG_SCORES,
+    ON_ASKED_TRIALS,
+    accuracy_table,
+    against_baselines,
+    pairwise_tests,
+    strategy_shares,
+)
 from physlearn.judge.judging import SCORES
 from physlearn.judge.pretraining import training_notes
 from physlearn.observer.strategies import CODES, people
@@ -34,6 +43,13 @@ HEADROOM_WHO = "Headroom: each scripted experiment (no training; can any play be
 PEOPLE_STYLES = {"passive": "--", "active": ":", "yoked": "-."}
 #: The report's measure names -> people's question.
 QUESTIONS = {"force": "force", "mass": "mass"}
+#: The figure's lower row: the asked question's log score on each kind's trials, and its panel titles.
+LOG_SCORE_PANELS = {
+    "force_asked_log_p": "force trials: log p of the asked pair's true answer",
+    "mass_asked_log_p": "mass trials: log p of the true heavy puck",
+}
+#: The uniform prior's log score on each kind's asked question (three answers a pair, five for the heavy puck).
+PRIOR_LOG_SCORE = {"force_asked_log_p": -np.log(3.0), "mass_asked_log_p": -np.log(5.0)}
 
 
 def _fmt(stats: Mapping[str, Any]) -> str:
@@ -53,23 +69,14 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 
 def plot_judgements(table: Mapping[str, Any], frames: Sequence[int], reference: Mapping[str, Any], path: Path) -> Path:
-    """Force and mass accuracy against seconds per agent (learner: solid with its 95% band over worlds; ideal
-    observer: dashed), people's passive, active and yoked lines (after one 1,800-frame trial)."""
-    fig = Figure(figsize=(12, 4.2), layout="constrained")
-    axes = fig.subplots(1, 2)
-    seconds = [f / FPS for f in frames]
+    """Top: force and mass accuracy against seconds per agent (learner: solid with its 95% band over worlds; ideal
+    observer: dashed), people's passive, active and yoked lines (after one 1,800-frame trial). Bottom: the learner's
+    log score of the asked question on each kind's trials, with the prior's."""
+    fig = Figure(figsize=(12, 8), layout="constrained")
+    axes = fig.subplots(2, 2)
     colours = [f"C{k % 10}" for k in range(len(table))]
-    for ax, (measure, question) in zip(axes, QUESTIONS.items(), strict=True):
-        for colour, (agent, readers) in zip(colours, table.items()):
-            learner = [readers["learner"][measure][str(f)] for f in frames]
-            ax.plot(seconds, [s["mean"] for s in learner], marker="o", color=colour, label=f"{agent}: learner")
-            if all(s["ci"] for s in learner):
-                ax.fill_between(
-                    seconds, [s["ci"][0] for s in learner], [s["ci"][1] for s in learner], color=colour, alpha=0.12
-                )
-            if "ideal" in readers:
-                ideal = [readers["ideal"][measure][str(f)]["mean"] for f in frames]
-                ax.plot(seconds, ideal, color=colour, ls="--", lw=1, marker="x", label=f"{agent}: ideal observer")
+    for ax, (measure, question) in zip(axes[0], QUESTIONS.items(), strict=True):
+        _plot_measure(ax, table, measure, frames, colours)
         for condition, style in PEOPLE_STYLES.items():
             ax.axhline(reference[question][condition], color="black", ls=style, lw=1, label=f"people, {condition}")
         ax.axvline(TRIAL_FRAMES / FPS, color="grey", lw=0.6)
@@ -77,12 +84,35 @@ def plot_judgements(table: Mapping[str, Any], frames: Sequence[int], reference: 
         ax.set_ylabel(f"{question} judgements right (share)")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
-    axes[0].set_title("force: the six pair questions")
-    axes[1].set_title("mass: the heavy puck (or none)")
-    handles, labels = axes[0].get_legend_handles_labels()
+    axes[0, 0].set_title("force: the six pair questions")
+    axes[0, 1].set_title("mass: the heavy puck (or none)")
+    for ax, (measure, title) in zip(axes[1], LOG_SCORE_PANELS.items(), strict=True):
+        _plot_measure(ax, table, measure, frames, colours, ideal=False)
+        ax.axhline(PRIOR_LOG_SCORE[measure], color="black", ls="--", lw=1, label="the prior")
+        ax.set_title(title)
+        ax.set_xlabel(f"seconds of world time ({FPS} frames a second)")
+        ax.set_ylabel("log probability of the true answer (nats)")
+        ax.grid(alpha=0.3)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, fontsize=7, loc="outside right center")
     fig.savefig(path, dpi=80)
     return path
+
+
+def _plot_measure(ax, table: Mapping[str, Any], measure: str, frames: Sequence[int], colours, ideal: bool = True):
+    """Each agent's ``measure`` against seconds: the learner solid with its 95% band over worlds, the ideal observer
+    dashed (where it read, and ``ideal``)."""
+    seconds = [f / FPS for f in frames]
+    for colour, (agent, readers) in zip(colours, table.items()):
+        learner = [readers["learner"][measure][str(f)] for f in frames]
+        ax.plot(seconds, [s["mean"] for s in learner], marker="o", color=colour, label=f"{agent}: learner")
+        if all(s["ci"] for s in learner):
+            ax.fill_between(
+                seconds, [s["ci"][0] for s in learner], [s["ci"][1] for s in learner], color=colour, alpha=0.12
+            )
+        if ideal and "ideal" in readers:
+            means = [readers["ideal"][measure][str(f)]["mean"] for f in frames]
+            ax.plot(seconds, means, color=colour, ls="--", lw=1, marker="x", label=f"{agent}: ideal observer")
 
 
 def _accuracy_section(table: Mapping[str, Any], frames: Sequence[int]) -> str:
@@ -101,22 +131,36 @@ def _accuracy_section(table: Mapping[str, Any], frames: Sequence[int]) -> str:
 def _questions_section(table: Mapping[str, Any], frames: Sequence[int], reference: Mapping[str, Any]) -> str:
     last = str(frames[-1])
     rows = [
-        [agent, *(_fmt(readers["learner"][m][last]) for m in ASKED), _fmt(readers["learner"]["other"][last])]
+        [agent, *(_fmt(readers["learner"][m][last]) for m in (*ASKED, *LOG_SCORES, "other"))]
         for agent, readers in table.items()
     ]
     rows.append(
         [
             "people, active / yoked",
-            *(f"{reference[kind]['active']:.2f} / {reference[kind]['yoked']:.2f}" for kind in ASKED.values()),
+            *(f"{reference[kind]['active']:.2f} / {reference[kind]['yoked']:.2f}" for kind, _ in ASKED.values()),
+            *("" for _ in LOG_SCORES),
             "",
         ]
     )
+    rows.append(["the uniform prior", "", "", *(f"{PRIOR_LOG_SCORE[m]:.2f}" for m in LOG_SCORES), ""])
     return (
         f"At {frames[-1] / FPS:g} s, the learner on each trial's own question, as people were scored: the asked pair "
         "on the force trials (force_asked), the heavy puck on the mass trials (mass_asked); a question-directed agent "
-        "played for it. The other question is a yoked viewer of the same frames asked what the agent was not (force "
+        "played for it. The log scores are the log probability (nats) the learner gives the asked question's true "
+        "answer (higher is better; 0 is sure and right): they see a belief move toward the truth before its answer "
+        "flips. The other question is a yoked viewer of the same frames asked what the agent was not (force "
         "and mass trials mixed). People's active players knew their question; yoked viewers were asked the other.\n\n"
-        + _table(["agent", "force question (asked)", "mass question (asked)", "other question (yoked)"], rows)
+        + _table(
+            [
+                "agent",
+                "force question (asked)",
+                "mass question (asked)",
+                "force asked, log p",
+                "mass asked, log p",
+                "other question (yoked)",
+            ],
+            rows,
+        )
     )
 
 
@@ -191,7 +235,8 @@ def _tests_section(tests: Mapping[str, Any], frames: Sequence[int] | None = None
         if frames is None or t["frame"] in frames
     ]
     return (
-        f"Accuracy (the learner's; the ideal observer's on the same frames), agent a minus agent b on the worlds both "
+        f"Accuracy, or for a *_log_p measure the asked answer's log score in nats (the learner's; the ideal observer's "
+        f"on the same frames), agent a minus agent b on the worlds both "
         f"played (seeds averaged per world), the "
         f"two-sided exact sign test over worlds, and Holm's correction over all {tests['holm']['family']} comparisons "
         f"(* at family-wise {tests['holm']['level']}).\n\n" + _table(header, rows)
@@ -254,7 +299,7 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
     agents = [spec.name for spec in config.agents]
     frames = config.read_frames()
     reference = people()["judgement_accuracy_experiment_1"]
-    table = accuracy_table(units, agents, frames, (*SCORES, *ASKED))
+    table = accuracy_table(units, agents, frames, (*SCORES, *ON_ASKED_TRIALS))
     tests = pairwise_tests(units, agents, frames)
     shares = strategy_shares(units, agents)
     experimenters = [s.name for s in config.agents if s.kind == "experimenter"]

@@ -38,7 +38,7 @@ from physlearn.experiments.stages import mark_stage_done, stage_done
 from physlearn.inference.factory import build_inference
 from physlearn.inference.ideal import IdealObserverInference
 from physlearn.judge.config import JudgeConfig, validate
-from physlearn.judge.judging import read_trial, trial_question
+from physlearn.judge.judging import SCORES, read_trial, trial_question
 from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy
 from physlearn.judge.pretraining import pretrain_jobs, run_pretrain_job
@@ -129,9 +129,11 @@ class ReadTask:
 
 
 def read_identity(config: JudgeConfig, played: dict[str, Any], world_index: int) -> dict[str, Any]:
-    """What a read stage depends on: its play, and its readers."""
+    """What a read stage depends on: its play, its readers, and the scores a reading holds (a record read before a
+    score was added lacks it, so it is refused rather than reported with a gap)."""
     return {
         "play": played,
+        "scores": list(SCORES),
         "predictor": config.predictor,
         "learner": dataclasses.asdict(config.learner),
         "ideal": dataclasses.asdict(config.ideal) if config.reads_ideal(world_index) else None,

@@ -8,7 +8,7 @@ import numpy as np
 from _judge_reader import read_with
 
 from physlearn.config import load_config
-from physlearn.inference.base import WorldJudgement
+from physlearn.inference.base import LOG_SCORE_FLOOR, WorldJudgement
 from physlearn.judge import run as judge_run
 from physlearn.judge.comparisons import COMPARED
 from physlearn.judge.config import JudgeConfig
@@ -59,4 +59,7 @@ def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_
     assert rows["force"]["higher"] == 2 and rows["force"]["difference"] > 0
     # each world had one force trial and one mass trial (2 seeds): the asked measures read each kind's own trial
     assert rows["force_asked"]["higher"] == rows["mass_asked"]["higher"] == 2
+    # and their log scores: sure and right (0) against sure and wrong (the floor, log 1e-4)
+    assert rows["force_asked_log_p"]["higher"] == rows["mass_asked_log_p"]["higher"] == 2
+    assert abs(rows["force_asked_log_p"]["difference"] + np.log(LOG_SCORE_FLOOR)) < 1e-9
     assert "Headroom: each scripted experiment" in report.read_text()

@@ -113,14 +113,14 @@ def test_the_judges_learner_is_the_perceiving_one_and_round_trips(name, tmp_path
 
 
 def _units(values: dict[str, list[float]]) -> list[dict]:
-    """One unit per agent and world, the learner's force, mass and asked accuracy at frame 60 as given; the worlds
-    are asked force and mass questions by turns."""
+    """One unit per agent and world, the learner's force, mass and asked accuracy at frame 60 as given (and the asked
+    log score one less); the worlds are asked force and mass questions by turns."""
     return [
         {
             "agent": agent,
             "world": [k, 0, 0, 0, 0, 0, "same"],
             "question": {"kind": ("force", "mass")[k % 2]},
-            "readings": {"learner": [{"frame": 60, "force": v, "mass": v, "asked": v}]},
+            "readings": {"learner": [{"frame": 60, "force": v, "mass": v, "asked": v, "asked_log_p": v - 1}]},
         }
         for agent, per_world in values.items()
         for k, v in enumerate(per_world)
@@ -131,11 +131,13 @@ def test_the_sign_tests_between_agents_are_holm_corrected_as_one_family():
     units = _units({"a": [0.9] * 6, "b": [0.5] * 6, "c": [0.5, 0.6, 0.4, 0.5, 0.6, 0.4]})
     result = pairwise_tests(units, ["a", "b", "c"], [60])
     tests = result["tests"]
-    assert result["holm"]["family"] == len(tests) == 12  # 3 pairs x 4 measures, the learner alone
+    assert result["holm"]["family"] == len(tests) == 18  # 3 pairs x 6 measures, the learner alone
     asked = next(t for t in tests if (t["agent_a"], t["agent_b"], t["measure"]) == ("a", "b", "force_asked"))
     assert asked["n"] == 3  # the force trials' worlds only
     a_b = next(t for t in tests if (t["agent_a"], t["agent_b"], t["measure"]) == ("a", "b", "force"))
     assert (a_b["higher"], a_b["lower"], a_b["sign_p"]) == (6, 0, 2 / 64)
+    log_p = next(t for t in tests if (t["agent_a"], t["agent_b"], t["measure"]) == ("a", "b", "mass_asked_log_p"))
+    assert (log_p["n"], log_p["higher"], round(log_p["difference"]["mean"], 6)) == (3, 3, 0.4)
     assert a_b["sign_p"] < 0.05 < a_b["holm_p"]  # significant alone, not after the family's correction
     assert [t["holm_p"] for t in tests] == holm([t["sign_p"] for t in tests])
     b_c = next(t for t in tests if (t["agent_a"], t["agent_b"]) == ("b", "c"))
@@ -146,10 +148,10 @@ def test_the_verdicts_family_orients_each_experimenter_against_the_baselines():
     units = _units({"rand": [0.5] * 10, "x": [0.9] * 10, "y": [0.4] * 10})
     tests = pairwise_tests(units, ["rand", "x", "y"], [60])  # rand is agent a in both of its pairs
     verdict = against_baselines(tests, ["x", "y"], ["rand"], 60)
-    assert verdict["holm"]["family"] == 8  # 2 experimenters x 1 baseline x 4 measures
+    assert verdict["holm"]["family"] == 12  # 2 experimenters x 1 baseline x 6 measures
     x, y = (next(t for t in verdict["tests"] if (t["agent"], t["measure"]) == (a, "force")) for a in "xy")
     assert (round(x["difference"], 6), x["higher"], x["lower"], x["beats"]) == (0.4, 10, 0, True)
-    assert x["holm_p"] == 8 * 2 / 2**10 < x["holm_p_all"]  # its own family of 8, not the run's 12
+    assert x["holm_p"] == 12 * 2 / 2**10 < x["holm_p_all"]  # its own family of 12, not the run's 18
     assert (round(y["difference"], 6), y["higher"], y["lower"], y["beats"]) == (-0.1, 0, 10, False)
 
 
@@ -195,9 +197,12 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
     for agent in ("still", "rand"):
         force = summary["accuracy"][agent]["learner"]["force"]
         assert {f: s["mean"] for f, s in force.items()} == {"30": 1.0, "60": 1.0, "120": 1.0}
+        # a point estimate that is right is sure of the truth: log score 0 on the asked question
+        assert all(s["mean"] == 0.0 for s in summary["accuracy"][agent]["learner"]["force_asked_log_p"].values())
     assert all(t["sign_p"] == 1.0 and t["ties"] == 2 for t in summary["pairwise"]["tests"])
     text = report.read_text()
     assert "judgements.png" in text and "45 s" in text and (report.parent / "judgements.png").stat().st_size > 0
+    assert "force asked, log p" in text and "| the uniform prior |  |  | -1.10 | -1.61 |  |" in text
     assert sum(line.startswith("played:") for line in lines) == 4
 
     def no_play(*args, **kwargs):
@@ -208,6 +213,10 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
     assert json.loads((again.parent / "summary.json").read_text())["accuracy"] == summary["accuracy"]
     with pytest.raises(InputError, match="another config: learner.gradient.lr"):
         judge_run.judge(_tiny(tmp_path, "learner.gradient.lr=0.2"), progress=False, log=lambda line: None)
+    # a reading made before a score was added lacks it: refused, not reported with a gap
+    monkeypatch.setattr(judge_run, "SCORES", ("force", "mass", "asked", "other"))
+    with pytest.raises(InputError, match="another config: scores"):
+        judge_run.judge(_tiny(tmp_path), progress=False, log=lambda line: None)
 
 
 @pytest.mark.parametrize(
