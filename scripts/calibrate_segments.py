@@ -7,8 +7,9 @@ error and noise term per setup, the ideal observer's sufficient statistics, and 
 does not depend on sigma, so every sigma of the grid is scored from one pass. ``--collisions``, ``--held`` and
 ``--contacts`` set the observer's three flags (docs/perceiving.md); ``--collision-scales`` scores the collisions
 with that multiple of the positions' sigma too (1: one perceptual noise). Prints, per play, sigma and scale, the
-force and mass accuracy at each reading time, with the frames scored and collisions read per trial, and writes
-them as JSON.
+force and mass accuracy at each reading time, and the log scores there (the mean log probability given the six
+pairs' true answers and the true heavy puck: a calibrated learner's beat the uniform prior's, -1.10 and -1.61),
+with the frames scored and collisions read per trial, and writes them as JSON.
 
     python scripts/calibrate_segments.py --worlds 20 --seeds 2 --collisions --held --out /tmp/w10/calibration.json
 """
@@ -49,6 +50,11 @@ def evidence_at(observer, frames: np.ndarray) -> list[SegmentEvidence]:
     return snapshots
 
 
+def by_noise(values: np.ndarray, scales: list[float]) -> dict[str, list[float]]:
+    """``values`` (scales, sigmas, reading times) keyed ``"{sigma}x{scale}"``, as the JSON holds them."""
+    return {f"{s}x{scale}": values[c, i].tolist() for c, scale in enumerate(scales) for i, s in enumerate(SIGMAS)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--worlds", type=int, default=20)
@@ -84,6 +90,7 @@ def main() -> None:
     }
     for play in args.plays.split(","):
         scores = np.zeros((len(scales), len(SIGMAS), len(READ_FRAMES), 2))
+        log_scores = np.zeros_like(scores)
         scored_frames, collisions = np.zeros(len(READ_FRAMES)), np.zeros(len(READ_FRAMES))
         trials, start, cpu = 0, time.time(), time.process_time()
         for seed in range(args.seeds):
@@ -99,24 +106,21 @@ def main() -> None:
                         for s, sigma in enumerate(SIGMAS):
                             judged = posterior_judgement(evidence.log_posterior(sigma, sigma * scale), observer.space)
                             scores[c, s, r] = scores[c, s, r] + judged.score(truth)
+                            pairs, heavy = judged.log_scores(truth)
+                            log_scores[c, s, r] += (pairs.mean(), heavy)
                 trials += 1
         scores /= trials
+        log_scores /= trials
         results["plays"][play] = {
             "trials": trials,
             "seconds": time.time() - start,
             "cpu_seconds": time.process_time() - cpu,
             "frames_scored": (scored_frames / trials).tolist(),
             "collisions_read": (collisions / trials).tolist(),
-            "force": {
-                f"{s}x{scale}": scores[c, i, :, 0].tolist()
-                for c, scale in enumerate(scales)
-                for i, s in enumerate(SIGMAS)
-            },
-            "mass": {
-                f"{s}x{scale}": scores[c, i, :, 1].tolist()
-                for c, scale in enumerate(scales)
-                for i, s in enumerate(SIGMAS)
-            },
+            "force": by_noise(scores[..., 0], scales),
+            "mass": by_noise(scores[..., 1], scales),
+            "force_log_score": by_noise(log_scores[..., 0], scales),
+            "mass_log_score": by_noise(log_scores[..., 1], scales),
         }
         print(
             f"{play}: {trials} trials in {time.time() - start:.0f} s ({time.process_time() - cpu:.0f} CPU s); "
@@ -126,7 +130,9 @@ def main() -> None:
         for c, scale in enumerate(scales):
             for i, sigma in enumerate(SIGMAS):
                 cells = " ".join(
-                    f"{f}:{scores[c, i, r, 0]:.2f}/{scores[c, i, r, 1]:.2f}" for r, f in enumerate(READ_FRAMES)
+                    f"{f}:{scores[c, i, r, 0]:.2f}/{scores[c, i, r, 1]:.2f} "
+                    f"(log {log_scores[c, i, r, 0]:+.2f}/{log_scores[c, i, r, 1]:+.2f})"
+                    for r, f in enumerate(READ_FRAMES)
                 )
                 print(f"  sigma {sigma} (collisions x{scale}): {cells}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
