@@ -50,6 +50,8 @@ from physlearn.observer.posterior import Posterior
 from physlearn.world.setups import WorldSetup
 
 REWARD_KINDS = ("id_progress", "gamma_progress", "loss", "loss_drop", "info_gain")
+#: ``reward.baseline``: none (the signal is paid as it is) or passive (minus a passive twin's, :mod:`.baseline`).
+BASELINES = ("none", "passive")
 #: The kinds with no question-directed form (module doc).
 UNDIRECTED_KINDS = ("loss",)
 
@@ -72,6 +74,13 @@ class RewardConfig:
         64, "info_gain: setups each world's posterior weighs, the true one included (0: all 3,645)", min=0, max=3645
     )
     observer: ObserverConfig = option(ObserverConfig(), "info_gain: the ideal observer (perceptual noise, segments)")
+    baseline: str = option(
+        "none",
+        "none: the signal is paid as it is; passive: minus what a passive twin (the same world from the same start, "
+        "the cursor never moving) earns for the same action, so only what the play adds over watching is paid "
+        "(physlearn.experimenter.baseline; twice the simulation and learner reads)",
+        choices=BASELINES,
+    )
 
 
 class RewardSignal(Protocol):

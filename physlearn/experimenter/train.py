@@ -27,6 +27,7 @@ from physlearn.config import config_to_dict
 from physlearn.envs.episodes import EpisodeBatch
 from physlearn.experimenter.actions import Choices
 from physlearn.experimenter.agent import ExperimenterWorlds
+from physlearn.experimenter.baseline import build_baseline
 from physlearn.experimenter.config import ExperimenterConfig
 from physlearn.experimenter.learner import load_learner
 from physlearn.experimenter.noisy_tv import install
@@ -65,6 +66,8 @@ class ExperimenterTrainer:
         install(self.episode, config.noisy_tv)
         self.worlds = ExperimenterWorlds(self.learner, config.worlds, config.episode_actions)
         self.signal = build_reward(config.reward, config.worlds, self.learner, seed=config.seed)
+        #: ``reward.baseline: passive``: the passive twins whose signal is subtracted from it (None: paid as it is).
+        self.twin = build_baseline(config, self.learner)
         #: Setups never trained on beside every ``held_out_every``-th: ``exclude_setups`` (the judge's held-out worlds).
         self.excluded = frozenset(WorldSetup.parse(w) for w in config.exclude_setups)
         self.episodes = 0
@@ -85,11 +88,14 @@ class ExperimenterTrainer:
         """One episode in every world; the round's metrics."""
         c = self.config
         setups = draw_setups(self.rng, c.worlds, c.held_out_every, held_out=False, exclude=self.excluded)
-        obs = self.episode.begin(setups, [sample_start(self.rng) for _ in setups])
+        starts = [sample_start(self.rng) for _ in setups]
+        obs = self.episode.begin(setups, starts)
         questions = draw_questions(c.questions, c.worlds, self.rng)
         self.worlds.begin(obs, questions)
         for m, (inference, setup, question) in enumerate(zip(self.worlds.inferences, setups, questions)):
             self.signal.begin(m, inference, setup, question)
+        if self.twin is not None:
+            self.twin.begin(setups, starts, questions)
         states = self.worlds.states(obs)
         self.agent.replay.start_streams(0, states)
         epsilon = c.epsilon.value(self.episodes)
@@ -102,7 +108,8 @@ class ExperimenterTrainer:
             rewards = np.zeros(c.worlds)
             for _ in range(min(self.choices.repeat, c.episode_actions - decision * self.choices.repeat)):
                 obs = self.episode.step(self.choices.actions(choices, obs)).obs
-                rewards += [self.signal.reward(m, i, obs[m]) for m, i in enumerate(self.worlds.inferences)]
+                signal = np.array([self.signal.reward(m, i, obs[m]) for m, i in enumerate(self.worlds.inferences)])
+                rewards += signal if self.twin is None else self.twin.pay(signal)
                 held_frames += (obs[..., HELD].max(axis=-1) > 0.5).sum(axis=1)
                 self.worlds.played += 1
                 self.actions += c.worlds
@@ -118,6 +125,7 @@ class ExperimenterTrainer:
         uncertainty = [learner_uncertainty(i, q) for i, q in zip(self.worlds.inferences, questions)]
         return {
             "experimenter/reward_per_episode": float(total.mean()),
+            **({} if self.twin is None else self.twin.metrics()),
             "experimenter/force_accuracy_at_end": float(force.mean()),
             "experimenter/mass_accuracy_at_end": float(mass.mean()),
             "experimenter/uncertainty_at_end": float(np.mean(uncertainty)),

@@ -89,9 +89,10 @@ class JudgeConfig:
     experimenter: ExperimenterConfig = option(
         judge_experimenter(),
         "experimenter agents with checkpoint '': their shared training (episodes, episode_actions, epsilon, reward's "
-        "gamma and info_gain_hypotheses ..; physlearn experimenter train's keys). Each agent's reward, reward_scale "
-        "and questions replace reward.kind, reward.scale and questions; learner is the judge's (learner, predictor), "
-        "run_dir is pretrain/<agent>, and the run's held-out worlds are excluded from training",
+        "gamma and info_gain_hypotheses ..; physlearn experimenter train's keys). Each agent's reward, reward_scale, "
+        "reward_baseline and questions replace reward.kind, reward.scale, reward.baseline and questions; learner is "
+        "the judge's (learner, predictor), run_dir is pretrain/<agent>, and the run's held-out worlds are excluded "
+        "from training",
     )
     parallel: int = option(
         2,

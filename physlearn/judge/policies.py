@@ -19,8 +19,9 @@ An agent is named by an :class:`AgentSpec` (``name``, ``kind``, ``checkpoint``):
   (docs/judgements.md);
 * ``experimenter``: ``physlearn.experimenter.load_policy(checkpoint)``, imported only for this kind, which returns
   a :class:`TrialPolicy` itself; ``checkpoint: ''`` trains one in the run directory against the judge's own learner
-  (:mod:`physlearn.judge.pretraining`), on the reward ``reward`` names (``reward_scale`` times it) and, with
-  ``questions: random``, directed at a question drawn per training episode (in the judge, the trial's).
+  (:mod:`physlearn.judge.pretraining`), on the reward ``reward`` names (``reward_scale`` times it, less a passive
+  twin's with ``reward_baseline: passive``) and, with ``questions: random``, directed at a question drawn per
+  training episode (in the judge, the trial's).
 """
 
 from __future__ import annotations
@@ -79,6 +80,12 @@ class AgentSpec:
         "experimenter with checkpoint '': none (its reward is about the whole setup) or random (each training episode "
         "asks a question, the agent's input, and pays progress on it; in the judge it is told the trial's)",
         choices=("none", "random"),
+    )
+    reward_baseline: str = option(
+        "",
+        "experimenter with checkpoint '': none (its signal paid as it is) or passive (minus a passive twin's, the "
+        "same world from the same start: physlearn.experimenter.baseline); '' the experimenter section's "
+        "reward.baseline",
     )
 
     @property
@@ -161,10 +168,20 @@ def check_specs(specs: list[AgentSpec]) -> None:
         if spec.kind in NEEDS_CHECKPOINT and not spec.checkpoint:
             raise InputError(f"{where}.checkpoint", f"kind {spec.kind} needs a checkpoint")
         trained_here = spec.kind == "experimenter" and spec.trained_in_run
-        if not trained_here and (spec.reward or spec.questions != "none" or spec.reward_scale != 1.0):
+        trains = spec.reward or spec.questions != "none" or spec.reward_scale != 1.0 or spec.reward_baseline
+        if not trained_here and trains:
             raise InputError(
-                f"{where}.reward", "reward, reward_scale and questions train an experimenter with checkpoint '' only"
+                f"{where}.reward",
+                "reward, reward_scale and questions (and reward_baseline) train an experimenter with checkpoint '' "
+                "only",
             )
+        if trained_here and spec.reward_baseline:
+            from physlearn.experimenter.rewards import BASELINES
+
+            if spec.reward_baseline not in BASELINES:
+                raise InputError(
+                    f"{where}.reward_baseline", f"{spec.reward_baseline!r}: choose from {', '.join(BASELINES)}"
+                )
         if trained_here and spec.reward:
             from physlearn.experimenter.rewards import NO_QUESTION_FORM, REWARD_KINDS, UNDIRECTED_KINDS
 

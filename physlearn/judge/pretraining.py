@@ -7,7 +7,8 @@ finished one, refuses in one line one made by another config, and redoes one cut
   serial, ``catch_actions``), shared by every ``kind: catch`` agent with no checkpoint.
 * ``pretrain/<agent>``: an ``experimenter`` agent with no checkpoint, trained by
   :class:`~physlearn.experimenter.train.ExperimenterTrainer` on the run's ``experimenter`` section (the shared
-  budget: episodes, episode_actions, epsilon ...) with the agent's ``reward``, ``reward_scale`` and ``questions``.
+  budget: episodes, episode_actions, epsilon ...) with the agent's ``reward``, ``reward_scale``, ``reward_baseline``
+  and ``questions``.
   Its learner is the **judge's own** (:func:`experimenter_learner`): the learner that reads its judgements is the
   one it was curious about. It never trains on the run's held-out worlds (``exclude_setups``) nor on the
   experimenter's own held-out share.
@@ -86,7 +87,12 @@ def experimenter_training(
     """The training config of experimenter ``spec``: the run's ``experimenter`` section with the agent's reward and
     questions, the judge's learner, the held-out ``worlds`` excluded, its run directory under ``root``."""
     base = config.experimenter
-    reward = dataclasses.replace(base.reward, kind=spec.reward or base.reward.kind, scale=spec.reward_scale)
+    reward = dataclasses.replace(
+        base.reward,
+        kind=spec.reward or base.reward.kind,
+        scale=spec.reward_scale,
+        baseline=spec.reward_baseline or base.reward.baseline,
+    )
     return dataclasses.replace(
         base,
         run_dir=str(root / PRETRAIN_DIR / spec.name),
@@ -96,6 +102,11 @@ def experimenter_training(
         exclude_setups=[list(w) for w in worlds],
         threads=config.threads,
     )
+
+
+def baseline_note(baseline: str) -> str:
+    """The training note's words for a reward baseline: none for ``none``, what was subtracted for ``passive``."""
+    return ", less a passive twin's" if baseline == "passive" else ""
 
 
 def training_identity(training: ExperimenterConfig) -> dict[str, Any]:
@@ -204,7 +215,8 @@ def training_notes(config: JudgeConfig) -> list[str]:
             continue
         training = config.experimenter
         notes.append(
-            f"Experimenter {spec.name}: reward {spec.reward or training.reward.kind} (scale {spec.reward_scale:g}), "
+            f"Experimenter {spec.name}: reward {spec.reward or training.reward.kind} (scale {spec.reward_scale:g}"
+            f"{baseline_note(spec.reward_baseline or training.reward.baseline)}), "
             f"questions {spec.questions}; trained in the run against the judge's learner for {done['episodes']} "
             f"episodes of {training.episode_actions} actions ({done['actions']:,} actions, {done['updates']:,} RQN "
             f"updates, {done['seconds']:g} s), never on these worlds"
