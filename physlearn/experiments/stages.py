@@ -4,6 +4,12 @@ A marker records the config that made the stage (its keys and their sha256): a f
 the config asked for is the same, and otherwise refused in one line naming the keys that differ (``--overwrite``
 starts the job again). So a predictor pre-trained for 1 epoch is never reported as one of 2.
 
+A key added to a config after a stage was made is missing from that stage's marker. Where the new key's value
+asked for does what the code did before the key existed (:data:`ADDED_KEYS`: ``reward.baseline: none`` pays the
+signal as it always was), the stage is still this config's and is reused, so a run resumes across the upgrade;
+asked for any other value it is refused, as its output was made the old way. A key whose default changed what
+the code does (``segments.contacts``, on by default since it was added) is not listed: old stages are refused.
+
 A stage's marker (``done.json`` in its directory) is written only when the stage ran to its budget, so a stage cut
 short by Ctrl-C or SIGTERM is never taken as done: the next run resumes it from its last checkpoint. A signal in any
 stage raises :class:`JobStopped` (a :class:`physlearn.runs.Stopped`, the one "stopped on request" of every command),
@@ -51,11 +57,28 @@ def config_hash(identity: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(_normal(identity), sort_keys=True).encode()).hexdigest()
 
 
+#: Keys added to configs after runs were made with them -> the value that does what the code did before (module
+#: doc), matched on the dotted key's last parts: ``reward.baseline`` is the experimenter's (and a judge's
+#: ``experimenter.reward.baseline``), ``agent.reward_baseline`` a judge's play stage's agent.
+ADDED_KEYS: dict[str, Any] = {"reward.baseline": "none", "agent.reward_baseline": ""}
+
+
+def added_as_before(dotted: str, asked: Any) -> bool:
+    """Whether ``dotted``, missing from a stage's marker, is an added key asked for at its old behaviour's value."""
+    return any((dotted == key or dotted.endswith("." + key)) and asked == value for key, value in ADDED_KEYS.items())
+
+
 def differing_keys(made: Any, asked: Any, prefix: str = "") -> list[str]:
-    """The dotted keys whose values differ between two configs (nested dicts compared key by key)."""
+    """The dotted keys whose values differ between two configs (nested dicts compared key by key; a key the made
+    config lacks is no difference where it is an added key asked for as before, :func:`added_as_before`)."""
     if isinstance(made, dict) and isinstance(asked, dict):
         keys = sorted(set(made) | set(asked))
-        return [d for k in keys for d in differing_keys(made.get(k), asked.get(k), f"{prefix}{k}.")]
+        return [
+            d
+            for k in keys
+            if k in made or not added_as_before(f"{prefix}{k}", asked[k])
+            for d in differing_keys(made.get(k), asked.get(k), f"{prefix}{k}.")
+        ]
     return [] if made == asked else [prefix.rstrip(".") or "config"]
 
 
