@@ -10,6 +10,7 @@ worlds: 20
 seeds: 3
 trial_frames: 2700     # 45 s at 60 frames a second: people's longest reading time (1.5 times their 1,800-frame trial)
 ideal_worlds: 1        # the ideal observer on every agent's trials of world 0 (3 seeds): 33 trials, about 10 CPU-min
+perceivers: 8          # the learner reads each trial as 8 perceivers (own noise draws, shared rollouts), scores their means
 parallel: 2
 agents:
   - {name: passive, kind: passive}

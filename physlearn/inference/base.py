@@ -34,10 +34,15 @@ class WorldJudgement:
 
     ``force_marginals`` (6, 3) and ``heavy_marginal`` (5,), in the same orders, are the reader's probabilities of
     each answer where it has a posterior; a reader with a point estimate only (z read as answers) leaves them None
-    and is taken as sure of its answers (:meth:`answer_probabilities`)."""
+    and is taken as sure of its answers (:meth:`answer_probabilities`).
+
+    A reader of several perceivers (independent perceptual noise on the same frames,
+    :attr:`~physlearn.inference.config.SegmentConfig.perceivers`) gives each perceiver's answers, a leading axis K
+    on every field (``force_codes`` (K, 6), ``heavy_code`` (K,), the marginals (K, 6, 3) and (K, 5)); every score
+    is then the mean of the perceivers' scores, as people's accuracy is the mean over participants."""
 
     force_codes: np.ndarray
-    heavy_code: int
+    heavy_code: int | np.ndarray
     force_marginals: np.ndarray | None = None
     heavy_marginal: np.ndarray | None = None
 
@@ -47,10 +52,15 @@ class WorldJudgement:
         force_codes, heavy = judgements_from_latent(z)
         return cls(force_codes, heavy)
 
-    def score(self, truth: WorldSetup) -> tuple[float, bool]:
-        """The share of the six pair questions answered right, and whether the heavy puck is."""
+    def score(self, truth: WorldSetup) -> tuple[float, float]:
+        """The share of the six pair questions answered right, and whether the heavy puck is (1 or 0); over
+        perceivers, the means of both."""
         force_codes, heavy = setup_codes(truth)
-        return float(np.mean(self.force_codes == force_codes)), bool(self.heavy_code == heavy)
+        return float(np.mean(self.force_codes == force_codes)), float(np.mean(self.heavy_code == heavy))
+
+    def pair_right(self, truth: WorldSetup, pair: int) -> float:
+        """Whether pair ``pair``'s question is answered right (1 or 0); over perceivers, the share right."""
+        return float(np.mean(np.asarray(self.force_codes)[..., pair] == setup_codes(truth)[0][pair]))
 
     def answer_probabilities(self) -> tuple[np.ndarray, np.ndarray]:
         """Each pair's answer probabilities (6, 3) and the heavy puck's (5,): the marginals, or for a point
@@ -58,15 +68,17 @@ class WorldJudgement:
         if self.force_marginals is not None and self.heavy_marginal is not None:
             return np.asarray(self.force_marginals, dtype=float), np.asarray(self.heavy_marginal, dtype=float)
         forces = np.eye(N_FORCE_VALUES)[np.asarray(self.force_codes, dtype=np.int64)]
-        return forces, np.eye(N_HEAVY_VALUES)[int(self.heavy_code)]
+        return forces, np.eye(N_HEAVY_VALUES)[np.asarray(self.heavy_code, dtype=np.int64)]
 
     def log_scores(self, truth: WorldSetup) -> tuple[np.ndarray, float]:
         """The log probability (nats, at least ``log(LOG_SCORE_FLOOR)``) given the true answer of each pair
-        question (6,) and of the heavy question: the log score, higher is better, 0 for sure and right."""
+        question (6,) and of the heavy question: the log score, higher is better, 0 for sure and right; over
+        perceivers, the means of theirs."""
         force_codes, heavy = setup_codes(truth)
         forces, heavies = self.answer_probabilities()
-        pairs = np.log(np.maximum(forces[np.arange(len(force_codes)), force_codes], LOG_SCORE_FLOOR))
-        return pairs, float(np.log(max(float(heavies[heavy]), LOG_SCORE_FLOOR)))
+        pairs = np.log(np.maximum(forces[..., np.arange(len(force_codes)), force_codes], LOG_SCORE_FLOOR))
+        heavy_log = np.log(np.maximum(heavies[..., heavy], LOG_SCORE_FLOOR))
+        return pairs.reshape(-1, len(force_codes)).mean(axis=0), float(np.mean(heavy_log))
 
 
 @runtime_checkable

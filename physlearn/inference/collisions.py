@@ -109,7 +109,8 @@ def collision_steps(frames: np.ndarray, damped: np.ndarray) -> list[tuple[int, i
 @dataclass(frozen=True)
 class CollisionEvidence:
     """The perceived collisions' sigma-free sums per setup (module doc): ``misfit`` (a / V), ``noise_dot``
-    (b / V), ``noise_sq`` (c / V), ``log_variance`` (log V), and how many collisions were read."""
+    (b / V), ``noise_sq`` (c / V), ``log_variance`` (log V), and how many collisions were read. The noise terms
+    are one row per perceiver (K, H), each its own noise draws; the others (H,) are the frames' alone."""
 
     misfit: np.ndarray
     noise_dot: np.ndarray
@@ -118,11 +119,12 @@ class CollisionEvidence:
     collisions: int
 
     @classmethod
-    def empty(cls, n_setups: int) -> CollisionEvidence:
-        return cls(*(np.zeros(n_setups) for _ in range(4)), 0)
+    def empty(cls, n_setups: int, perceivers: int = 1) -> CollisionEvidence:
+        noise = np.zeros((perceivers, n_setups))
+        return cls(np.zeros(n_setups), noise, noise.copy(), np.zeros(n_setups), 0)
 
     def log_likelihood(self, sigma: float) -> np.ndarray:
-        """log p(seen | setup) (H,) up to a constant, for perceptual noise ``sigma``."""
+        """log p(seen | setup) (K, H) up to a constant, for perceptual noise ``sigma``, per perceiver."""
         square = self.misfit + 2.0 * sigma * self.noise_dot + sigma * sigma * self.noise_sq
         return -square / (2.0 * sigma * sigma) - self.log_variance
 
@@ -137,15 +139,18 @@ class PerceivedCollisions:
     """The clean two-puck collisions of one world's frames, each read once through perceptual noise.
 
     :meth:`update` takes the history so far; a collision is read once ``line_frames`` frames after the two pucks
-    stop touching are seen. ``log2_masses`` (H, 4): each setup's masses.
+    stop touching are seen. ``log2_masses`` (H, 4): each setup's masses. Each of ``perceivers`` draws its own noise
+    on every frame (:class:`CollisionEvidence` keeps a noise row per perceiver).
     """
 
-    def __init__(self, log2_masses: np.ndarray, line_frames: int, rng: np.random.Generator):
+    def __init__(self, log2_masses: np.ndarray, line_frames: int, rng: np.random.Generator, perceivers: int = 1):
         self.masses = 2.0**log2_masses
         self.line_frames = line_frames
         self.rng = rng
-        self.noise = np.zeros((0, N_PUCKS, 2))
-        self.evidence = CollisionEvidence.empty(len(log2_masses))
+        self.perceivers = perceivers
+        #: Per frame and perceiver (T, K, 4, 2): the seen positions' standard noise.
+        self.noise = np.zeros((0, perceivers, N_PUCKS, 2))
+        self.evidence = CollisionEvidence.empty(len(log2_masses), perceivers)
         self.pending: list[tuple[int, int, int]] = []
         self.read: set[tuple[int, int, int]] = set()
         self.checked = 0  # frames searched for collision steps so far
@@ -154,7 +159,7 @@ class PerceivedCollisions:
         """Find the collisions in the new ``frames`` (T, 22, the world's frames so far; ``damped`` (T, 4) as
         :func:`collision_steps`'s) and read each one whose after-lines are seen."""
         new = len(frames) - len(self.noise)
-        self.noise = np.concatenate([self.noise, self.rng.standard_normal((new, N_PUCKS, 2))])
+        self.noise = np.concatenate([self.noise, self.rng.standard_normal((new, self.perceivers, N_PUCKS, 2))])
         first = max(self.checked - 1, 0)
         for t, i, j, _, _ in collision_steps(frames[first:], damped[first:]):
             self.pending.append((first + t, i, j))
@@ -205,18 +210,22 @@ class PerceivedCollisions:
                 return
             w_before, w_after = _slope_weights(before), _slope_weights(after)
             change.append(w_after @ pos[after, puck] - w_before @ pos[before, puck])
-            noise.append(w_after @ self.noise[after, puck] - w_before @ self.noise[before, puck])
+            # (K, 2): each perceiver's noise on this puck's velocity change
+            noise.append(
+                np.einsum("s,skd->kd", w_after, self.noise[after, :, puck])
+                - np.einsum("s,skd->kd", w_before, self.noise[before, :, puck])
+            )
             spread.append((w_before**2).sum() + (w_after**2).sum())
         w_i = self.masses[:, i] / (self.masses[:, i] + self.masses[:, j])
         w_j = 1.0 - w_i
-        balance = w_i[:, None] * change[0] + w_j[:, None] * change[1]
-        balance_noise = w_i[:, None] * noise[0] + w_j[:, None] * noise[1]
+        balance = w_i[:, None] * change[0] + w_j[:, None] * change[1]  # (H, 2)
+        balance_noise = w_i[None, :, None] * noise[0][:, None] + w_j[None, :, None] * noise[1][:, None]  # (K, H, 2)
         variance = w_i**2 * spread[0] + w_j**2 * spread[1]
         e = self.evidence
         self.evidence = CollisionEvidence(
             e.misfit + (balance**2).sum(axis=1) / variance,
-            e.noise_dot + (balance * balance_noise).sum(axis=1) / variance,
-            e.noise_sq + (balance_noise**2).sum(axis=1) / variance,
+            e.noise_dot + (balance[None] * balance_noise).sum(axis=-1) / variance,
+            e.noise_sq + (balance_noise**2).sum(axis=-1) / variance,
             e.log_variance + np.log(variance),
             e.collisions + 1,
         )

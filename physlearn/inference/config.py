@@ -93,6 +93,14 @@ class SegmentConfig:
         "one is), the pucks in free motion are rolled and scored, and a segment ends only where one of those touches "
         "something (held pucks are driven too, whatever held says)",
     )
+    perceivers: int = option(
+        1,
+        "perceivers reading the same frames, each through its own draw of the perceptual noise (the rollouts are "
+        "shared): the judgements, z and uncertainty are their means, as people's accuracy is the mean over "
+        "participants; 1: one perceiver",
+        min=1,
+        max=64,
+    )
 
 
 @dataclass

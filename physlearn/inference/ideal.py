@@ -11,11 +11,15 @@ import numpy as np
 from physlearn.inference.base import WorldJudgement
 from physlearn.models.world_latent import all_latents
 from physlearn.observer.config import ObserverConfig
-from physlearn.observer.posterior import Posterior, entropy_of, judge
+from physlearn.observer.posterior import Posterior, entropy_of, judge, marginals_of
 
 
 def posterior_judgement(log_post: np.ndarray, space) -> WorldJudgement:
-    """The marginals' most probable answers of a log posterior over ``space``, with the marginals."""
+    """The marginals' most probable answers of a log posterior over ``space``, with the marginals; of a posterior
+    per perceiver (K, H), each perceiver's answers (:class:`~physlearn.inference.base.WorldJudgement`)."""
+    if log_post.ndim > 1:
+        forces, heavy = marginals_of(log_post, space)
+        return WorldJudgement(forces.argmax(axis=-1), heavy.argmax(axis=-1), forces, heavy)
     judged = judge(log_post, space)
     return WorldJudgement(
         judged.force_answers, int(judged.heavy_marginal.argmax()), judged.force_marginals, judged.heavy_marginal
@@ -23,8 +27,9 @@ def posterior_judgement(log_post: np.ndarray, space) -> WorldJudgement:
 
 
 def posterior_mean_latent(log_post: np.ndarray) -> np.ndarray:
-    """The posterior mean (10,) of z over the 3,645 setups."""
-    return (np.exp(log_post) @ all_latents()).astype(np.float32)
+    """The posterior mean (10,) of z over the 3,645 setups; over perceivers' posteriors (K, H), the mean of theirs."""
+    means = np.exp(log_post) @ all_latents()
+    return (means if means.ndim == 1 else means.mean(axis=0)).astype(np.float32)
 
 
 class PosteriorReadings:

@@ -30,6 +30,16 @@ sees fewer frames than the ideal one, which replays contacts too. Three addition
 The evidence is kept as sigma-free sums (:meth:`SegmentObserver.evidence`), so a calibration scores every sigma
 from one pass. z is the posterior mean, the judgements the marginals' most probable answers, ``uncertainty()`` the
 entropy in nats; the model's own world follows the posterior mean.
+
+**Perceivers.** One perceiver's reading of a trial carries its own draw of the perceptual noise, and on one trial
+that draw moves the posterior a great deal (measured: on the judge's force trials, 50-60% of the variance over
+trials of a passive reading's log score of the asked answer is the noise draw's, and nearly all of an
+encroaching agent's; docs/perceiving.md). ``perceivers: K`` reads the same frames as K perceivers at once: the
+rollouts and their errors are shared, each perceiver draws its own noise (for the segments and the collisions),
+so the evidence keeps one noise term per perceiver, the posterior is one per perceiver (K, 3645), and z, the
+uncertainty and every score of the judgement are the perceivers' means (as people's accuracy is the mean over
+participants). The mean's expectation is one perceiver's, so the calibration to people holds; its spread over
+trials is what the frames hold, less the noise's share.
 """
 
 from __future__ import annotations
@@ -48,7 +58,7 @@ from physlearn.inference.rollout import SetupRollout
 from physlearn.models.relational import RelationalPredictor
 from physlearn.models.world_latent import MASSES, all_latents
 from physlearn.observer.hypotheses import full_space
-from physlearn.observer.posterior import Evidence, log_posterior_from
+from physlearn.observer.posterior import Evidence, log_posterior_from, normalised
 from physlearn.world.constants import N_PUCKS
 from physlearn.world.layout import HELD, POS, VEL, puck_view
 
@@ -62,12 +72,13 @@ class SegmentEvidence:
 
     def log_posterior(self, sigma: float, collision_sigma: float | None = None) -> np.ndarray:
         """The normalised log posterior (3645,) for perceptual noise ``sigma`` on every seen position, the collisions
-        seen through ``collision_sigma`` (default: the same ``sigma``, one perceptual noise)."""
+        seen through ``collision_sigma`` (default: the same ``sigma``, one perceptual noise); with several
+        perceivers, one per perceiver (K, 3645)."""
         log_post = log_posterior_from(self.positions, sigma, sigma)
-        if not self.collisions.collisions:
-            return log_post
-        log_like = log_post + self.collisions.log_likelihood(sigma if collision_sigma is None else collision_sigma)
-        return log_like - np.logaddexp.reduce(log_like)
+        if self.collisions.collisions:
+            log_like = log_post + self.collisions.log_likelihood(sigma if collision_sigma is None else collision_sigma)
+            log_post = normalised(log_like)
+        return log_post[0] if log_post.ndim == 2 and len(log_post) == 1 else log_post
 
 
 class SegmentObserver(PosteriorReadings):
@@ -87,14 +98,18 @@ class SegmentObserver(PosteriorReadings):
         self.frames_seen = 0
         self.rng = np.random.default_rng(self.config.seed)
         self.sq_error = np.zeros(len(self.space))
-        self.noise_dot = np.zeros(len(self.space))
+        #: Per perceiver (K, H): its noise draws' dot with the errors (module doc).
+        self.noise_dot = np.zeros((self.config.perceivers, len(self.space)))
         self.frames_scored = 0
         #: The frame the next segment's rollouts start from (its last input frame).
         self.next_start = INPUT_FRAMES - 1
         log2_masses = all_latents()[:, MASSES].astype(np.float64)
         #: The collisions' own noise draws (per frame), apart from the segments' stream.
         self.collisions = PerceivedCollisions(
-            log2_masses, self.config.collision_frames, np.random.default_rng([self.config.seed, 1])
+            log2_masses,
+            self.config.collision_frames,
+            np.random.default_rng([self.config.seed, 1]),
+            self.config.perceivers,
         )
         self.model.set_world(None)
 
@@ -155,7 +170,8 @@ class SegmentObserver(PosteriorReadings):
         predicted = predicted.permute(3, 0, 1, 2)  # (H, k, 4, 2)
         error = (predicted - seen[1:, :, POS]).reshape(h, k, -1).double().numpy()
         self.sq_error += (error**2).sum(axis=(1, 2))
-        self.noise_dot += np.einsum("hkd,kd->h", error, self.rng.standard_normal(error.shape[1:]))
+        noise = self.rng.standard_normal((self.config.perceivers, *error.shape[1:]))  # each perceiver's own draws
+        self.noise_dot += np.einsum("hkd,nkd->nh", error, noise)
         self.frames_scored += k
 
     @property
@@ -166,9 +182,11 @@ class SegmentObserver(PosteriorReadings):
     def evidence(self) -> SegmentEvidence:
         """What the observer has read so far, as sigma-free sums (copies): any sigma's posterior is
         ``evidence().log_posterior(sigma)``."""
-        positions = Evidence(self.sq_error.copy(), self.noise_dot.copy(), self.frames_scored)
+        noise_dot = self.noise_dot[0] if self.config.perceivers == 1 else self.noise_dot  # (H,) or (K, H)
+        positions = Evidence(self.sq_error.copy(), noise_dot.copy(), self.frames_scored)
         return SegmentEvidence(positions, self.collisions.evidence)
 
     def log_probabilities(self) -> np.ndarray:
-        """The normalised log posterior (3645,) over the setups (``full_space`` order)."""
+        """The normalised log posterior (3645,) over the setups (``full_space`` order); with several perceivers,
+        each one's (K, 3645)."""
         return self.evidence().log_posterior(self.config.sigma)

@@ -72,6 +72,15 @@ class JudgeConfig:
         "perceptual noise calibrated to people's passive judgements): the noise-free learners name every world "
         "from 5 s of watching, so they cannot tell agents apart",
     )
+    perceivers: int = option(
+        8,
+        "the perceiving learner reads each trial as this many perceivers, each through its own perceptual noise on "
+        "the same frames, and the scores are their means (as people's accuracy is the mean over participants): "
+        "the noise draw is most of a single reading's spread over trials. Reading only: the experimenters train "
+        "and play with learner.segments.perceivers (1). The noise-free learners have no noise to draw",
+        min=1,
+        max=64,
+    )
     ideal: ObserverConfig = option(ObserverConfig(), "the ideal observer scoring the same frames")
     ideal_observer: bool = option(
         True, "score the trials' frames with the ideal observer too (about 17-20 CPU-s a 2,700-frame trial)"

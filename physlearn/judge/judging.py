@@ -27,7 +27,6 @@ from typing import Any
 import numpy as np
 
 from physlearn.inference.base import WorldInference, WorldJudgement
-from physlearn.observer.hypotheses import setup_codes
 from physlearn.world.constants import FPS
 from physlearn.world.setups import PAIR_NAMES, WorldSetup
 
@@ -59,7 +58,7 @@ def score(judgement: WorldJudgement, truth: WorldSetup, question: Mapping[str, s
         asked, other, asked_log_p = float(mass), force, heavy_log_p
     else:
         pair = PAIR_NAMES.index(question["pair"])
-        asked, other = float(judgement.force_codes[pair] == setup_codes(truth)[0][pair]), float(mass)
+        asked, other = judgement.pair_right(truth, pair), float(mass)
         asked_log_p = float(pair_log_p[pair])
     return {"force": force, "mass": float(mass), "asked": asked, "other": other, "asked_log_p": asked_log_p}
 

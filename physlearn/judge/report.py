@@ -269,7 +269,12 @@ def _notes(config, frames: Sequence[int], worlds: list) -> list[str]:
         + f") x {config.seeds} seeds; one {config.trial_frames}-frame trial per agent, world and seed, from the same "
         "start state for every agent.",
         f"Learner: physlearn.inference method {config.learner.method} ({config.learner.adapt})"
-        + (f", perceptual noise {config.learner.segments.sigma} m" if config.learner.method == "segments" else "")
+        + (
+            f", perceptual noise {config.learner.segments.sigma} m, each trial read by {config.perceivers} "
+            "perceiver(s) (own noise draws; scores are their means)"
+            if config.learner.method == "segments"
+            else ""
+        )
         + ", predictor "
         + (f"`{config.predictor}`" if config.predictor else "a fresh conditioned model (its free step only)")
         + f"; ideal observer: sigma {config.ideal.sigma} m, segments of {config.ideal.segment_frames} frames"

@@ -7,8 +7,9 @@ one line, a stage made by another config (``--overwrite`` starts again); a signa
 * ``pretrain/catch``, ``pretrain/<agent>``: the agents the run trains itself, a catch agent and the experimenters
   with no checkpoint (:mod:`physlearn.judge.pretraining`; the experimenters against the judge's own learner);
 * ``units/<agent>/seed<s>/play``: the agent plays all worlds side by side, one trial each (``frames.npy``);
-* ``units/<agent>/seed<s>/world<k>``: the learner and the ideal observer (on the first ``ideal_worlds``) read that
-  world's trial at each time, and its control periods are coded into Bramley et al.'s strategies.
+* ``units/<agent>/seed<s>/world<k>``: the learner (as ``perceivers`` perceivers) and the ideal observer (on the first
+  ``ideal_worlds``) read that world's trial at each time, and its control periods are coded into Bramley et al.'s
+  strategies.
 
 Each kind of stage runs after the one before, its stages independent of each other: ``parallel`` of them at once as
 Ray tasks, or one by one in this process (:mod:`physlearn.judge.tasks`). The driver checks the markers of every
@@ -56,9 +57,10 @@ FRAMES_FILE = "frames.npy"
 UNIFORM_WEIGHTS = (0.25, 0.25, 0.25, 0.25)
 
 
-def build_learner(config: JudgeConfig):
+def build_learner(config: JudgeConfig, perceivers: int | None = None):
     """The learner's :class:`~physlearn.inference.base.WorldInference` over ``config.predictor`` (or a fresh
-    conditioned relational model, seeded, whose free step has no weights)."""
+    conditioned relational model, seeded, whose free step has no weights); the perceiving learner with
+    ``perceivers`` perceivers where given (the judge's reading: ``config.perceivers``), else its config's."""
     if config.predictor:
         loaded = load_predictor(config.predictor)
         model, weights = loaded.model, loaded.weights
@@ -67,7 +69,10 @@ def build_learner(config: JudgeConfig):
         model_config = ModelConfig(kind="relational")
         model_config.relational.conditioned = True
         model, weights = build_predictor(model_config), torch.tensor(UNIFORM_WEIGHTS)
-    return build_inference(config.learner, model, weights)
+    learner = config.learner
+    if perceivers is not None:
+        learner = dataclasses.replace(learner, segments=dataclasses.replace(learner.segments, perceivers=perceivers))
+    return build_inference(learner, model, weights)
 
 
 def world_start(config: JudgeConfig, world_index: int, seed: int):
@@ -136,6 +141,7 @@ def read_identity(config: JudgeConfig, played: dict[str, Any], world_index: int)
         "scores": list(SCORES),
         "predictor": config.predictor,
         "learner": dataclasses.asdict(config.learner),
+        "perceivers": config.perceivers,
         "ideal": dataclasses.asdict(config.ideal) if config.reads_ideal(world_index) else None,
         "read_frames": config.read_frames(),
     }
@@ -147,9 +153,9 @@ _READERS: dict[str, dict[str, Any]] = {}
 
 def readers_for(config: JudgeConfig, with_ideal: bool) -> dict[str, Any]:
     """The learner (and the ideal observer) ``config`` names, built once per process."""
-    key = repr((config.predictor, config.learner, config.ideal if with_ideal else None))
+    key = repr((config.predictor, config.learner, config.perceivers, config.ideal if with_ideal else None))
     if key not in _READERS:
-        readers = {"learner": build_learner(config)}
+        readers = {"learner": build_learner(config, config.perceivers)}
         if with_ideal:
             readers["ideal"] = IdealObserverInference(config.ideal)
         _READERS[key] = readers

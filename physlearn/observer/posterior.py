@@ -60,19 +60,31 @@ class Evidence:
 
 
 def log_posterior_from(evidence: Evidence, sigma: float, noise_scale: float) -> np.ndarray:
-    """Normalised log posterior (H,) for likelihood noise ``sigma`` and seen-position noise ``noise_scale``."""
+    """Normalised log posterior (H,) for likelihood noise ``sigma`` and seen-position noise ``noise_scale``; with
+    one ``noise_dot`` row per perceiver (K, H) (independent noise draws on the same frames), one posterior each
+    (K, H)."""
     log_like = -(evidence.sq_error - 2.0 * noise_scale * evidence.noise_dot) / (2.0 * sigma * sigma)
-    return log_like - np.logaddexp.reduce(log_like)
+    return normalised(log_like)
+
+
+def normalised(log_like: np.ndarray) -> np.ndarray:
+    """Log likelihoods (..., H) less their log sum over the last axis: a log posterior under the uniform prior."""
+    return log_like - np.logaddexp.reduce(log_like, axis=-1, keepdims=True)
 
 
 def entropy_of(log_post: np.ndarray) -> float:
-    """Entropy in nats of a normalised log distribution."""
+    """Entropy in nats of a normalised log distribution over the last axis; for several (K, H), one per
+    perceiver, their mean (a perceiver's expected entropy)."""
     p = np.exp(log_post)
-    return float(-(p * np.where(p > 0, log_post, 0.0)).sum())
+    return float(-(p * np.where(p > 0, log_post, 0.0)).sum(axis=-1).mean())
 
 
 def marginals_of(log_post: np.ndarray, space: HypothesisSpace) -> tuple[np.ndarray, np.ndarray]:
-    """Pair-force marginals (6, 3) in STRENGTH_VALUES order and the heavy marginal (5,) in HEAVY_CHOICES order."""
+    """Pair-force marginals (6, 3) in STRENGTH_VALUES order and the heavy marginal (5,) in HEAVY_CHOICES order; for
+    a posterior per perceiver (K, H), theirs (K, 6, 3) and (K, 5)."""
+    if log_post.ndim > 1:
+        per = [marginals_of(row, space) for row in log_post]
+        return np.stack([f for f, _ in per]), np.stack([h for _, h in per])
     p = np.exp(log_post)
     forces = np.stack(
         [

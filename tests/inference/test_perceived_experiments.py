@@ -56,7 +56,9 @@ def _observer(frames: np.ndarray, collisions: bool = False, held: bool = False, 
 
 
 def _heavy_marginal(log_like: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
-    """The heavy marginal (HEAVY_CHOICES order) of a log-likelihood over the setups, within ``mask``."""
+    """The heavy marginal (HEAVY_CHOICES order) of a log-likelihood over the setups (one perceiver's: the first
+    row of a (K, H) one), within ``mask``."""
+    log_like = np.atleast_2d(log_like)[0]
     space = full_space()
     mask = np.ones(len(log_like), dtype=bool) if mask is None else mask
     p = np.exp(log_like[mask] - log_like[mask].max())

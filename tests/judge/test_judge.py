@@ -107,6 +107,9 @@ def test_the_judges_learner_is_the_perceiving_one_and_round_trips(name, tmp_path
         assert {"id_progress", "gamma_progress", "loss", "loss_drop"} <= rewards
         assert {s.kind for s in config.agents} >= {"passive", "random", "catch"}
         assert any(s.reward == "id_progress" and s.questions == "random" for s in config.agents)
+    # the judge reads as config.perceivers perceivers; the experimenters' learner stays one
+    assert judge_run.readers_for(config, False)["learner"].config.perceivers == config.perceivers
+    assert experimenter_training(config, config.agents[0], [], tmp_path).learner.segments.perceivers == 1
     save_config(config, tmp_path / "config.yaml")
     assert load_config(JudgeConfig, tmp_path / "config.yaml") == config
     assert load_config(JudgeConfig, path, ["learner.segments.sigma=0.05"]).learner.segments.sigma == 0.05
@@ -213,6 +216,9 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
     assert json.loads((again.parent / "summary.json").read_text())["accuracy"] == summary["accuracy"]
     with pytest.raises(InputError, match="another config: learner.gradient.lr"):
         judge_run.judge(_tiny(tmp_path, "learner.gradient.lr=0.2"), progress=False, log=lambda line: None)
+    # the reading's perceivers are the read stage's: another count re-reads, refused here without --overwrite
+    with pytest.raises(InputError, match="another config: perceivers"):
+        judge_run.judge(_tiny(tmp_path, "perceivers=2"), progress=False, log=lambda line: None)
     # a reading made before a score was added lacks it: refused, not reported with a gap
     monkeypatch.setattr(judge_run, "SCORES", ("force", "mass", "asked", "other"))
     with pytest.raises(InputError, match="another config: scores"):
