@@ -33,6 +33,7 @@ def test_an_added_key_asked_as_before_is_no_difference_and_any_other_value_is():
     made["experimenter"]["reward"]["baseline"] = "passive"
     assert differing_keys(made, NOW) == ["experimenter.reward.baseline"]
     assert added_as_before("reward.baseline", "none") and not added_as_before("segments.contacts", True)
+    assert added_as_before("learner.segments.perceivers", 1) and not added_as_before("perceivers", 8)
     assert not added_as_before("other.baseline", "none")  # matched on whole dotted parts, not any suffix
 
 
