@@ -52,13 +52,19 @@ TINY = [
 ]
 
 
+#: Seconds one ``ray job submit`` may take: the tiny run took 260 s beside other work (wave 12) and timed out at 400 s
+#: twice when the suite ran beside a judge run on the 2 cores (waves 12 and 13); the test asserts what the job leaves,
+#: not its speed.
+SUBMIT_SECONDS = 600
+
+
 def submit(address: str, entrypoint: list[str], env: dict[str, str]):
     """``ray job submit --working-dir .`` with the README's excludes; retried while the head's job agent starts."""
     runtime_env = json.dumps({"excludes": EXCLUDES})
     for _ in range(10):
         done = ray_cli(
             "job", "submit", "--address", address, "--working-dir", ".", "--runtime-env-json", runtime_env, "--",
-            *entrypoint, env=env, timeout=400,
+            *entrypoint, env=env, timeout=SUBMIT_SECONDS,
         )  # fmt: skip
         if "No available agent" not in done.stderr:
             return done
