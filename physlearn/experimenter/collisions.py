@@ -25,6 +25,7 @@ from physlearn.inference.collisions import collision_steps
 from physlearn.inference.config import LearnedObserverConfig
 from physlearn.inference.learned_observer import LearnedObserver
 from physlearn.models.world_latent import MASSES, all_latents
+from physlearn.observer.posterior import normalised
 
 #: The collision likelihood's scale (the misfit ``e`` is in [0, 1]): one clean collision moves the wrong
 #: ratio's log-odds by 0.2 / (2 x 0.01) = 10 nats.
@@ -67,4 +68,4 @@ class CollisionObserver(LearnedObserver):
 
     def log_probabilities(self) -> np.ndarray:
         log_like = -self.loss_sum / (2.0 * self.config.temperature) - self.collision_sum / (2.0 * COLLISION_TEMPERATURE)
-        return log_like - np.logaddexp.reduce(log_like)
+        return normalised(log_like)

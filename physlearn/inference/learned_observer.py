@@ -27,6 +27,7 @@ from physlearn.models.lstm import weighted_loss
 from physlearn.models.relational import RelationalPredictor
 from physlearn.models.world_latent import all_latents
 from physlearn.observer.hypotheses import full_space
+from physlearn.observer.posterior import normalised
 
 
 class LearnedObserver(PosteriorReadings):
@@ -72,4 +73,4 @@ class LearnedObserver(PosteriorReadings):
     def log_probabilities(self) -> np.ndarray:
         """The normalised log posterior (3645,) over the setups (``full_space`` order)."""
         log_like = -self.loss_sum / (2.0 * self.config.temperature)
-        return log_like - np.logaddexp.reduce(log_like)
+        return normalised(log_like)
