@@ -7,6 +7,7 @@ import socket
 import subprocess
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 import torch
@@ -18,10 +19,12 @@ from physlearn.runs import (
     LOCK_FILE,
     Run,
     check_writable_dir,
+    has_checkpoint,
     load_checkpoint,
     prepare_run,
     save_checkpoint,
 )
+from physlearn.runs.checkpoints import REPLACES
 
 
 @dataclass
@@ -118,6 +121,64 @@ def test_a_checkpoint_pair_is_one_unit(tmp_path):
     with pytest.raises(InputError, match="does not match its metadata"):
         load_checkpoint(old)
     assert run.latest_checkpoint() == tmp_path / "checkpoints" / "epoch_0001.pt"  # the mismatched pair is skipped
+
+
+class _Killed(BaseException):
+    """A SIGKILL, simulated: raised where a save's next rename would be."""
+
+
+def _save_killed_after(monkeypatch, run, name, value, renames):
+    """``run.save_checkpoint(name, w=value, step=value)`` stopped as a SIGKILL stops it, after ``renames`` of its
+    file renames (None: not stopped). The temporary file a real kill leaves is kept beside it (a hard link)."""
+    real_replace = os.replace
+    done = []
+
+    def replace(source, target):
+        if len(done) == renames:
+            temp = Path(source)
+            os.link(temp, temp.with_name(f"{temp.stem}.left{temp.suffix}"))
+            raise _Killed
+        done.append(target)
+        real_replace(source, target)
+
+    with monkeypatch.context() as patched:
+        patched.setattr(os, "replace", replace)
+        try:
+            run.save_checkpoint(name, {"w": torch.full((2,), float(value))}, {"step": value})
+        except _Killed:
+            pass
+
+
+def _loaded(run, name="latest"):
+    """(w, step) of the checkpoint that loads under ``name`` and the one --resume picks; each must be one save's."""
+    tensors, meta = load_checkpoint(run.checkpoint_dir / f"{name}.pt")
+    assert run.latest_checkpoint() == run.checkpoint_dir / f"{name}.pt"
+    assert has_checkpoint(run.root) and REPLACES not in meta
+    return float(tensors["w"][0]), meta["step"]
+
+
+def test_a_kill_at_any_point_of_a_save_leaves_a_checkpoint_that_loads(tmp_path, monkeypatch):
+    run = Run(tmp_path, tensorboard=False)
+    for renames in (0, 1):  # the first save of a name, killed: no checkpoint, by every reader's account
+        _save_killed_after(monkeypatch, run, "latest", 1, renames)
+        assert run.latest_checkpoint() is None and not has_checkpoint(tmp_path)
+        with pytest.raises(InputError, match="no such checkpoint"):
+            load_checkpoint(run.checkpoint_dir / "latest.pt")
+    _save_killed_after(monkeypatch, run, "latest", 1, None)
+    assert _loaded(run) == (1.0, 1)
+    for renames, loads in ((0, 1), (1, 1), (None, 2)):  # before, between and after the two renames
+        _save_killed_after(monkeypatch, run, "latest", 2, renames)
+        assert _loaded(run) == (loads, loads)
+        if renames is not None:  # run again, and killed again between the renames: still the save in place
+            _save_killed_after(monkeypatch, run, "latest", 3, 1)
+            assert _loaded(run) == (1.0, 1)
+            _save_killed_after(monkeypatch, run, "latest", 1, None)  # back to the one complete save
+    _save_killed_after(monkeypatch, run, "latest", 5, 1)  # the manifest names the new .pt and the one in place
+    _save_killed_after(monkeypatch, run, "other", 0, None)  # older: picked only because latest is refused
+    (run.checkpoint_dir / "latest.pt").write_bytes((run.checkpoint_dir / "other.pt").read_bytes())
+    with pytest.raises(InputError, match="latest.pt: does not match its metadata latest.json"):
+        load_checkpoint(run.checkpoint_dir / "latest.pt")  # a .pt matching neither entry is refused as ever
+    assert run.latest_checkpoint() == run.checkpoint_dir / "other.pt"
 
 
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])

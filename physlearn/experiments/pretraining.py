@@ -20,6 +20,7 @@ from physlearn.experiments.config import CompareConfig
 from physlearn.experiments.stages import JobStopped, check_made_by, check_stop, mark_stage_done, stage_done
 from physlearn.progress import ProgressBar
 from physlearn.runs import Run, prepare_run
+from physlearn.runs.checkpoints import matching_meta
 from physlearn.training.catch import CatchConfig, CatchTrainer
 from physlearn.training.pretrain_predictor import PretrainConfig, pretrain
 from physlearn.userfiles import read_json
@@ -222,12 +223,12 @@ def catch_stage_note(config: CompareConfig) -> str | None:
 
 
 def _counters(checkpoint: Path) -> dict[str, Any]:
-    """The counters a checkpoint's metadata holds (empty without one)."""
+    """The counters the checkpoint holds: those of the metadata its ``.pt`` was saved with (empty without one)."""
     meta_path = checkpoint.with_suffix(".json")
     if not meta_path.exists():
         return {}
-    meta = read_json(meta_path, "checkpoint metadata")
-    return meta.get("counters", {}) if isinstance(meta, dict) else {}
+    meta = matching_meta(checkpoint, read_json(meta_path, "checkpoint metadata"))
+    return meta.get("counters", {}) if meta is not None else {}
 
 
 def _seconds_trained(checkpoint: Path) -> float:

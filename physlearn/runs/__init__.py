@@ -16,11 +16,12 @@ A run directory is a job's record, so :func:`prepare_run` guards it:
   the job is being built leaves the directory exactly as it was.
 
 Checkpoints are a ``.pt`` file of tensors and state dicts loaded with
-``torch.load(weights_only=True)``, beside a ``.json`` of config, versions and counters. The ``.pt``
-is written first and the ``.json`` last, as its manifest: it records the ``.pt``'s sha256, so a kill
-between the two renames leaves a pair that :func:`load_checkpoint` refuses and
-:meth:`Run.latest_checkpoint` skips (the previous good checkpoint is used). Each file is written to
-a temporary name and renamed, so a run killed mid-write never leaves a torn file.
+``torch.load(weights_only=True)``, beside a ``.json`` of config, versions and counters: its manifest,
+recording the ``.pt``'s sha256, so a pair that does not match is refused by :func:`load_checkpoint`
+and skipped by :meth:`Run.latest_checkpoint`. The manifest is written first and also keeps the
+metadata of the ``.pt`` it replaces, so a kill between the two renames leaves the old checkpoint
+loadable under the same name (:mod:`~physlearn.runs.checkpoints`). Each file is written to a
+temporary name and renamed, so a run killed mid-write never leaves a torn file.
 
 The package's modules, one concern each: :mod:`~physlearn.runs.directory` (:class:`Run`),
 :mod:`~physlearn.runs.checkpoints`, :mod:`~physlearn.runs.lock`, :mod:`~physlearn.runs.prepare` (:func:`prepare_run`)

@@ -1,6 +1,23 @@
-"""Checkpoints: a ``.pt`` of tensors written first, a ``.json`` manifest (config, counters, the ``.pt``'s sha256)
-last, each atomically; :func:`load_checkpoint` refuses a pair that does not match, a file that is not one, and NaN
-or Inf weights, with one :class:`~physlearn.errors.InputError` naming the file."""
+"""Checkpoints: a ``.pt`` of tensors and a ``.json`` manifest (config, counters, the ``.pt``'s sha256), each written
+atomically; :func:`load_checkpoint` refuses a pair that does not match, a file that is not one, and NaN or Inf
+weights, with one :class:`~physlearn.errors.InputError` naming the file.
+
+**No kill leaves a name without a checkpoint.** Runs save under a fixed name (``latest``), replacing both files,
+and two renames cannot be one step. So the manifest is written first and keeps, under :data:`REPLACES`, the
+metadata of the ``.pt`` it is about to replace (the entry that ``.pt`` matches now); the new ``.pt`` is renamed
+into place last. A kill (SIGKILL, power loss) at any point leaves one of three states, and each loads:
+
+1. before the manifest's rename: the old pair, untouched;
+2. between the renames: the new manifest beside the old ``.pt``, which matches its :data:`REPLACES` entry, so
+   :func:`load_checkpoint` and :meth:`~physlearn.runs.Run.latest_checkpoint` give the old checkpoint whole (tensors
+   and the metadata they were saved with; the run repeats the steps since that save);
+3. after the ``.pt``'s rename: the new pair.
+
+Loading only reads (it renames nothing, so it cannot race a writer), ``name.pt`` exists exactly when a complete
+checkpoint of that name does (a first save killed before its ``.pt`` leaves only a manifest, which nothing loads),
+and there is no third file to clear. A ``.pt`` that matches no entry of its manifest (a hand-edited, torn or
+mixed-up pair) is still refused as before. The price: a save hashes the ``.pt`` it replaces (one read).
+"""
 
 from __future__ import annotations
 
@@ -19,10 +36,13 @@ from physlearn.userfiles import read_bytes, read_json
 
 #: The checkpoint metadata key holding the sha256 of its ``.pt`` (the pair's consistency check).
 TENSORS_SHA256 = "tensors_sha256"
+#: The manifest key holding the metadata of the ``.pt`` a save is replacing (see the module docstring).
+REPLACES = "replaces"
 
 
 def save_checkpoint(path: str | Path, tensors: dict[str, Any], meta: dict[str, Any]) -> Path:
-    """Atomically write ``path.pt``, then ``path.json`` (the manifest, holding the ``.pt``'s sha256).
+    """Atomically write ``path.json`` (the manifest: the new ``.pt``'s sha256, and the metadata of the ``.pt`` it
+    replaces), then ``path.pt``; a kill at any point leaves a checkpoint that loads (see the module docstring).
 
     A second Ctrl-C while it writes ends the command only after the pair is complete (:func:`saving`), so the
     checkpoint a stop was saving is kept.
@@ -42,11 +62,31 @@ def _save_checkpoint(path: str | Path, tensors: dict[str, Any], meta: dict[str, 
     buffer = io.BytesIO()
     torch.save(tensors, buffer)
     data = buffer.getvalue()
+    manifest = {**meta, TENSORS_SHA256: hashlib.sha256(data).hexdigest()}
+    replaced = _current_meta(pt, js)
+    if replaced is not None:
+        manifest[REPLACES] = replaced
+    write_text(js, json.dumps(manifest, indent=2, default=_json_default))
     with atomic_output(pt) as temp:
         temp.write_bytes(data)
-    manifest = {**meta, TENSORS_SHA256: hashlib.sha256(data).hexdigest()}
-    write_text(js, json.dumps(manifest, indent=2, default=_json_default))
     return pt
+
+
+def _current_meta(pt: Path, js: Path) -> dict[str, Any] | None:
+    """The metadata the ``.pt`` at ``pt`` now loads with (None without a consistent checkpoint there)."""
+    if not pt.exists():
+        return None
+    try:
+        manifest = json.loads(js.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        return None
+    return matching_meta(pt, manifest)
+
+
+def saved_files(directory: Path, suffix: str) -> list[Path]:
+    """The ``*suffix`` files in ``directory`` that a save finished: not the temporaries a killed save leaves
+    (:func:`~physlearn.atomic.atomic_output` names them ``.<name>.<random><suffix>``)."""
+    return sorted(path for path in directory.glob(f"*{suffix}") if not path.name.startswith("."))
 
 
 def _json_default(value: Any) -> Any:
@@ -65,6 +105,21 @@ def _pair_matches(pt: Path, meta: dict[str, Any], data: bytes | None = None) -> 
     except OSError:
         return False
     return hashlib.sha256(data).hexdigest() == expected
+
+
+def manifest_entries(manifest: Any) -> list[dict[str, Any]]:
+    """The metadata a checkpoint manifest holds: its own, then the :data:`REPLACES` entry if it has one."""
+    if not isinstance(manifest, dict):
+        return []
+    own = {key: value for key, value in manifest.items() if key != REPLACES}
+    replaced = manifest.get(REPLACES)
+    return [own, replaced] if isinstance(replaced, dict) else [own]
+
+
+def matching_meta(pt: Path, manifest: Any, data: bytes | None = None) -> dict[str, Any] | None:
+    """The metadata of ``manifest`` that ``pt`` (or its bytes ``data``) was saved with: the manifest's own, or, after a
+    kill between a save's two renames, the :data:`REPLACES` entry of the ``.pt`` still in place; None if neither."""
+    return next((meta for meta in manifest_entries(manifest) if _pair_matches(pt, meta, data)), None)
 
 
 def _non_finite_tensor(value: Any, name: str = "") -> str | None:
@@ -126,7 +181,8 @@ def load_checkpoint(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     meta = read_json(js, "checkpoint metadata")
     if not isinstance(meta, dict):
         raise InputError(str(js), "checkpoint metadata must be a JSON object")
-    if not _pair_matches(pt, meta, data):
+    meta = matching_meta(pt, meta, data)
+    if meta is None:
         raise InputError(
             str(pt), f"does not match its metadata {js.name} (a save was interrupted); use an earlier checkpoint"
         )

@@ -10,7 +10,7 @@ import weakref
 from pathlib import Path
 from typing import Any
 
-from physlearn.runs.checkpoints import _pair_matches, save_checkpoint
+from physlearn.runs.checkpoints import _pair_matches, manifest_entries, save_checkpoint, saved_files
 from physlearn.runs.lock import RunLock
 
 CHECKPOINT_DIR = "checkpoints"
@@ -107,21 +107,26 @@ class Run:
         return save_checkpoint(self.checkpoint_dir / name, tensors, meta)
 
     def latest_checkpoint(self) -> Path | None:
-        """The newest consistent checkpoint's ``.pt`` path, by the ``step`` in its JSON, or None.
+        """The newest consistent checkpoint's ``.pt`` path, by the ``step`` its ``.pt`` was saved with, or None.
 
-        A pair whose ``.pt`` does not match its ``.json`` (a kill between the two renames) is skipped.
+        A pair whose ``.pt`` matches no metadata of its ``.json`` is skipped; one killed between a save's two renames
+        counts with the step of the ``.pt`` still in place (its manifest's replaced entry, see
+        :mod:`physlearn.runs.checkpoints`).
         """
         candidates = []
-        for meta_path in self.checkpoint_dir.glob("*.json"):
+        for meta_path in saved_files(self.checkpoint_dir, ".json"):
             try:
-                meta = json.loads(meta_path.read_text())
+                manifest = json.loads(meta_path.read_text())
             except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
                 continue
             pt = meta_path.with_suffix(".pt")
-            step = meta.get("step", -1) if isinstance(meta, dict) else -1
-            if pt.exists() and isinstance(step, (int, float)) and not isinstance(step, bool):
-                candidates.append((step, meta_path.stat().st_mtime, str(pt), meta))
-        for _, _, pt, meta in sorted(candidates, reverse=True):
+            if not pt.exists():
+                continue
+            for meta in manifest_entries(manifest):
+                step = meta.get("step", -1)
+                if isinstance(step, (int, float)) and not isinstance(step, bool):
+                    candidates.append((step, meta_path.stat().st_mtime, str(pt), meta))
+        for _, _, pt, meta in sorted(candidates, key=lambda candidate: candidate[:3], reverse=True):
             if _pair_matches(Path(pt), meta):
                 return Path(pt)
         return None

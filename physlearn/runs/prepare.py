@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from physlearn.errors import InputError
-from physlearn.runs.checkpoints import load_checkpoint
+from physlearn.runs.checkpoints import load_checkpoint, saved_files
 from physlearn.runs.directory import CHECKPOINT_DIR, Run
 from physlearn.runs.lock import RunLock
 
@@ -31,8 +31,8 @@ def check_writable_dir(path: Path, what: str = "run directory") -> None:
 
 
 def has_checkpoint(root: str | Path) -> bool:
-    """Whether a run directory holds any checkpoint (consistent or not): it holds a run's work."""
-    return any((Path(root) / CHECKPOINT_DIR).glob("*.pt"))
+    """Whether a run directory holds any checkpoint (consistent or not; not a killed save's temporary): a run's work."""
+    return bool(saved_files(Path(root) / CHECKPOINT_DIR, ".pt"))
 
 
 def prepare_run(
@@ -61,7 +61,7 @@ def prepare_run(
         checkpoint = run.latest_checkpoint() if resume else None
         if resume:
             if checkpoint is None and has_checkpoint(root):
-                for pt in sorted((root / CHECKPOINT_DIR).glob("*.pt")):
+                for pt in saved_files(root / CHECKPOINT_DIR, ".pt"):
                     load_checkpoint(pt)  # raises what is wrong with it
             if checkpoint is None:
                 raise InputError(str(root), "--resume: no checkpoint in this run directory")
