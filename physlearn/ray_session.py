@@ -14,16 +14,24 @@ another's. To use such a cluster, give its address.
 unreachable address is one line and exit 2 instead of ``ray.init`` waiting for ever with the signals held. A
 SIGINT/SIGTERM during that wait stops the command at once (:class:`~physlearn.runs.Stopped`), and callers start Ray
 before they write anything, so a failed start leaves nothing behind.
+
+**The workers run this command's code.** Ray puts the driver's working directory first on every worker's
+``sys.path``, so a command started inside another checkout (``cd A && B/.venv/bin/physlearn ...``) would run B's
+physlearn in the driver and A's in the workers. Once Ray is up, one task asks a worker where it imports physlearn
+from (:func:`check_workers_import_this_physlearn`); another package is one line and exit 2.
 """
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
 import os
 import signal
 import socket
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
 from typing import Any, TypeVar
 
 import ray
@@ -61,16 +69,85 @@ def init_ray(num_cpus: int = 2, address: str = "") -> str:
     try:
         if joining_cluster(address):
             ray.init(address=address or "auto", log_to_driver=True)
-            return "cluster"
-        # address="local": a private runtime, never a `ray start` cluster of this machine (see the module docstring).
-        ray.init(
-            address="local", num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, configure_logging=False
-        )
-        return "local"
+            mode = "cluster"
+        else:
+            # address="local": a private runtime, never a `ray start` cluster of this machine (see the module
+            # docstring).
+            ray.init(
+                address="local",
+                num_cpus=num_cpus,
+                include_dashboard=False,
+                log_to_driver=False,
+                configure_logging=False,
+            )
+            mode = "local"
     finally:
         _reinstall(handlers)
         if held is not None:
             signal.pthread_sigmask(signal.SIG_SETMASK, held)
+    check_workers_import_this_physlearn()
+    return mode
+
+
+#: How long the driver waits for a worker to say where it imports physlearn from (a cluster starts one on demand).
+PACKAGE_CHECK_TIMEOUT_S = 120.0
+
+
+def check_workers_import_this_physlearn() -> None:
+    """Refuse (shut Ray down, :class:`~physlearn.errors.InputError`) a session whose workers import another physlearn.
+
+    Ray puts the driver's working directory, and its script's directory, before everything else on each worker's
+    ``sys.path``; no ``runtime_env`` option goes before them (``env_vars`` PYTHONPATH and a
+    ``worker_process_setup_hook`` both end up behind: tried with Ray 2.61), so this cannot be fixed from here, only
+    caught before any work. One task without a CPU asks a worker; differing paths are then compared by content, so
+    cluster nodes that install the same code at different paths (each node unpacks ``ray job submit``'s working dir
+    in its own temp dir) pass. A worker that gives no answer in :data:`PACKAGE_CHECK_TIMEOUT_S` leaves it unchecked.
+    """
+    from physlearn.errors import InputError
+
+    probe = _physlearn_probe()
+    task = ray.remote(num_cpus=0)(probe)
+    driver = probe(False)
+    try:
+        worker = ray.get(task.remote(False), timeout=PACKAGE_CHECK_TIMEOUT_S)
+        if worker == driver:
+            return
+        worker, worker_code = ray.get(task.remote(True), timeout=PACKAGE_CHECK_TIMEOUT_S)
+    except ray.exceptions.GetTimeoutError:
+        return
+    if worker_code is not None and worker_code == probe(True)[1]:
+        return
+    ray.shutdown()
+    holder = str(Path(worker).parents[1]) if worker else "Ray workers"
+    raise InputError(
+        holder,
+        f"Ray's workers would import the physlearn here ({worker or 'none found'}), not this command's ({driver}): "
+        "Ray puts the working directory first on the workers' path; run the command from another directory",
+    )
+
+
+def _physlearn_probe() -> Callable[[bool], Any]:
+    """Where ``import physlearn`` loads from (found, not imported), with the sha256 of that package's ``.py`` files
+    (relative path and bytes) when asked: the two sides of :func:`check_workers_import_this_physlearn`.
+
+    Nested, so Ray ships its code by value: a module-level function would be sent by reference and unpickled on
+    the worker by importing ``physlearn.ray_session`` from the very package being checked.
+    """
+
+    def probe(with_fingerprint: bool) -> Any:
+        spec = importlib.util.find_spec("physlearn")
+        origin = os.path.realpath(spec.origin) if spec is not None and spec.origin else None
+        if not with_fingerprint:
+            return origin
+        if origin is None:
+            return origin, None
+        root = Path(origin).parent
+        digest = hashlib.sha256()
+        for path in sorted(root.rglob("*.py")):
+            digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+        return origin, digest.hexdigest()
+
+    return probe
 
 
 def _host_port(address: str) -> tuple[str, int] | None:

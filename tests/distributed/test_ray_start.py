@@ -18,6 +18,7 @@ import pytest
 import ray
 from under_test import start_physlearn, subprocess_env
 
+import physlearn
 from physlearn import ray_session as session
 from physlearn.config_files import resolve_config_path
 from physlearn.runs import LOCK_FILE, Stopped, graceful_stop
@@ -90,6 +91,7 @@ def test_without_an_address_the_runtime_is_private(monkeypatch):
     calls = []
     monkeypatch.setattr(ray, "is_initialized", lambda: False)
     monkeypatch.setattr(ray, "init", lambda **kwargs: calls.append(kwargs))
+    monkeypatch.setattr(session, "check_workers_import_this_physlearn", lambda: None)  # it needs the Ray not started
     for variable in ("RAY_ADDRESS", "RAY_JOB_ID"):
         monkeypatch.delenv(variable, raising=False)
     assert session.init_ray(num_cpus=3) == "local"
@@ -119,3 +121,33 @@ def test_a_submitted_jobs_driver_survives_its_working_dir_vanishing(tmp_path):
         [sys.executable, "-c", VANISHING_CWD], capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300
     )
     assert done.returncode == 0 and done.stdout.strip() == "optimizer built", done.stderr[-2000:]
+
+
+def test_workers_that_would_import_another_physlearn_are_refused_before_any_work(tmp_path):
+    """``cd A && B/.venv/bin/physlearn ...``: Ray puts the working directory (A, with a physlearn/ of its own) first on
+    the workers' path while the driver imports B's. The command stops in one line naming both, nothing written."""
+    other = tmp_path / "other-checkout"
+    (other / "physlearn").mkdir(parents=True)
+    (other / "physlearn" / "__init__.py").write_text('MARKER = "another checkout"\n')
+    script = tmp_path / "bin" / "physlearn"  # as the console script: its own folder on sys.path, not the working dir
+    script.parent.mkdir()
+    script.write_text("import sys\n\nfrom physlearn.cli.main import entry\n\nsys.exit(entry())\n")
+    out = tmp_path / "set"
+    argv = ["data", "generate", "--config", str(resolve_config_path("data/test")), "--out", str(out)]
+    argv += ["--set", "trials=2", "--set", "frames_per_trial=60", "--set", "workers=2", "--no-progress"]
+    proc = subprocess.run(
+        [sys.executable, str(script), *argv],
+        cwd=other,
+        env=subprocess_env(),
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    foreign, driver = (other / "physlearn" / "__init__.py").resolve(), os.path.realpath(physlearn.__file__)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip() == (
+        f"physlearn data: error: {other.resolve()}: Ray's workers would import the physlearn here ({foreign}), not "
+        f"this command's ({driver}): Ray puts the working directory first on the workers' path; run the command from "
+        "another directory"
+    )
+    assert not out.exists()
