@@ -99,14 +99,15 @@ def check_workers_import_this_physlearn() -> None:
     Ray puts the driver's working directory, and its script's directory, before everything else on each worker's
     ``sys.path``; no ``runtime_env`` option goes before them (``env_vars`` PYTHONPATH and a
     ``worker_process_setup_hook`` both end up behind: tried with Ray 2.61), so this cannot be fixed from here, only
-    caught before any work. One task without a CPU asks a worker; differing paths are then compared by content, so
+    caught before any work. One task asks a worker; it takes a CPU as the job's tasks do, so it runs where they can
+    (a cluster's head may offer none, and must then start no worker); differing paths are then compared by content, so
     cluster nodes that install the same code at different paths (each node unpacks ``ray job submit``'s working dir
     in its own temp dir) pass. A worker that gives no answer in :data:`PACKAGE_CHECK_TIMEOUT_S` leaves it unchecked.
     """
     from physlearn.errors import InputError
 
     probe = _physlearn_probe()
-    task = ray.remote(num_cpus=0)(probe)
+    task = ray.remote(num_cpus=1)(probe)
     driver = probe(False)
     try:
         worker = ray.get(task.remote(False), timeout=PACKAGE_CHECK_TIMEOUT_S)
