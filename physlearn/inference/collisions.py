@@ -26,9 +26,19 @@ the exact frames' part and the noise's (``D = D0 + sigma eta``), ``|W_i D_i + W_
 with sigma-free ``a``, ``b``, ``c`` per setup: :class:`CollisionEvidence` keeps their sums over collisions (divided
 by ``V``) and the sum of ``log V``, so any sigma is scored from one pass, as the segments' evidence is.
 
-It neglects the pair forces and the damping over the lines' frames (a straight line), and detecting a collision
-(that two pucks touched and bounced) reads the exact frames, as the segments' starts do: only the velocities are
-perceived. The noise on the lines' frames is drawn per frame, apart from the segments' own draws.
+**Damping.** A puck once held keeps the held damping after it is let go (10 per second: its speed falls by a sixth
+every frame), so a straight line through its seen positions measures a velocity well below the one it hit with,
+and the balance names the wrong heavy puck with certainty (measured: a puck pushed into another one with four
+actions, read at 0.02 m of noise, gave the light one). So the lines are drawn in damped time: with ``f_s`` the
+damping factor of the step into frame ``s`` (each puck's own, :func:`collision_steps`'s ``damped``), a free puck
+moves ``x_{e+n} = x_e + dt v_e tau_n``, ``tau_n = sum_{m<=n} prod_{l<=m} f_{e+l}`` after frame ``e``, and the slope
+in ``tau`` is its velocity at the line's end nearest the collision (:func:`_damped_time`). Each velocity is then
+carried by the damping to the collision's step, the one whose contact solve gave the impulse, so both pucks'
+changes are the impulse's alone. A free puck's damping (0.05 per second) changes a line's velocity by about 2%.
+
+It neglects the pair forces over the lines' frames, and detecting a collision (that two pucks touched and
+bounced) reads the exact frames, as the segments' starts do: only the velocities are perceived. The noise on the
+lines' frames is drawn per frame, apart from the segments' own draws.
 """
 
 from __future__ import annotations
@@ -129,9 +139,23 @@ class CollisionEvidence:
         return -square / (2.0 * sigma * sigma) - self.log_variance
 
 
-def _slope_weights(frames: np.ndarray) -> np.ndarray:
-    """The least-squares line's slope weights ``w_s`` over frame indices ``frames`` (velocity = sum w_s x_s)."""
-    offsets = frames - frames.mean()
+def _damped_time(factors: np.ndarray, frames: np.ndarray, anchor: int) -> np.ndarray:
+    """Damped time (in frames) of ``frames`` from frame ``anchor`` (one of them, the end nearest the collision) for
+    a puck whose velocity the step into frame ``s`` multiplies by ``factors[s]`` (module doc): its positions are
+    ``x_anchor + dt v_anchor tau``. After the anchor ``tau_n = sum_{m<=n} prod_{l<=m} f``; before it, going back,
+    ``tau_-n = -sum_{m<n} 1 / prod_{l<m} f``, as the velocity was larger there by the damping it has lost since."""
+    tau = np.zeros(len(frames))
+    for k, s in enumerate(frames):
+        if s > anchor:
+            tau[k] = np.cumprod(factors[anchor + 1 : s + 1]).sum()
+        elif s < anchor:
+            tau[k] = -(1.0 / np.cumprod(np.r_[1.0, factors[s + 2 : anchor + 1][::-1]])).sum()
+    return tau
+
+
+def _slope_weights(tau: np.ndarray) -> np.ndarray:
+    """The least-squares line's slope weights ``w_s`` over times ``tau`` in frames (velocity = sum w_s x_s)."""
+    offsets = tau - tau.mean()
     return offsets / (DT * (offsets**2).sum())
 
 
@@ -189,7 +213,8 @@ class PerceivedCollisions:
                 continue  # a third puck or a wall took part: momentum is not the pair's alone
             if held[during][:, [i, j]].any():
                 continue
-            self._read(pos, clear, start, int(after[0]), i, j)
+            factors = np.where(damped, 1.0 - DT * HELD_DAMPING, 1.0 - DT * FREE_DAMPING)
+            self._read(pos, clear, factors, (start, t, int(after[0])), i, j)
         self.pending = waiting
 
     def _line(self, clear: np.ndarray, puck: int, first: int, step: int) -> np.ndarray:
@@ -201,14 +226,21 @@ class PerceivedCollisions:
             s += step
         return np.array(sorted(frames), dtype=np.int64)
 
-    def _read(self, pos: np.ndarray, clear: np.ndarray, start: int, end: int, i: int, j: int) -> None:
-        """Add the collision whose pucks touch in frames [start, end) to the evidence (module doc)."""
+    def _read(
+        self, pos: np.ndarray, clear: np.ndarray, factors: np.ndarray, span: tuple[int, int, int], i: int, j: int
+    ) -> None:
+        """Add a collision to the evidence (module doc): ``span`` is (start, step, end), the pucks touching in frames
+        [start, end) and the impulse in the step into frame ``step``; ``factors`` (T, 4) each step's damping."""
+        start, step, end = span
         change, noise, spread = [], [], []
         for puck in (i, j):
             before, after = self._line(clear, puck, start - 1, -1), self._line(clear, puck, end, 1)
             if min(len(before), len(after)) < MIN_LINE_FRAMES:
                 return
-            w_before, w_after = _slope_weights(before), _slope_weights(after)
+            f = factors[:, puck]
+            # Each line's velocity at its end nearest the collision, carried by the damping to the impulse's step.
+            w_before = _slope_weights(_damped_time(f, before, start - 1)) * np.prod(f[start : step + 1])
+            w_after = _slope_weights(_damped_time(f, after, end)) / np.prod(f[step + 1 : end + 1])
             change.append(w_after @ pos[after, puck] - w_before @ pos[before, puck])
             # (K, 2): each perceiver's noise on this puck's velocity change
             noise.append(

@@ -159,3 +159,37 @@ def test_with_no_hold_and_no_collision_the_flags_change_nothing():
     assert np.array_equal(old.log_probabilities(), new.log_probabilities())
     evidence = old.evidence().positions
     assert np.array_equal(old.log_probabilities(), log_posterior_from(evidence, old.config.sigma, old.config.sigma))
+
+
+def test_a_line_in_damped_time_gives_a_damped_pucks_velocity_at_its_end():
+    """A once-held puck keeps the held damping: its speed falls by a sixth a frame, and the line through its
+    positions in damped time still gives its velocity at the line's end exactly, before and after that frame."""
+    from physlearn.inference.collisions import _damped_time, _slope_weights
+    from physlearn.world.constants import DT, HELD_DAMPING
+
+    factors = np.full(80, 1.0 - DT * HELD_DAMPING)
+    vel, pos = np.zeros(80), np.zeros(80)
+    vel[0] = 9.0
+    for s in range(1, 80):  # Box2D's order: damp, then move
+        vel[s] = factors[s] * vel[s - 1]
+        pos[s] = pos[s - 1] + DT * vel[s]
+    after, before = np.arange(40, 70), np.arange(11, 41)
+    assert np.isclose(_slope_weights(_damped_time(factors, after, 40)) @ pos[after], vel[40], rtol=1e-9)
+    assert np.isclose(_slope_weights(_damped_time(factors, before, 40)) @ pos[before], vel[40], rtol=1e-9)
+    # A straight line through the same frames reads a fraction of it (the bias the damped time removes).
+    assert _slope_weights(after.astype(float)) @ pos[after] < 0.2 * vel[40]
+
+
+@pytest.mark.parametrize(("heavy", "pushes"), [("B", 4), ("A", 6)])
+def test_a_puck_pushed_into_another_and_let_go_shows_the_true_heavy_puck(heavy, pushes):
+    """The cursor grabs A, pushes it toward B at rest for ``pushes`` actions and lets go; A, damped as once held,
+    hits B. Without the noise's draw the momentum balance names the true heavy puck (a straight line through A's
+    damped positions named A in the first case)."""
+    setup = WorldSetup.parse([0, 0, 0, 0, 0, 0, heavy])
+    start = StartState(pos=np.array([[3.0, 2.0], [4.0, 2.0], [0.8, 0.8], [5.2, 3.2]]), vel=np.zeros((4, 2)))
+    actions = [int(Action.CLICK)] + [int(Action.PLUS_X)] * pushes + [int(Action.CLICK)] + [int(Action.NONE)] * 16
+    evidence = _read(_frames(setup, start, actions), 0)
+    assert evidence.collisions >= 1
+    zero = np.zeros_like(evidence.noise_dot)
+    exact = CollisionEvidence(evidence.misfit, zero, zero, evidence.log_variance, evidence.collisions)
+    assert _heavy_marginal(exact.log_likelihood(0.02))[HEAVY_CHOICES.index(heavy)] > 0.95
