@@ -16,15 +16,20 @@ positions ``x_s + sigma eps_s`` the measured velocity change of puck p is ``D_p 
 The contact impulse is equal and opposite, ``M_i D_i = -M_j D_j``. Write it through the relative velocity change
 ``g = D_i - D_j``, whatever the masses: ``D_i = W_j g``, ``D_j = -W_i g`` with normalised masses
 ``W_i = M_i / (M_i + M_j)``, ``W_j = 1 - W_i`` (an elastic bounce's ``g`` is set by the approach, not the masses).
-With a flat prior on ``g``, integrating the two Gaussian measurements over ``g`` (2 coordinates) leaves
+The impulse is unknown, so the balance is scored at the ``g`` that fits the two measurements best (the profile
+likelihood over ``g``), which leaves
 
-    log p(seen | masses) = -|W_i D_i + W_j D_j|^2 / (2 sigma^2 V) - log V + const,   V = W_i^2 s_i^2 + W_j^2 s_j^2:
+    log p(seen | masses) = -|W_i D_i + W_j D_j|^2 / (2 sigma^2 V) + const,   V = W_i^2 s_i^2 + W_j^2 s_j^2:
 
-the momentum balance's misfit over its own variance, and an Occam term from the width of the integral. Only the
-ratio ``M_i / M_j`` enters, so it is scale-free in the masses' common factor. With the measured changes split into
-the exact frames' part and the noise's (``D = D0 + sigma eta``), ``|W_i D_i + W_j D_j|^2 = a + 2 sigma b + sigma^2 c``
-with sigma-free ``a``, ``b``, ``c`` per setup: :class:`CollisionEvidence` keeps their sums over collisions (divided
-by ``V``) and the sum of ``log V``, so any sigma is scored from one pass, as the segments' evidence is.
+the momentum balance's misfit over its own variance. Only the ratio ``M_i / M_j`` enters, so it is scale-free in
+the masses' common factor. Integrating over a flat prior on ``g`` instead adds ``-log V``, an Occam term that the
+frames do not move: it favoured equal masses in every collision and, when one puck's line is much noisier than the
+other's, that puck light, so at people's noise passive play grew surer of a wrong heavy puck (measured: the true
+heavy puck's log score at 45 s, 40 worlds, sigma 0.8 m, -1.71 with it, below the uniform prior's -1.61, and -1.42
+without). With the measured changes split into the exact frames' part and the noise's (``D = D0 + sigma eta``),
+``|W_i D_i + W_j D_j|^2 = a + 2 sigma b + sigma^2 c`` with sigma-free ``a``, ``b``, ``c`` per setup:
+:class:`CollisionEvidence` keeps their sums over collisions (divided by ``V``), so any sigma is scored from one
+pass, as the segments' evidence is.
 
 **Damping.** A puck once held keeps the held damping after it is let go (10 per second: its speed falls by a sixth
 every frame), so a straight line through its seen positions measures a velocity well below the one it hit with,
@@ -32,7 +37,11 @@ and the balance names the wrong heavy puck with certainty (measured: a puck push
 actions, read at 0.02 m of noise, gave the light one). So the lines are drawn in damped time: with ``f_s`` the
 damping factor of the step into frame ``s`` (each puck's own, :func:`collision_steps`'s ``damped``), a free puck
 moves ``x_{e+n} = x_e + dt v_e tau_n``, ``tau_n = sum_{m<=n} prod_{l<=m} f_{e+l}`` after frame ``e``, and the slope
-in ``tau`` is its velocity at the line's end nearest the collision (:func:`_damped_time`). Each velocity is then
+in ``tau`` is its velocity at the line's end nearest the collision (:func:`_damped_time`). A line keeps only the
+frames over which the damping leaves half that speed (``LINE_SPEED_KEPT``): a damped puck all but stops within a
+dozen frames, and from then on it moves by the pair forces, which a line neglects, so a longer line would read a
+biased velocity as a precise one. A once-held puck's velocity is seen over about 4 frames, so through noise a
+collision of it says little (as a person sees little of a puck that stops at once). Each velocity is then
 carried by the damping to the collision's step, the one whose contact solve gave the impulse, so both pucks'
 changes are the impulse's alone. A free puck's damping (0.05 per second) changes a line's velocity by about 2%.
 
@@ -68,6 +77,9 @@ WALL_CLEARANCE = 0.1
 MIN_IMPULSE = 0.05
 #: The fewest frames a line on either side of a perceived collision needs (two give a slope but no fit).
 MIN_LINE_FRAMES = 3
+#: A line keeps only the frames over which its puck keeps this share of its speed at the collision's side (module
+#: doc): beyond them a damped puck's motion is the pair forces', which the line neglects.
+LINE_SPEED_KEPT = 0.5
 
 _PAIR_I, _PAIR_J = np.triu_indices(N_PUCKS, k=1)
 
@@ -119,24 +131,23 @@ def collision_steps(frames: np.ndarray, damped: np.ndarray) -> list[tuple[int, i
 @dataclass(frozen=True)
 class CollisionEvidence:
     """The perceived collisions' sigma-free sums per setup (module doc): ``misfit`` (a / V), ``noise_dot``
-    (b / V), ``noise_sq`` (c / V), ``log_variance`` (log V), and how many collisions were read. The noise terms
+    (b / V), ``noise_sq`` (c / V), and how many collisions were read. The noise terms
     are one row per perceiver (K, H), each its own noise draws; the others (H,) are the frames' alone."""
 
     misfit: np.ndarray
     noise_dot: np.ndarray
     noise_sq: np.ndarray
-    log_variance: np.ndarray
     collisions: int
 
     @classmethod
     def empty(cls, n_setups: int, perceivers: int = 1) -> CollisionEvidence:
         noise = np.zeros((perceivers, n_setups))
-        return cls(np.zeros(n_setups), noise, noise.copy(), np.zeros(n_setups), 0)
+        return cls(np.zeros(n_setups), noise, noise.copy(), 0)
 
     def log_likelihood(self, sigma: float) -> np.ndarray:
         """log p(seen | setup) (K, H) up to a constant, for perceptual noise ``sigma``, per perceiver."""
         square = self.misfit + 2.0 * sigma * self.noise_dot + sigma * sigma * self.noise_sq
-        return -square / (2.0 * sigma * sigma) - self.log_variance
+        return -square / (2.0 * sigma * sigma)
 
 
 def _damped_time(factors: np.ndarray, frames: np.ndarray, anchor: int) -> np.ndarray:
@@ -151,6 +162,14 @@ def _damped_time(factors: np.ndarray, frames: np.ndarray, anchor: int) -> np.nda
         elif s < anchor:
             tau[k] = -(1.0 / np.cumprod(np.r_[1.0, factors[s + 2 : anchor + 1][::-1]])).sum()
     return tau
+
+
+def _speed_kept(factors: np.ndarray, frames: np.ndarray, anchor: int) -> np.ndarray:
+    """The frames of a line (sorted, ending or starting at ``anchor``) over which the puck's speed stays within
+    LINE_SPEED_KEPT of its speed at ``anchor``, by the damping alone: a free puck keeps all of a 30-frame line
+    (0.975 of its speed), a once-held one about 4 frames (it loses a sixth a frame)."""
+    lost = np.array([np.prod(factors[min(s, anchor) + 1 : max(s, anchor) + 1]) for s in frames])
+    return frames[lost >= LINE_SPEED_KEPT]
 
 
 def _slope_weights(tau: np.ndarray) -> np.ndarray:
@@ -238,6 +257,9 @@ class PerceivedCollisions:
             if min(len(before), len(after)) < MIN_LINE_FRAMES:
                 return
             f = factors[:, puck]
+            before, after = _speed_kept(f, before, start - 1), _speed_kept(f, after, end)
+            if min(len(before), len(after)) < MIN_LINE_FRAMES:
+                return
             # Each line's velocity at its end nearest the collision, carried by the damping to the impulse's step.
             w_before = _slope_weights(_damped_time(f, before, start - 1)) * np.prod(f[start : step + 1])
             w_after = _slope_weights(_damped_time(f, after, end)) / np.prod(f[step + 1 : end + 1])
@@ -258,6 +280,5 @@ class PerceivedCollisions:
             e.misfit + (balance**2).sum(axis=1) / variance,
             e.noise_dot + (balance[None] * balance_noise).sum(axis=-1) / variance,
             e.noise_sq + (balance_noise**2).sum(axis=-1) / variance,
-            e.log_variance + np.log(variance),
             e.collisions + 1,
         )

@@ -90,9 +90,21 @@ def test_a_collision_seen_through_noise_moves_the_mass_marginal_toward_the_heavy
     # Without the noise's draw the balance names the true ratio, and the less noise the surer.
     exact = readings[0]
     zero = np.zeros_like(exact.misfit)
-    expected = CollisionEvidence(exact.misfit, zero, zero, exact.log_variance, 1)
+    expected = CollisionEvidence(exact.misfit, zero, zero, 1)
     assert _heavy_marginal(expected.log_likelihood(SIGMA)).argmax() == a
     assert _heavy_marginal(exact.log_likelihood(0.02))[a] > 0.95
+
+
+def test_a_collision_seen_through_overwhelming_noise_leaves_the_masses_at_the_prior(collision_frames):
+    """What the frames cannot show moves nothing: the balance is scored at the impulse that fits best, with no
+    Occam term (integrating a flat prior over the impulse favoured equal masses by about 0.2 nats a collision)."""
+    evidence = _read(collision_frames, 0)
+    zero = np.zeros_like(evidence.noise_dot)
+    frames_alone = CollisionEvidence(evidence.misfit, zero, zero, 1)  # the noise-free part of the evidence
+    assert np.ptp(frames_alone.log_likelihood(SIGMA)) > 1.0  # at SIGMA the frames tell the masses apart
+    for sigma in (1e3, 1e5):
+        assert np.ptp(frames_alone.log_likelihood(sigma)) < 1e-4
+        assert np.allclose(_heavy_marginal(frames_alone.log_likelihood(sigma)), 0.2, atol=1e-5)
 
 
 def test_the_collision_evidence_is_scale_free_in_the_masses(collision_frames):
@@ -184,12 +196,12 @@ def test_a_line_in_damped_time_gives_a_damped_pucks_velocity_at_its_end():
 def test_a_puck_pushed_into_another_and_let_go_shows_the_true_heavy_puck(heavy, pushes):
     """The cursor grabs A, pushes it toward B at rest for ``pushes`` actions and lets go; A, damped as once held,
     hits B. Without the noise's draw the momentum balance names the true heavy puck (a straight line through A's
-    damped positions named A in the first case)."""
+    damped positions named A in the first case, at 0.02 m)."""
     setup = WorldSetup.parse([0, 0, 0, 0, 0, 0, heavy])
     start = StartState(pos=np.array([[3.0, 2.0], [4.0, 2.0], [0.8, 0.8], [5.2, 3.2]]), vel=np.zeros((4, 2)))
     actions = [int(Action.CLICK)] + [int(Action.PLUS_X)] * pushes + [int(Action.CLICK)] + [int(Action.NONE)] * 16
     evidence = _read(_frames(setup, start, actions), 0)
     assert evidence.collisions >= 1
     zero = np.zeros_like(evidence.noise_dot)
-    exact = CollisionEvidence(evidence.misfit, zero, zero, evidence.log_variance, evidence.collisions)
-    assert _heavy_marginal(exact.log_likelihood(0.02))[HEAVY_CHOICES.index(heavy)] > 0.95
+    exact = CollisionEvidence(evidence.misfit, zero, zero, evidence.collisions)
+    assert _heavy_marginal(exact.log_likelihood(0.01))[HEAVY_CHOICES.index(heavy)] > 0.95
