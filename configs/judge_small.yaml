@@ -28,3 +28,4 @@ learner:
     collisions: true   # collisions read through the noise (docs/perceiving.md)
     held: true         # segments go on while a puck is held
     contacts: true     # and through contacts: touching pucks move as seen, the free ones are scored
+    held_mass: true    # the held puck is scored too: how it follows the cursor shows its mass

@@ -87,6 +87,11 @@ class SegmentConfig:
         "a segment goes on while a puck is held: the held puck moves as seen, the others by the free step, and only "
         "those others are scored (a wall or puck contact still ends it)",
     )
+    held_mass: bool = option(
+        True,
+        "held: the held puck is rolled too, pulled each frame by the cursor's impulse over its mass under each "
+        "setup, and scored, so holding and shaking a puck show its mass; off: it moves as seen and is not scored",
+    )
     contacts: bool = option(
         True,
         "a segment goes on through contacts: a puck touching a wall or another puck is driven as seen (as a held "

@@ -12,7 +12,7 @@ evidence is kept as the same two sums the ideal observer keeps.
 
 A segment starts at the first frame from which the motion is free and runs ``segment_frames`` frames or up to its
 first window not in free motion (a contact or a held puck: the free step knows no collisions), so this observer
-sees fewer frames than the ideal one, which replays contacts too. Three additions read what an experiment shows
+sees fewer frames than the ideal one, which replays contacts too. Four additions read what an experiment shows
 (docs/perceiving.md), each a flag of :class:`~physlearn.inference.config.SegmentConfig`, all on by default:
 
 - ``held``: a segment goes on while a puck is held (only a wall or puck contact ends it). The held puck moves as
@@ -20,6 +20,11 @@ sees fewer frames than the ideal one, which replays contacts too. Three addition
   pucks are rolled by the free step under each setup (feeling the held puck's pair forces where it is, with the
   held damping once they have been held, :meth:`~physlearn.inference.history.FrameHistory.damped`), and only they
   are scored (the held puck's error is zero). Encroaching, holding one puck near another, then shows the forces.
+- ``held_mass`` (with ``held``): the held puck is rolled and scored too. After each frame the world pulls it toward
+  the cursor by an impulse of ``DRAG_IMPULSE_GAIN`` per metre, so its velocity changes by that over its mass: the
+  rollout gives it that pull under each setup's masses (:meth:`SegmentObserver._pull_held`), from the seen cursor
+  and its rolled position. Holding, dragging or shaking a puck then shows its mass, as people's shaking does
+  (measured on the headroom plays: docs/perceiving.md).
 - ``collisions``: each clean two-puck collision is read through the noise by the momentum balance of velocities
   fitted to the seen positions on each side (:mod:`physlearn.inference.collisions`, whose docstring derives it).
 - ``contacts``: a contact ends a segment only for the pucks that touch. A segment rolls and scores the pucks that
@@ -56,11 +61,11 @@ from physlearn.inference.history import FrameHistory
 from physlearn.inference.ideal import PosteriorReadings
 from physlearn.inference.rollout import SetupRollout
 from physlearn.models.relational import RelationalPredictor
-from physlearn.models.world_latent import MASSES, all_latents
+from physlearn.models.world_latent import MASSES, all_latents, body_masses
 from physlearn.observer.hypotheses import full_space
 from physlearn.observer.posterior import Evidence, log_posterior_from, normalised
-from physlearn.world.constants import N_PUCKS
-from physlearn.world.layout import HELD, POS, VEL, puck_view
+from physlearn.world.constants import DRAG_IMPULSE_GAIN, N_PUCKS
+from physlearn.world.layout import CURSOR, HELD, POS, VEL, puck_view
 
 
 @dataclass(frozen=True)
@@ -91,6 +96,8 @@ class SegmentObserver(PosteriorReadings):
         self.latents = torch.from_numpy(all_latents().copy())
         #: The free step under every setup at once (the model's ``free_step``, setups last).
         self.rollout = SetupRollout(self.latents)
+        #: (4, H) each puck's body mass under each setup (the held puck's answer to the cursor's pull).
+        self.body_masses = body_masses(self.latents).T.contiguous()
         self.reset()
 
     def reset(self) -> None:
@@ -153,15 +160,19 @@ class SegmentObserver(PosteriorReadings):
 
         Only the pucks' state is rolled (the free step reads nothing else), from the frame's, setups last
         (:class:`~physlearn.inference.rollout.SetupRollout`); every setup shares the frames' damping."""
-        seen = torch.from_numpy(puck_view(self.history.frames[start : start + k + 1]).copy())  # (k + 1, 4, 4)
+        window = self.history.frames[start : start + k + 1]
+        seen = torch.from_numpy(puck_view(window).copy())  # (k + 1, 4, 4)
         pos, vel = self.rollout.start(seen[0])
         # Without held and contacts a segment holds no held puck and drives none, so these change nothing there.
-        held = self.history.frames[start : start + k + 1, HELD] > 0.5
+        held = window[:, HELD] > 0.5
         damped = torch.from_numpy(self.history.damped(np.arange(start + 1, start + k + 1)))  # (k, 4), per step
         predicted = torch.empty(k, N_PUCKS, 2, self.rollout.setups, dtype=seen.dtype)
+        cursor = torch.from_numpy(window[:, CURSOR].copy())  # (k + 1, 2)
         for step in range(k):
+            if self._reads_held_mass:
+                pos, vel = self._pull_held(pos, vel, np.flatnonzero(held[step]), cursor[step])
             pos, vel = self.rollout.step(pos, vel, damped[step])
-            moved = np.flatnonzero(driven | held[step] | held[step + 1])
+            moved = np.flatnonzero(driven if self._reads_held_mass else driven | held[step] | held[step + 1])
             if len(moved):  # the cursor or a contact moves them: their state is the frame's
                 pos[moved] = seen[step + 1, moved][:, POS, None]
                 vel[moved] = seen[step + 1, moved][:, VEL, None]
@@ -173,6 +184,22 @@ class SegmentObserver(PosteriorReadings):
         noise = self.rng.standard_normal((self.config.perceivers, *error.shape[1:]))  # each perceiver's own draws
         self.noise_dot += np.einsum("hkd,nkd->nh", error, noise)
         self.frames_scored += k
+
+    @property
+    def _reads_held_mass(self) -> bool:
+        """Whether held pucks are rolled under the cursor's pull and scored (``held_mass``, which needs ``held``)."""
+        return self.config.held and self.config.held_mass
+
+    def _pull_held(
+        self, pos: torch.Tensor, vel: torch.Tensor, pulled: np.ndarray, cursor: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The cursor's impulse on the held pucks ``pulled`` after a frame is recorded, as the world gives it
+        (``DRAG_IMPULSE_GAIN`` per metre to the cursor, over the puck's body mass under each setup)."""
+        if len(pulled):
+            vel = vel.clone()
+            pull = cursor[None, :, None] - pos[pulled]  # (n, 2, H)
+            vel[pulled] += DRAG_IMPULSE_GAIN * pull / self.body_masses[pulled, None]
+        return pos, vel
 
     @property
     def collisions_read(self) -> int:

@@ -45,9 +45,11 @@ def _frames(setup: WorldSetup, start: StartState, actions: list[int]) -> np.ndar
     return replay([TrialSpec(setup, start, np.array(actions, dtype=np.int64))])[0]
 
 
-def _observer(frames: np.ndarray, collisions: bool = False, held: bool = False, contacts: bool = False):
+def _observer(
+    frames: np.ndarray, collisions: bool = False, held: bool = False, contacts: bool = False, held_mass: bool = True
+):
     """The perceiving learner at SIGMA after ``frames``; every flag off: the learner before wave 10."""
-    segments = SegmentConfig(sigma=SIGMA, collisions=collisions, held=held, contacts=contacts)
+    segments = SegmentConfig(sigma=SIGMA, collisions=collisions, held=held, contacts=contacts, held_mass=held_mass)
     config = LearnerConfig(method="segments", segments=segments)
     inference = load_learner(config).inference()
     for k in range(0, len(frames), 5):  # as the experimenter feeds it: one action at a time
@@ -205,3 +207,20 @@ def test_a_puck_pushed_into_another_and_let_go_shows_the_true_heavy_puck(heavy, 
     zero = np.zeros_like(evidence.noise_dot)
     exact = CollisionEvidence(evidence.misfit, zero, zero, evidence.collisions)
     assert _heavy_marginal(exact.log_likelihood(0.01))[HEAVY_CHOICES.index(heavy)] > 0.95
+
+
+@pytest.mark.parametrize("heavy", ["A", "B"])
+def test_shaking_a_held_puck_shows_its_mass(heavy):
+    """The cursor grabs A and shakes it for 24 actions, away from the others; no forces. How A follows the cursor's
+    pull shows its mass: heavy, it is named; light, it is ruled out. Without held_mass the held puck is not scored
+    and the mass marginal stays near the prior."""
+    setup = WorldSetup.parse([0, 0, 0, 0, 0, 0, heavy])
+    start = StartState(pos=np.array([[3.0, 2.0], [4.6, 3.2], [0.8, 0.8], [5.2, 0.8]]), vel=np.zeros((4, 2)))
+    shake = [Action.PLUS_X, Action.PLUS_X, Action.MINUS_X, Action.MINUS_X, Action.PLUS_Y, Action.PLUS_Y]
+    shake += [Action.MINUS_Y, Action.MINUS_Y]
+    frames = _frames(setup, start, [int(Action.CLICK)] + [int(a) for a in shake] * 3 + [int(Action.NONE)] * 3)
+    a = HEAVY_CHOICES.index("A")
+    read = _heavy_marginal(_observer(frames, held=True, contacts=True).log_probabilities())
+    unread = _heavy_marginal(_observer(frames, held=True, contacts=True, held_mass=False).log_probabilities())
+    assert read[a] > 0.9 if heavy == "A" else read[a] < 0.05
+    assert 0.1 < unread[a] < 0.3
