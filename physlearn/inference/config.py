@@ -84,8 +84,8 @@ class SegmentConfig:
     )
     held: bool = option(
         True,
-        "a segment goes on while a puck is held: the held puck moves as seen, the others by the free step, and only "
-        "those others are scored (a wall or puck contact still ends it)",
+        "a segment goes on while a puck is held: the others move by the free step and are scored, the held puck as "
+        "held_mass says (a wall or puck contact still ends it)",
     )
     held_mass: bool = option(
         True,
@@ -96,7 +96,7 @@ class SegmentConfig:
         True,
         "a segment goes on through contacts: a puck touching a wall or another puck is driven as seen (as a held "
         "one is), the pucks in free motion are rolled and scored, and a segment ends only where one of those touches "
-        "something (held pucks are driven too, whatever held says)",
+        "something (a held puck is driven too, unless held and held_mass roll it)",
     )
     perceivers: int = option(
         1,

@@ -15,11 +15,12 @@ first window not in free motion (a contact or a held puck: the free step knows n
 sees fewer frames than the ideal one, which replays contacts too. Four additions read what an experiment shows
 (docs/perceiving.md), each a flag of :class:`~physlearn.inference.config.SegmentConfig`, all on by default:
 
-- ``held``: a segment goes on while a puck is held (only a wall or puck contact ends it). The held puck moves as
-  seen (it follows the cursor, which the observer sees): at each rolled step its state is the frame's, the other
-  pucks are rolled by the free step under each setup (feeling the held puck's pair forces where it is, with the
-  held damping once they have been held, :meth:`~physlearn.inference.history.FrameHistory.damped`), and only they
-  are scored (the held puck's error is zero). Encroaching, holding one puck near another, then shows the forces.
+- ``held``: a segment goes on while a puck is held (only a wall or puck contact ends it). Without ``held_mass`` the
+  held puck moves as seen (it follows the cursor, which the observer sees): at each rolled step its state is the
+  frame's, the other pucks are rolled by the free step under each setup (feeling the held puck's pair forces where
+  it is, with the held damping once they have been held,
+  :meth:`~physlearn.inference.history.FrameHistory.damped`), and only they are scored (the held puck's error is
+  zero). Encroaching, holding one puck near another, then shows the forces.
 - ``held_mass`` (with ``held``): the held puck is rolled and scored too. After each frame the world pulls it toward
   the cursor by an impulse of ``DRAG_IMPULSE_GAIN`` per metre, so its velocity changes by that over its mass: the
   rollout gives it that pull under each setup's masses (:meth:`SegmentObserver._pull_held`), from the seen cursor
@@ -29,7 +30,8 @@ sees fewer frames than the ideal one, which replays contacts too. Four additions
   fitted to the seen positions on each side (:mod:`physlearn.inference.collisions`, whose docstring derives it).
 - ``contacts``: a contact ends a segment only for the pucks that touch. A segment rolls and scores the pucks that
   touch nothing at its first step (:attr:`~physlearn.inference.history.FrameHistory.puck_untouched`) and drives the
-  others by the frames, as held pucks are driven; it ends where one of the rolled pucks touches something. Without
+  others by the frames, as a held puck is without ``held_mass``; it ends where one of the rolled pucks touches
+  something. Without
   it one puck resting against a wall hid every other puck.
 
 The evidence is kept as sigma-free sums (:meth:`SegmentObserver.evidence`), so a calibration scores every sigma
