@@ -56,14 +56,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from physlearn.models.relational import FREE_DAMPING_FACTOR, HELD_DAMPING_FACTOR
 from physlearn.world.constants import (
     CENTRE_X_MAX,
     CENTRE_X_MIN,
     CENTRE_Y_MAX,
     CENTRE_Y_MIN,
     DT,
-    FREE_DAMPING,
-    HELD_DAMPING,
     N_PUCKS,
     PUCK_RADIUS,
 )
@@ -101,6 +100,12 @@ def _near_wall(pos: np.ndarray) -> np.ndarray:
     )
 
 
+def damping_factors(damped: np.ndarray) -> np.ndarray:
+    """Each puck's velocity factor over each step (the damping alone), for ``damped`` as :func:`collision_steps`
+    takes it: the held damping's where true, the free one's elsewhere."""
+    return np.where(damped, HELD_DAMPING_FACTOR, FREE_DAMPING_FACTOR)
+
+
 def collision_steps(frames: np.ndarray, damped: np.ndarray) -> list[tuple[int, int, int, np.ndarray, np.ndarray]]:
     """The clean two-puck collisions between consecutive ``frames`` (T, 22): (step t (frame t-1 -> t), i, j,
     r_i, r_j) for each step where exactly one pair touches, both away from the walls, nothing held; ``r`` is each
@@ -110,7 +115,7 @@ def collision_steps(frames: np.ndarray, damped: np.ndarray) -> list[tuple[int, i
     pucks = puck_view(frames)
     pos, vel = pucks[..., POS], pucks[..., VEL]
     held = frames[:, HELD].max(axis=1) > 0.5
-    factor = np.where(damped, 1.0 - DT * HELD_DAMPING, 1.0 - DT * FREE_DAMPING)
+    factor = damping_factors(damped)
     for t in range(1, len(frames)):
         if held[t - 1] or held[t]:
             continue
@@ -215,6 +220,7 @@ class PerceivedCollisions:
         held = frames[:, HELD] > 0.5
         clear = ~(touching.any(axis=2) | _near_wall(pos) | held)  # (T, 4): a puck in free motion in that frame
         waiting = []
+        factors = damping_factors(damped)
         for t, i, j in self.pending:
             run = np.flatnonzero(~touching[:, i, j])
             before, after = run[run < t], run[run > t]
@@ -232,7 +238,6 @@ class PerceivedCollisions:
                 continue  # a third puck or a wall took part: momentum is not the pair's alone
             if held[during][:, [i, j]].any():
                 continue
-            factors = np.where(damped, 1.0 - DT * HELD_DAMPING, 1.0 - DT * FREE_DAMPING)
             self._read(pos, clear, factors, (start, t, int(after[0])), i, j)
         self.pending = waiting
 
@@ -253,11 +258,9 @@ class PerceivedCollisions:
         start, step, end = span
         change, noise, spread = [], [], []
         for puck in (i, j):
-            before, after = self._line(clear, puck, start - 1, -1), self._line(clear, puck, end, 1)
-            if min(len(before), len(after)) < MIN_LINE_FRAMES:
-                return
             f = factors[:, puck]
-            before, after = _speed_kept(f, before, start - 1), _speed_kept(f, after, end)
+            before = _speed_kept(f, self._line(clear, puck, start - 1, -1), start - 1)
+            after = _speed_kept(f, self._line(clear, puck, end, 1), end)
             if min(len(before), len(after)) < MIN_LINE_FRAMES:
                 return
             # Each line's velocity at its end nearest the collision, carried by the damping to the impulse's step.

@@ -170,11 +170,12 @@ class SegmentObserver(PosteriorReadings):
         damped = torch.from_numpy(self.history.damped(np.arange(start + 1, start + k + 1)))  # (k, 4), per step
         predicted = torch.empty(k, N_PUCKS, 2, self.rollout.setups, dtype=seen.dtype)
         cursor = torch.from_numpy(window[:, CURSOR].copy())  # (k + 1, 2)
+        pulls_held = self._reads_held_mass
         for step in range(k):
-            if self._reads_held_mass:
-                pos, vel = self._pull_held(pos, vel, np.flatnonzero(held[step]), cursor[step])
+            if pulls_held:
+                self._pull_held(pos, vel, np.flatnonzero(held[step]), cursor[step])
             pos, vel = self.rollout.step(pos, vel, damped[step])
-            moved = np.flatnonzero(driven if self._reads_held_mass else driven | held[step] | held[step + 1])
+            moved = np.flatnonzero(driven if pulls_held else driven | held[step] | held[step + 1])
             if len(moved):  # the cursor or a contact moves them: their state is the frame's
                 pos[moved] = seen[step + 1, moved][:, POS, None]
                 vel[moved] = seen[step + 1, moved][:, VEL, None]
@@ -192,16 +193,12 @@ class SegmentObserver(PosteriorReadings):
         """Whether held pucks are rolled under the cursor's pull and scored (``held_mass``, which needs ``held``)."""
         return self.config.held and self.config.held_mass
 
-    def _pull_held(
-        self, pos: torch.Tensor, vel: torch.Tensor, pulled: np.ndarray, cursor: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """The cursor's impulse on the held pucks ``pulled`` after a frame is recorded, as the world gives it
-        (``DRAG_IMPULSE_GAIN`` per metre to the cursor, over the puck's body mass under each setup)."""
+    def _pull_held(self, pos: torch.Tensor, vel: torch.Tensor, pulled: np.ndarray, cursor: torch.Tensor) -> None:
+        """Give the held pucks ``pulled`` the cursor's impulse after a frame is recorded, as the world does
+        (``DRAG_IMPULSE_GAIN`` per metre to the cursor, over the puck's body mass under each setup), in ``vel``
+        (the rolled state, this segment's own, as the driven pucks' state is set in place)."""
         if len(pulled):
-            vel = vel.clone()
-            pull = cursor[None, :, None] - pos[pulled]  # (n, 2, H)
-            vel[pulled] += DRAG_IMPULSE_GAIN * pull / self.body_masses[pulled, None]
-        return pos, vel
+            vel[pulled] += DRAG_IMPULSE_GAIN * (cursor[None, :, None] - pos[pulled]) / self.body_masses[pulled, None]
 
     @property
     def collisions_read(self) -> int:
