@@ -37,7 +37,7 @@ class ExperimenterConfig(RQNTrainingConfig):
         choices=QUESTION_MODES,
     )
     held_out_every: int = option(
-        5, "every this many-th setup (in the 3,645's order) is held out of training for the evaluation", min=2
+        5, "every this many-th setup (of the 3,645, shuffled once) is held out of training for the evaluation", min=2
     )
     exclude_setups: list[Any] = option(
         [], "setups never trained on besides the held-out ones ([f_AB, .., heavy] lists): a judge run's held-out worlds"

@@ -8,6 +8,7 @@ learner (its own inference per world) watches every policy's frames, so identifi
 from __future__ import annotations
 
 from collections.abc import Collection, Sequence
+from functools import lru_cache
 
 import numpy as np
 
@@ -24,10 +25,27 @@ from physlearn.world.layout import HELD
 from physlearn.world.setups import WorldSetup, random_setup
 from physlearn.world.start_states import StartState, sample_start
 
+#: The seed of the fixed shuffle of the 3,645 setups that picks the held-out ones (:func:`is_held_out`).
+HELD_OUT_SHUFFLE_SEED = 20261221
+#: How the held-out setups are picked, as stage identities record it: a change here makes older training stages
+#: (which drew from other setups) refused, not reused.
+HELD_OUT_RULE = f"every k-th of the setups shuffled with seed {HELD_OUT_SHUFFLE_SEED}"
+
+
+@lru_cache(maxsize=1)
+def _held_out_ranks() -> np.ndarray:
+    """Each setup's place (in ``full_space()`` order) in a fixed shuffle of the 3,645."""
+    ranks = np.empty(len(full_space()), dtype=np.int64)
+    ranks[np.random.default_rng(HELD_OUT_SHUFFLE_SEED).permutation(len(ranks))] = np.arange(len(ranks))
+    return ranks
+
 
 def is_held_out(setup: WorldSetup, every: int) -> bool:
-    """Whether a setup is held out of training: every ``every``-th of the 3,645 in ``full_space()`` order."""
-    return full_space().index(setup) % every == 0
+    """Whether a setup is held out of training: every ``every``-th of the 3,645 in a fixed shuffle.
+
+    Not every ``every``-th in ``full_space()`` order: the heavy puck is that order's fastest index over its five
+    choices, so at ``every`` 5 the held-out setups all had puck A heavy and training never did."""
+    return _held_out_ranks()[full_space().index(setup)] % every == 0
 
 
 def draw_setups(

@@ -2,6 +2,7 @@
 the noisy-TV variant."""
 
 import json
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -16,10 +17,12 @@ from physlearn.experimenter import load_policy
 from physlearn.experimenter.noisy_tv import NoisyTVConfig, NoisyTVWorlds, install, noisy_tv_share
 from physlearn.experimenter.play import draw_setups, is_held_out
 from physlearn.experimenter.state import CONTEXT_SIZE
+from physlearn.observer.hypotheses import full_space
 from physlearn.runs import save_checkpoint
 from physlearn.world.constants import FRAMES_PER_ACTION
 from physlearn.world.cursor import N_ACTIONS, Action
 from physlearn.world.layout import CURSOR, HELD, POS, puck_view
+from physlearn.world.setups import HEAVY_CHOICES
 from physlearn.world.simulator import BatchedWorlds
 from physlearn.world.start_states import sample_start
 
@@ -105,6 +108,22 @@ def test_training_never_draws_a_held_out_setup():
     rng = np.random.default_rng(0)
     assert not any(is_held_out(s, 5) for s in draw_setups(rng, 200, 5, held_out=False))
     assert all(is_held_out(s, 5) for s in draw_setups(rng, 20, 5, held_out=True))
+
+
+def test_held_out_and_training_setups_each_hold_every_heavy_puck_and_force():
+    """Every 5th setup in the 3,645's order would hold out only puck-A-heavy setups (the heavy puck is that order's
+    fastest index over five choices), leaving training none."""
+    space = full_space().setups
+    for every in (2, 5, 10):
+        held = [s for s in space if is_held_out(s, every)]
+        trained = [s for s in space if not is_held_out(s, every)]
+        assert abs(len(held) - len(space) / every) <= 1
+        for setups in (held, trained):
+            heavy = Counter(s.heavy for s in setups)
+            assert set(heavy) == set(HEAVY_CHOICES)
+            assert max(heavy.values()) / min(heavy.values()) < 1.35
+            for pair in range(6):
+                assert len({s.strengths[pair] for s in setups}) == 3
 
 
 def test_the_noisy_tv_kicks_one_puck_only_when_asked():
