@@ -60,8 +60,14 @@ def config_hash(identity: dict[str, Any]) -> str:
 #: Keys added to configs after runs were made with them -> the value that does what the code did before (module
 #: doc), matched on the dotted key's last parts: ``reward.baseline`` is the experimenter's (and a judge's
 #: ``experimenter.reward.baseline``), ``agent.reward_baseline`` a judge's play stage's agent, ``perceivers`` the
-#: perceiving learner's (``learner.segments.perceivers``) and a judge's read stage's (one perceiver, as before).
-ADDED_KEYS: dict[str, Any] = {"reward.baseline": "none", "agent.reward_baseline": "", "perceivers": 1}
+#: perceiving learner's (``learner.segments.perceivers``) and a judge's read stage's (one perceiver, as before),
+#: ``agent.skill_repeat`` a judge's agent's (read by the random_skills kind only, added with it).
+ADDED_KEYS: dict[str, Any] = {
+    "reward.baseline": "none",
+    "agent.reward_baseline": "",
+    "perceivers": 1,
+    "agent.skill_repeat": 6,
+}
 
 
 def added_as_before(dotted: str, asked: Any) -> bool:

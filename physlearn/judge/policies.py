@@ -11,6 +11,9 @@ An agent is named by an :class:`AgentSpec` (``name``, ``kind``, ``checkpoint``):
 
 * ``passive``: never acts (the cursor rests), as Bramley et al.'s passive viewers' videos;
 * ``random``: uniform random actions (:class:`~physlearn.agents.random_agent.RandomAgent`);
+* ``random_skills``: a uniformly random skill (:data:`~physlearn.agents.skills.SKILLS`) every ``skill_repeat``
+  actions: what a skills experimenter plays before it learns, so what its training added can be told from what
+  the skills give (:class:`~physlearn.experimenter.play.RandomSkillPolicy`);
 * ``catch``: the catch-pretrained RQN (a ``pretrain-catch`` checkpoint; ``checkpoint: ''`` pre-trains one in the
   run directory, :mod:`physlearn.judge.pretraining`);
 * ``rqn``: any RQN checkpoint (``{"network": state dict}``: catch pre-training's, ``train``'s, figure 6.3's);
@@ -39,7 +42,7 @@ from physlearn.envs.episodes import none_actions
 from physlearn.errors import InputError
 from physlearn.runs import load_checkpoint
 
-KINDS = ("passive", "random", "catch", "rqn", "experimenter") + EXPERIMENTS
+KINDS = ("passive", "random", "random_skills", "catch", "rqn", "experimenter") + EXPERIMENTS
 #: The kinds that need a checkpoint (catch and experimenter may leave it empty: the judge trains one).
 NEEDS_CHECKPOINT = ("rqn",)
 #: The kinds the judge trains itself when their checkpoint is empty.
@@ -69,6 +72,7 @@ class AgentSpec:
         "", "rqn, experimenter: the checkpoint; catch, experimenter: '' trains one in the run dir (pretrain/<name>)"
     )
     epsilon: float = option(0.0, "rqn, catch: share of random actions (0: greedy)", min=0.0, max=1.0)
+    skill_repeat: int = option(6, "random_skills: actions each drawn skill is held for", min=1, max=1000)
     reward: str = option(
         "",
         "experimenter with checkpoint '': the reward kind it trains on (physlearn.experimenter.rewards: id_progress, "
@@ -199,6 +203,8 @@ def build_policy(spec: AgentSpec, seed: int, field: str = "agent", checkpoint: s
         return PassivePolicy(spec.name)
     if spec.kind == "random":
         return RandomPolicy(spec.name, seed)
+    if spec.kind == "random_skills":
+        return random_skills_policy(spec.name, spec.skill_repeat, seed)
     if spec.kind in ("catch", "rqn"):
         return RQNPolicy(spec.name, rqn_weights(path, f"{field}.checkpoint"), spec.epsilon, seed)
     if spec.kind in EXPERIMENTS:
@@ -206,6 +212,16 @@ def build_policy(spec: AgentSpec, seed: int, field: str = "agent", checkpoint: s
     if spec.kind == "experimenter":
         return experimenter_policy(spec.name, path, f"{field}.checkpoint")
     raise InputError(f"{field}.kind", f"{spec.kind!r}: choose from {', '.join(KINDS)}")
+
+
+def random_skills_policy(name: str, repeat: int, seed: int) -> Any:
+    """Random skills every ``repeat`` actions (imported here, as :func:`experimenter_policy`)."""
+    from physlearn.experimenter.actions import SKILLS_MODE, Choices
+    from physlearn.experimenter.play import RandomSkillPolicy
+
+    policy = RandomSkillPolicy(Choices(SKILLS_MODE, repeat), seed)
+    policy.name = name
+    return policy
 
 
 def experimenter_policy(name: str, path: str, field: str) -> Any:

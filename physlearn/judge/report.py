@@ -37,6 +37,9 @@ from physlearn.observer.strategies import CODES, people
 from physlearn.world.constants import FPS, TRIAL_FRAMES
 
 FIGURE = "judgements.png"
+#: The agents every experimenter (and scripted experiment) is tested against: watching, random actions, and random
+#: skills (what a skills experimenter plays before it learns).
+BASELINE_KINDS = ("random", "random_skills", "passive")
 #: People's conditions, and how their lines are drawn.
 #: How the headroom family is introduced: scripted experiments, no training, the instrument's check.
 HEADROOM_WHO = "Headroom: each scripted experiment (no training; can any play beat watching with this learner?)"
@@ -308,7 +311,7 @@ def write_report(config, worlds: list, units: Sequence[Mapping[str, Any]]) -> Pa
     tests = pairwise_tests(units, agents, frames)
     shares = strategy_shares(units, agents)
     experimenters = [s.name for s in config.agents if s.kind == "experimenter"]
-    baselines = [s.name for s in config.agents if s.kind in ("random", "passive")]
+    baselines = [s.name for s in config.agents if s.kind in BASELINE_KINDS]
     verdict = against_baselines(tests, experimenters, baselines, frames[-1])
     # The scripted experiments' own family: whether any play beats watching with this learner (the headroom).
     scripted = [s.name for s in config.agents if s.kind in EXPERIMENTS]

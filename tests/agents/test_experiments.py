@@ -9,7 +9,7 @@ from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy, check_specs
 from physlearn.observer.strategies import code_trial
 from physlearn.world.constants import FPS, PUCK_RADIUS
-from physlearn.world.layout import POS, puck_view
+from physlearn.world.layout import HELD, POS, puck_view
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
 
@@ -75,3 +75,21 @@ def test_drop_carries_the_asked_pucks_briefly_and_lets_go_near_the_partner():
     assert np.median(gaps) <= 0.3, np.round(gaps, 2)  # let go near the partner (rim to rim, m) ...
     assert "throwing" not in codes  # ... not thrown at it
     assert max(set(codes), key=codes.count) == "encroaching", codes  # the coder: mostly brought towards it
+
+
+def test_the_judge_builds_random_skills_that_hold_pucks_and_repeat_by_seed():
+    """Random skills (the skills experimenter before it learns) grab and hold pucks, as random actions hardly do."""
+    spec = AgentSpec("rs", "random_skills", skill_repeat=6)
+    check_specs([spec])
+    assert not spec.trained_in_run
+    setups = [WorldSetup.parse(w) for w in held_out_worlds(N_WORLDS, 0)]
+    starts = [sample_start(np.random.default_rng(k)) for k in range(N_WORLDS)]
+
+    def trial(seed: int) -> np.ndarray:
+        return np.asarray(play_trial(build_policy(spec, seed), setups, starts, None, 600))
+
+    first, again, other = trial(0), trial(0), trial(1)
+    np.testing.assert_array_equal(first, again)
+    assert not np.array_equal(first, other)
+    holding = (first[..., HELD] > 0.5).mean()
+    assert 0.1 < holding < 0.6, holding  # measured 0.2-0.33 in the experimenter's evaluations

@@ -63,3 +63,27 @@ def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_
     assert rows["force_asked_log_p"]["higher"] == rows["mass_asked_log_p"]["higher"] == 2
     assert abs(rows["force_asked_log_p"]["difference"] + np.log(LOG_SCORE_FLOOR)) < 1e-9
     assert "Headroom: each scripted experiment" in report.read_text()
+
+
+def test_random_skills_is_a_baseline_of_both_families(tmp_path, monkeypatch):
+    """A skills experimenter's random start is a baseline beside passive and random play, for the scripted too."""
+    read_with(monkeypatch, RightIfItActed())
+    config = load_config(
+        JudgeConfig,
+        None,
+        [
+            f"run_dir={tmp_path / 'run'}",
+            "worlds=2",
+            "seeds=1",
+            "trial_frames=300",
+            "times=[5]",
+            "agents=[{name: still, kind: passive}, {name: rs, kind: random_skills}, {name: enc, kind: encroach}]",
+            "ideal_observer=false",
+            "parallel=1",
+        ],
+    )
+    report = judge_run.judge(config, progress=False, log=lambda line: None)
+    summary = json.loads((report.parent / "summary.json").read_text())
+    assert {t["baseline"] for t in summary["headroom"]["tests"]} == {"still", "rs"}
+    assert {t["agent"] for t in summary["headroom"]["tests"]} == {"enc"}
+    assert summary["headroom"]["holm"]["family"] == 2 * len(COMPARED)
