@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -111,11 +112,26 @@ def _lookup(config: Any, dotted: str) -> Any:
     return config
 
 
-def stage_done(directory: str | Path, identity: dict[str, Any] | None = None) -> dict[str, Any] | None:
+def remade_inputs_only(made: Any, asked: dict[str, Any], inputs: Collection[str]) -> bool:
+    """Whether a marker's config ``made`` differs from ``asked`` only in ``inputs`` (dotted keys, each with its
+    sub-keys), each recorded in both: what an earlier stage of the same job made, made again since."""
+    differ = differing_keys(_normal(made), _normal(asked))
+    return bool(differ) and all(
+        any(d == key or d.startswith(key + ".") for key in inputs) and _lookup(made, d) is not None for d in differ
+    )
+
+
+def stage_done(
+    directory: str | Path, identity: dict[str, Any] | None = None, inputs: Collection[str] = ()
+) -> dict[str, Any] | None:
     """The marker of a stage that ran to its budget, or ``None``.
 
     With ``identity`` (the config the stage is asked for) a marker made by another config is refused
-    (:func:`check_made_by`), so a stale stage is never reused.
+    (:func:`check_made_by`), so a stale stage is never reused. ``inputs`` name the identity's keys that record an
+    input rather than a config (a checkpoint's digest): a marker that differs in those only, each recorded, is
+    ``None`` too, so the stage is redone. The config asked for is the one that made it; only its input was made
+    again (a retrained agent's plays are played again, not refused). A marker that lacks such a key was made
+    before the key was recorded, and is refused like any other difference.
     """
     path = Path(directory) / DONE_FILE
     if not path.exists():
@@ -123,6 +139,8 @@ def stage_done(directory: str | Path, identity: dict[str, Any] | None = None) ->
     done = read_json(path, "stage marker")
     if identity is not None:
         made = done.get(STAGE_CONFIG) if isinstance(done, dict) else None
+        if made is not None and inputs and remade_inputs_only(made, identity, inputs):
+            return None
         check_made_by(directory, made, identity, "this finished stage")
     return done
 

@@ -16,6 +16,11 @@ from physlearn.inference.learned_observer import LearnedObserver
 from physlearn.inference.segments import SegmentObserver
 from physlearn.models.factory import Predictor
 
+#: The version of the perceiving learner's reading code, recorded in the judge's read and experimenter training
+#: stages (physlearn.judge): bump it when a change to how it reads frames (physlearn.inference.segments,
+#: collisions.py) changes its readings without a config key, so stages read (or trained) the old way are refused.
+READING_VERSION = 1
+
 
 def build_inference(config: InferenceConfig, model: Predictor | None, weights: torch.Tensor | None):
     """The :class:`~physlearn.inference.base.WorldInference` ``config.method`` names, for a conditioned ``model``

@@ -30,9 +30,11 @@ from physlearn.config import config_to_dict
 from physlearn.errors import InputError
 from physlearn.experimenter.config import ExperimenterConfig
 from physlearn.experimenter.learner import LearnerConfig
+from physlearn.experimenter.play import HELD_OUT_RULE
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
 from physlearn.experiments.pretraining import catch_stage_config, catch_stage_note, pretrain_agent
 from physlearn.experiments.stages import JobStopped, mark_stage_done, stage_done
+from physlearn.inference.factory import READING_VERSION
 from physlearn.judge.policies import AgentSpec
 from physlearn.runs import CHECKPOINT_DIR
 
@@ -110,8 +112,13 @@ def baseline_note(baseline: str) -> str:
 
 
 def training_identity(training: ExperimenterConfig) -> dict[str, Any]:
-    """What an experimenter stage depends on: its whole training config but where it is written and its threads."""
-    return {k: v for k, v in config_to_dict(training).items() if k not in _NOT_IDENTITY}
+    """What an experimenter stage depends on: its whole training config but where it is written and its threads,
+    and two things the code decides with no config key: the rule that picks the setups it never trains on
+    (:data:`~physlearn.experimenter.play.HELD_OUT_RULE`) and the version of the learner's reading code it was paid
+    by (:data:`~physlearn.inference.factory.READING_VERSION`). A stage trained under another rule or reading is
+    refused, not reused."""
+    identity = {k: v for k, v in config_to_dict(training).items() if k not in _NOT_IDENTITY}
+    return {**identity, "held_out_rule": HELD_OUT_RULE, "reading_version": READING_VERSION}
 
 
 def catch_compare_config(config: JudgeConfig, root: Path) -> CompareConfig:

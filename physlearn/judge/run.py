@@ -2,7 +2,8 @@
 seed, a learner and the ideal observer read the frames, and the report compares the agents with people.
 
 Stages, each with its marker (:mod:`physlearn.experiments.stages`), so a re-run skips what is done and refuses, in
-one line, a stage made by another config (``--overwrite`` starts again); a signal stops the job between stages:
+one line, a stage made by another config or reading code (``--overwrite`` starts again), and plays (and reads)
+again an agent whose checkpoint's bytes changed (:func:`play_identity`); a signal stops the job between stages:
 
 * ``pretrain/catch``, ``pretrain/<agent>``: the agents the run trains itself, a catch agent and the experimenters
   with no checkpoint (:mod:`physlearn.judge.pretraining`; the experimenters against the judge's own learner);
@@ -36,7 +37,7 @@ from physlearn.config import save_config
 from physlearn.evaluation.predictor_table import load_predictor
 from physlearn.experiments.pretraining import held_out_worlds
 from physlearn.experiments.stages import mark_stage_done, stage_done
-from physlearn.inference.factory import build_inference
+from physlearn.inference.factory import READING_VERSION, build_inference
 from physlearn.inference.ideal import IdealObserverInference
 from physlearn.judge.config import JudgeConfig, validate
 from physlearn.judge.judging import SCORES, read_trial, trial_question
@@ -48,11 +49,18 @@ from physlearn.judge.tasks import map_stage
 from physlearn.models.config import ModelConfig
 from physlearn.models.factory import build_predictor
 from physlearn.observer.strategies import code_trial
+from physlearn.runs.checkpoints import checkpoint_sha256
 from physlearn.userfiles import read_bytes
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
 
 FRAMES_FILE = "frames.npy"
+#: A play identity's key for the digest of the agent's checkpoint (:func:`play_identity`).
+CHECKPOINT_DIGEST = "checkpoint_sha256"
+#: The keys of a play and of a read stage's identity that record an input, not a config: a stage that differs in
+#: these only is redone (its agent's checkpoint was made again), not refused.
+PLAY_INPUTS = (CHECKPOINT_DIGEST,)
+READ_INPUTS = tuple(f"play.{key}" for key in PLAY_INPUTS)
 #: The fresh learner's loss weights over x, y, vx, vy: equal, as it has no training set to take them from.
 UNIFORM_WEIGHTS = (0.25, 0.25, 0.25, 0.25)
 
@@ -98,8 +106,18 @@ class PlayTask:
 
 
 def play_identity(config: JudgeConfig, spec: AgentSpec, checkpoint: str, worlds: list, seed: int) -> dict[str, Any]:
-    """What a play stage depends on."""
-    return {
+    """What a play stage depends on: the agent, its checkpoint's path and what the file holds, the worlds, starts
+    and length.
+
+    What the checkpoint holds is the sha256 of its two files (:func:`~physlearn.runs.checkpoints.checkpoint_sha256`,
+    :data:`CHECKPOINT_DIGEST`), for every agent with one: one rule for an agent trained in the run (retrained at the
+    same path when its training stage was redone) and for a file given, which may be replaced outside the run. The
+    training stage's identity would miss both a file replaced and a stage retrained to another end under the same
+    config (cut by its time cap). The files are small (the default experimenter's .pt is 61 kB, hashed with its
+    manifest in 0.1 ms): a run's plays add milliseconds. The digest is an input, not a config: a play that differs
+    in it only is played again, not refused (:func:`stage_done`'s ``inputs``). An agent with no checkpoint
+    (passive, random, scripted) records none, so its identity is as before."""
+    identity = {
         "agent": dataclasses.asdict(spec),
         "checkpoint": checkpoint,
         "worlds": worlds,
@@ -107,6 +125,9 @@ def play_identity(config: JudgeConfig, spec: AgentSpec, checkpoint: str, worlds:
         "seed": seed,
         "trial_frames": config.trial_frames,
     }
+    if checkpoint:
+        identity[CHECKPOINT_DIGEST] = checkpoint_sha256(checkpoint)
+    return identity
 
 
 def play(task: PlayTask) -> np.ndarray:
@@ -134,11 +155,13 @@ class ReadTask:
 
 
 def read_identity(config: JudgeConfig, played: dict[str, Any], world_index: int) -> dict[str, Any]:
-    """What a read stage depends on: its play, its readers, and the scores a reading holds (a record read before a
+    """What a read stage depends on: its play, its readers, the version of the learner's reading code
+    (:data:`~physlearn.inference.factory.READING_VERSION`), and the scores a reading holds (a record read before a
     score was added lacks it, so it is refused rather than reported with a gap)."""
     return {
         "play": played,
         "scores": list(SCORES),
+        "reading_version": READING_VERSION,
         "predictor": config.predictor,
         "learner": dataclasses.asdict(config.learner),
         "perceivers": config.perceivers,
@@ -223,7 +246,7 @@ def play_all(config: JudgeConfig, checkpoints: dict[str, str], worlds: list, sto
         for seed in range(config.seeds):
             directory = config.root / "units" / spec.name / f"seed{seed}" / "play"
             identity = play_identity(config, spec, checkpoints[spec.name], worlds, seed)
-            if stage_done(directory, identity) is None:
+            if stage_done(directory, identity, PLAY_INPUTS) is None:
                 pending.append(PlayTask(config, spec, checkpoints[spec.name], worlds, seed, identity, directory))
             else:
                 plays[spec.name, seed] = (_load_frames(directory / FRAMES_FILE), identity)
@@ -255,7 +278,7 @@ def read_all(config: JudgeConfig, plays: dict, worlds: list, stop: Any, log) -> 
             for k, world in enumerate(worlds):
                 directory = config.root / "units" / spec.name / f"seed{seed}" / f"world{k:02d}"
                 identity = read_identity(config, played, k)
-                done = stage_done(directory, identity)
+                done = stage_done(directory, identity, READ_INPUTS)
                 if done is None:
                     pending.append(ReadTask(config, spec.name, k, world, seed, frames[k], identity, directory))
                 else:

@@ -143,6 +143,23 @@ def _non_finite_tensor(value: Any, name: str = "") -> str | None:
     return None
 
 
+def checkpoint_files(path: str | Path) -> tuple[Path, Path]:
+    """The ``.pt`` and the ``.json`` of the checkpoint ``path`` names (with its ``.pt`` suffix or none)."""
+    given = Path(path)
+    pt = given if given.suffix == ".pt" else given.with_suffix(".pt")
+    return pt, pt.with_suffix(".json")
+
+
+def checkpoint_sha256(path: str | Path) -> str:
+    """The sha256 of a checkpoint's two files, its ``.pt`` then its manifest: what it holds, the tensors and the
+    metadata a loader builds from (an agent's action mode, its counters). A missing file raises
+    :class:`InputError`."""
+    digest = hashlib.sha256()
+    for file in checkpoint_files(path):
+        digest.update(read_bytes(file, "checkpoint"))
+    return digest.hexdigest()
+
+
 def load_checkpoint(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """Read a checkpoint written by :func:`save_checkpoint`: (tensors, meta).
 
@@ -152,8 +169,7 @@ def load_checkpoint(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     import torch  # see save_checkpoint: only where checkpoints are touched
 
     given = Path(path)
-    pt = given if given.suffix == ".pt" else given.with_suffix(".pt")
-    js = pt.with_suffix(".json")
+    pt, js = checkpoint_files(given)
     if not pt.exists():
         if pt.is_symlink():
             raise InputError(str(pt), "is a symbolic link that leads nowhere (broken, or a loop)")

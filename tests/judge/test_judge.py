@@ -4,7 +4,9 @@ correction, the ideal observer beside a learner, and the command's run directory
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -21,17 +23,18 @@ from physlearn.evaluation.statistics import holm
 from physlearn.experimenter import train as experimenter_train
 from physlearn.experimenter.play import draw_setups
 from physlearn.experiments.pretraining import held_out_worlds
-from physlearn.experiments.stages import JobStopped
+from physlearn.experiments.stages import JobStopped, mark_stage_done
 from physlearn.inference.base import WorldJudgement
 from physlearn.inference.config import PERCEIVING_SIGMA
 from physlearn.inference.ideal import IdealObserverInference
+from physlearn.judge import pretraining as judge_pretraining
 from physlearn.judge import run as judge_run
 from physlearn.judge.comparisons import against_baselines, pairwise_tests
 from physlearn.judge.config import JudgeConfig
 from physlearn.judge.judging import read_trial, trial_question
 from physlearn.judge.play import play_trial
 from physlearn.judge.policies import AgentSpec, build_policy
-from physlearn.judge.pretraining import experimenter_training
+from physlearn.judge.pretraining import experimenter_training, pretrain_jobs, training_identity
 from physlearn.models.world_latent import setup_latent
 from physlearn.observer.config import ObserverConfig
 from physlearn.observer.hypotheses import full_space
@@ -223,6 +226,12 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
     monkeypatch.setattr(judge_run, "SCORES", ("force", "mass", "asked", "other"))
     with pytest.raises(InputError, match="another config: scores"):
         judge_run.judge(_tiny(tmp_path), progress=False, log=lambda line: None)
+    monkeypatch.undo()
+    read_with(monkeypatch, ByWorld())
+    # a reading made by older reading code (no config key tells) is refused too
+    monkeypatch.setattr(judge_run, "READING_VERSION", judge_run.READING_VERSION + 1)
+    with pytest.raises(InputError, match="another config: reading_version"):
+        judge_run.judge(_tiny(tmp_path), progress=False, log=lambda line: None)
 
 
 @pytest.mark.parametrize(
@@ -310,6 +319,60 @@ def test_an_experimenter_with_no_checkpoint_is_trained_with_the_judges_learner_t
     )
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and "another config: episodes" in err and str(stage) in err
+
+
+def test_a_retrained_experimenter_is_played_and_read_again_and_the_others_are_reused(tmp_path):
+    judge_run.judge(_with_experimenter(tmp_path), progress=False, log=lambda line: None)
+    config = _with_experimenter(tmp_path, "experimenter.episodes=3")
+    shutil.rmtree(config.root / "pretrain" / "xp")  # its training stage removed: this run retrains it, longer
+    lines: list[str] = []
+    judge_run.judge(config, progress=False, log=lines.append)
+    assert [line.split(",")[0] for line in lines if line.startswith(("pre-trained:", "played:"))] == [
+        "pre-trained: xp (experimenter)",
+        "played: xp seed 0",
+    ]
+    read = [line.split(":")[0] for line in lines if " world " in line]
+    assert read == ["xp seed 0 world 0", "xp seed 0 world 1"]  # its reads redone, the passive agent's reused
+    play = json.loads((config.root / "units" / "xp" / "seed0" / "play" / "done.json").read_text())
+    checkpoint = config.root / "pretrain" / "xp" / "checkpoints" / "latest"
+    held = checkpoint.with_suffix(".pt").read_bytes() + checkpoint.with_suffix(".json").read_bytes()
+    assert play["config"][judge_run.CHECKPOINT_DIGEST] == hashlib.sha256(held).hexdigest()
+
+
+def test_a_checkpoints_bytes_are_a_play_stages_input_redone_when_changed_and_none_without_one(tmp_path):
+    config, worlds = _tiny(tmp_path), [[0, 3, 0, 3, -3, 0, "B"]]
+    passive = judge_run.play_identity(config, AgentSpec("p", "passive"), "", worlds, 0)
+    assert judge_run.CHECKPOINT_DIGEST not in passive  # as before: its old plays are reused
+    torch.manual_seed(1)
+    path = save_checkpoint(tmp_path / "agent", {"network": RQNetwork(8).state_dict()}, {"hidden": 8})
+    spec = AgentSpec("r", "rqn", str(path))
+    made = judge_run.play_identity(config, spec, str(path), worlds, 0)
+    stage = tmp_path / "play"
+    mark_stage_done(stage, {}, made)
+    assert judge_run.stage_done(stage, made, judge_run.PLAY_INPUTS) is not None
+    save_checkpoint(tmp_path / "agent", {"network": RQNetwork(8).state_dict()}, {"hidden": 8})  # other weights
+    asked = judge_run.play_identity(config, spec, str(path), worlds, 0)
+    assert asked != made and judge_run.stage_done(stage, asked, judge_run.PLAY_INPUTS) is None  # played again
+    with pytest.raises(InputError, match="another config: checkpoint_sha256 .*, seed"):  # not its input only
+        judge_run.stage_done(stage, {**asked, "seed": 1}, judge_run.PLAY_INPUTS)
+    old = {k: v for k, v in made.items() if k != judge_run.CHECKPOINT_DIGEST}
+    mark_stage_done(stage, {}, old)  # a play marked before the digest was recorded: refused, not redone
+    with pytest.raises(InputError, match="another config: checkpoint_sha256"):
+        judge_run.stage_done(stage, asked, judge_run.PLAY_INPUTS)
+
+
+@pytest.mark.parametrize("constant, key", [("HELD_OUT_RULE", "held_out_rule"), ("READING_VERSION", "reading_version")])
+def test_an_experimenter_trained_under_another_held_out_rule_or_reading_code_is_refused(
+    tmp_path, monkeypatch, constant, key
+):
+    config = _with_experimenter(tmp_path)
+    worlds = held_out_worlds(config.worlds, config.world_seed)
+    training = experimenter_training(config, config.agents[1], worlds, config.root.resolve())
+    mark_stage_done(training.run_dir, {}, training_identity(training))
+    assert pretrain_jobs(config, worlds)[1][0].name == "xp"  # matches (no checkpoint yet: trained again)
+    monkeypatch.setattr(judge_pretraining, constant, f"{getattr(judge_pretraining, constant)}, changed")
+    with pytest.raises(InputError, match=f"another config: {key}"):
+        pretrain_jobs(config, worlds)
 
 
 def test_the_training_worlds_of_an_experimenter_exclude_the_judges_held_out_worlds(monkeypatch):
