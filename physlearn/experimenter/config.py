@@ -32,8 +32,8 @@ class ExperimenterConfig(RQNTrainingConfig):
     episode_actions: int = option(60, "actions an episode (5 frames each; a whole trial is 360)", min=1, max=100_000)
     questions: str = option(
         "none",
-        "none: the reward is about the whole setup; random: each episode asks one question, drawn, as the RQN's "
-        "input, and the reward is about it only; or one question for every episode (mass, force:AB .. force:CD)",
+        "none: the reward is about the whole setup; random: each episode asks one question (mass half the time), as "
+        "the RQN's input, and the reward is about it only; or one question for every episode (mass, force:AB ..)",
         choices=QUESTION_MODES,
     )
     held_out_every: int = option(

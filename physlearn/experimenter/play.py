@@ -17,7 +17,7 @@ from physlearn.experimenter.actions import Choices, HeldChoice
 from physlearn.experimenter.agent import ExperimenterWorlds
 from physlearn.experimenter.learner import FrozenLearner
 from physlearn.experimenter.noisy_tv import NoisyTVConfig, install, noisy_tv_share
-from physlearn.experimenter.questions import QUESTIONS
+from physlearn.experimenter.questions import MASS, QUESTIONS
 from physlearn.experimenter.rewards import learner_uncertainty
 from physlearn.observer.hypotheses import full_space
 from physlearn.world.cursor import N_ACTIONS, Action
@@ -170,11 +170,19 @@ def held_out_worlds(seed: int, n: int, every: int) -> tuple[list[WorldSetup], li
 
 
 def draw_questions(mode: str, n: int, rng: np.random.Generator) -> list[str | None]:
-    """``n`` worlds' questions for ``ExperimenterConfig.questions``: none, random (drawn from ``rng``), or one."""
+    """``n`` worlds' questions for ``ExperimenterConfig.questions``: none, random (drawn from ``rng``), or one.
+
+    ``random`` draws as the judge asks (:func:`physlearn.judge.judging.trial_question`) and as people were asked:
+    the mass question half the time, else the force question on a uniformly drawn pair. Uniform over the seven
+    questions would ask about mass one episode in seven, so a question-directed agent would hardly train on the
+    question half its judged trials ask."""
     if mode == "none":
         return [None] * n
     if mode == "random":
-        return [QUESTIONS[k] for k in rng.integers(0, len(QUESTIONS), n)]
+        pairs = [q for q in QUESTIONS if q != MASS]
+        mass = rng.random(n) < 0.5
+        drawn = rng.integers(0, len(pairs), n)
+        return [MASS if m else pairs[k] for m, k in zip(mass, drawn)]
     return [mode] * n
 
 

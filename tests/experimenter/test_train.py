@@ -15,7 +15,8 @@ from physlearn.envs.episodes import EpisodeBatch
 from physlearn.errors import InputError
 from physlearn.experimenter import load_policy
 from physlearn.experimenter.noisy_tv import NoisyTVConfig, NoisyTVWorlds, install, noisy_tv_share
-from physlearn.experimenter.play import draw_setups, is_held_out
+from physlearn.experimenter.play import draw_questions, draw_setups, is_held_out
+from physlearn.experimenter.questions import QUESTIONS
 from physlearn.experimenter.state import CONTEXT_SIZE
 from physlearn.observer.hypotheses import full_space
 from physlearn.runs import save_checkpoint
@@ -108,6 +109,16 @@ def test_training_never_draws_a_held_out_setup():
     rng = np.random.default_rng(0)
     assert not any(is_held_out(s, 5) for s in draw_setups(rng, 200, 5, held_out=False))
     assert all(is_held_out(s, 5) for s in draw_setups(rng, 20, 5, held_out=True))
+
+
+def test_random_questions_ask_mass_half_the_time_as_the_judge_does():
+    """Uniform over the seven questions would ask mass one time in seven; the judge asks it every other trial."""
+    drawn = Counter(draw_questions("random", 6000, np.random.default_rng(0)))
+    assert set(drawn) == set(QUESTIONS)
+    assert 0.47 < drawn["mass"] / 6000 < 0.53
+    pairs = [drawn[q] / 6000 for q in QUESTIONS if q != "mass"]
+    assert min(pairs) > 0.07 and max(pairs) < 0.097  # 1/12 each
+    assert draw_questions("force:BD", 3, np.random.default_rng(0)) == ["force:BD"] * 3
 
 
 def test_held_out_and_training_setups_each_hold_every_heavy_puck_and_force():
