@@ -58,7 +58,9 @@ class JudgeConfig:
         "are left out (with a note)",
     )
     agents: list[AgentSpec] = option(
-        list(DEFAULT_AGENTS), "the agents: each {name, kind: passive|random|catch|rqn|experimenter, checkpoint}"
+        list(DEFAULT_AGENTS),
+        "the agents: each {name, kind, checkpoint, ...}; kinds passive, random, random_skills, catch, rqn, "
+        "experimenter, encroach, throw, drop (docs/judgements.md, Agents)",
     )
     predictor: str = option(
         "",

@@ -165,7 +165,10 @@ def test_the_judges_experimenter_section_passes_the_action_mode_to_training():
     spec = next(s for s in config.agents if s.kind == "experimenter")
     training = experimenter_training(config, spec, [], config.root)
     assert (training.action_mode, training.skill_repeat) == ("skills", 4)
-    assert load_config(JudgeConfig, resolve_config_path("judge"), []).experimenter.action_mode == "primitive"
+    default = load_config(JudgeConfig, resolve_config_path("judge"), [])
+    assert (default.experimenter.action_mode, default.experimenter.skill_repeat) == ("skills", 6)
+    # the verdict's random-skills baseline plays the experimenters' own skill_repeat
+    assert [s.skill_repeat for s in default.agents if s.kind == "random_skills"] == [6]
 
 
 def test_the_real_skills_are_the_choices_and_give_primitive_actions():
