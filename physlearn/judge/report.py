@@ -193,8 +193,13 @@ def _verdict(table: Mapping[str, Any], tests: Mapping[str, Any], frames: Sequenc
     return "\n".join(lines)
 
 
+def _in_words(names: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return " and ".join(filter(None, [", ".join(names[:-1]), names[-1] if names else ""]))
+
+
 def _against_baselines(verdict: Mapping[str, Any], who: str = "Each experimenter") -> str:
-    """One line per experimenter: whether it beats random and passive at the last time on every measure, with each
+    """One line per experimenter: whether it beats every baseline at the last time on every measure, with each
     comparison (oriented for the experimenter) under the verdict family's Holm and the run-wide one."""
     by_agent: dict[str, list] = {}
     for t in verdict["tests"]:
@@ -202,7 +207,7 @@ def _against_baselines(verdict: Mapping[str, Any], who: str = "Each experimenter
     lines = []
     for agent, rows in by_agent.items():
         beats = all(t["beats"] for t in rows)
-        baselines = " and ".join(dict.fromkeys(t["baseline"] for t in rows))
+        baselines = _in_words(list(dict.fromkeys(t["baseline"] for t in rows)))
         parts = [
             f"{t['measure']} vs {t['baseline']} {t['difference']:+.2f} ({t['higher']} / {t['ties']} / {t['lower']} "
             f"worlds, sign p {_p(t['sign_p'])}, Holm p {_p(t['holm_p'])}, over all {_p(t['holm_p_all'])})"

@@ -87,3 +87,4 @@ def test_random_skills_is_a_baseline_of_both_families(tmp_path, monkeypatch):
     assert {t["baseline"] for t in summary["headroom"]["tests"]} == {"still", "rs"}
     assert {t["agent"] for t in summary["headroom"]["tests"]} == {"enc"}
     assert summary["headroom"]["holm"]["family"] == 2 * len(COMPARED)
+    assert "against still and rs (the learner's readings" in report.read_text()
