@@ -34,7 +34,9 @@ class RightIfItActed:
         return 0.0
 
 
-def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_family(tmp_path, monkeypatch):
+def _judged(tmp_path, monkeypatch, seeds: int, agents: str):
+    """A tiny judge run of ``agents`` on 2 worlds (5 s trials) read by :class:`RightIfItActed`: its report and
+    summary."""
     read_with(monkeypatch, RightIfItActed())
     config = load_config(
         JudgeConfig,
@@ -42,16 +44,20 @@ def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_
         [
             f"run_dir={tmp_path / 'run'}",
             "worlds=2",
-            "seeds=2",
+            f"seeds={seeds}",
             "trial_frames=300",
             "times=[5]",
-            "agents=[{name: still, kind: passive}, {name: enc, kind: encroach}]",
+            f"agents={agents}",
             "ideal_observer=false",
             "parallel=1",
         ],
     )
     report = judge_run.judge(config, progress=False, log=lambda line: None)
-    summary = json.loads((report.parent / "summary.json").read_text())
+    return report, json.loads((report.parent / "summary.json").read_text())
+
+
+def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_family(tmp_path, monkeypatch):
+    report, summary = _judged(tmp_path, monkeypatch, 2, "[{name: still, kind: passive}, {name: enc, kind: encroach}]")
     assert summary["against_baselines"]["tests"] == []  # no trained experimenter here
     rows = {t["measure"]: t for t in summary["headroom"]["tests"]}
     assert set(rows) == set(COMPARED) and all(t["agent"] == "enc" and t["baseline"] == "still" for t in rows.values())
@@ -67,23 +73,8 @@ def test_the_scripted_experiments_are_judged_against_the_baselines_as_their_own_
 
 def test_random_skills_is_a_baseline_of_both_families(tmp_path, monkeypatch):
     """A skills experimenter's random start is a baseline beside passive and random play, for the scripted too."""
-    read_with(monkeypatch, RightIfItActed())
-    config = load_config(
-        JudgeConfig,
-        None,
-        [
-            f"run_dir={tmp_path / 'run'}",
-            "worlds=2",
-            "seeds=1",
-            "trial_frames=300",
-            "times=[5]",
-            "agents=[{name: still, kind: passive}, {name: rs, kind: random_skills}, {name: enc, kind: encroach}]",
-            "ideal_observer=false",
-            "parallel=1",
-        ],
-    )
-    report = judge_run.judge(config, progress=False, log=lambda line: None)
-    summary = json.loads((report.parent / "summary.json").read_text())
+    agents = "[{name: still, kind: passive}, {name: rs, kind: random_skills}, {name: enc, kind: encroach}]"
+    report, summary = _judged(tmp_path, monkeypatch, 1, agents)
     assert {t["baseline"] for t in summary["headroom"]["tests"]} == {"still", "rs"}
     assert {t["agent"] for t in summary["headroom"]["tests"]} == {"enc"}
     assert summary["headroom"]["holm"]["family"] == 2 * len(COMPARED)
