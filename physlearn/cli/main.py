@@ -20,7 +20,7 @@ import sys
 from physlearn.cli.helptext import plain
 from physlearn.cli.options import print_config
 from physlearn.errors import InputError
-from physlearn.runs import Stopped, begin_command
+from physlearn.runs import Stopped, StopSignal, begin_command
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMAND_MODULES = (
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"physlearn {args.command}: error: {_one_line(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except Stopped as exc:
+    except (Stopped, StopSignal) as exc:
         print(f"physlearn {args.command}: stopped: {_one_line(str(exc))}", file=sys.stderr)
         return EXIT_STOPPED
     except OSError as exc:
@@ -161,7 +161,7 @@ def entry() -> int:
     try:
         survive_a_vanishing_working_dir()
         status = main()
-    except Stopped as exc:  # a signal before main's own handling began (argument parsing, imports)
+    except (Stopped, StopSignal) as exc:  # a signal before main's own handling began (argument parsing, imports)
         print(f"physlearn: stopped: {_one_line(str(exc))}", file=sys.stderr)
         status = EXIT_STOPPED
     sys.stdout.flush()

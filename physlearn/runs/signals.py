@@ -20,6 +20,16 @@ class Stopped(Exception):
     """
 
 
+class StopSignal(BaseException):
+    """SIGINT/SIGTERM raised where the main thread is (:func:`_stop_now`), ending the command as :class:`Stopped`
+    does (:func:`physlearn.cli.main.main` treats both alike).
+
+    A :class:`BaseException`, as KeyboardInterrupt is, because a signal handler raises inside whatever code runs,
+    and a library's ``except Exception`` would catch an Exception there: seen in CI, a SIGTERM during numpy's
+    ``norm``, inside its ``try: int(axis) except Exception``, came out as a TypeError and a traceback.
+    """
+
+
 #: How often a polled :class:`StopRequested` re-installs its handlers (see there), in seconds.
 REARM_INTERVAL_S = 0.5
 
@@ -103,7 +113,7 @@ def _stop_now(signum, frame):
     Every output is written whole to a temporary name and renamed (:mod:`physlearn.atomic`), so ending at any
     point leaves what was there; the CLI prints one ``stopped:`` line and exits 0, not the shell's 130 or 143.
     """
-    raise Stopped(f"by {signal.Signals(signum).name}; every file written so far is kept whole")
+    raise StopSignal(f"by {signal.Signals(signum).name}; every file written so far is kept whole")
 
 
 #: The signal the process's first handlers (:func:`stop_on_signals`) received, if any. Raising from a signal handler
@@ -146,7 +156,7 @@ def begin_command() -> None:
 @contextmanager
 def stop_at_once() -> Iterator[None]:
     """For work that saves nothing (an evaluation that prints a table): SIGINT/SIGTERM stop it where it is, with
-    :class:`Stopped` (one ``stopped:`` line, exit 0), even inside a long draw that polls no flag."""
+    :class:`StopSignal` (one ``stopped:`` line, exit 0), even inside a long draw that polls no flag."""
     previous = _install(_stop_now)
     try:
         yield

@@ -8,6 +8,7 @@ before any job loop listens) is a clean stop too, not the shell's 143.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import time
@@ -18,7 +19,7 @@ from under_test import start_physlearn, subprocess_env
 
 from physlearn.agents.rqn import RQNActor
 from physlearn.data.generate import DataConfig, generate
-from physlearn.runs import save_checkpoint
+from physlearn.runs import StopSignal, save_checkpoint, stop_at_once
 
 ENV = subprocess_env()
 
@@ -132,3 +133,17 @@ def test_two_sigints_20_ms_apart_keep_the_checkpoint_and_end_without_a_traceback
         load_checkpoint(latest)  # the stop's checkpoint, whole (a second signal during the save waited for it)
     # else the second signal came before the stop's save began: Ctrl-C twice aborts then, leaving no partial file
     assert not list((run / "checkpoints").glob(".*")), "a temporary checkpoint file was left behind"
+
+
+def test_a_stop_signal_is_not_caught_by_a_librarys_except_exception():
+    """A signal handler raises inside whatever runs; numpy's norm wraps int(axis) in ``except Exception`` and made
+    the stop a TypeError (seen in CI: evaluate-catch ended in a traceback instead of one ``stopped:`` line)."""
+    caught = []
+    with pytest.raises(StopSignal, match="by SIGTERM"):
+        with stop_at_once():
+            try:
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(5.0)  # the handler runs here, inside the try
+            except Exception as exc:
+                caught.append(exc)
+    assert caught == []
