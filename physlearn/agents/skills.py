@@ -76,6 +76,20 @@ _TARGET_OF = np.array([PUCK_NAMES.index(s.rsplit("_", 1)[1]) if s.count("_") els
 _REACH, _BRING, _THROW = (_VERBS.index(v) for v in TARGETED)
 _RELEASE_VERB = _VERBS.index("release")
 
+
+def retargeted(order) -> np.ndarray:
+    """Per skill (N_SKILLS,) the skill that aims at puck ``order[k]`` where it aimed at puck k (wait and release
+    stay): how a skill chosen among relabelled pucks acts on the pucks they stand for
+    (:mod:`physlearn.experimenter.frame`)."""
+    return np.array(
+        [
+            skill if target < 0 else skill_index(f"{_VERBS[verb]}_{PUCK_NAMES[order[target]]}")
+            for skill, (verb, target) in enumerate(zip(_VERB_OF, _TARGET_OF))
+        ],
+        dtype=np.int64,
+    )
+
+
 #: The planner's moves and its lookahead: two chosen actions, then coasting; costs read at each action's start.
 MOVES = np.array([Action.NONE, Action.PLUS_X, Action.MINUS_X, Action.PLUS_Y, Action.MINUS_Y])
 _PUSH = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]) * CURSOR_ACCELERATION

@@ -11,6 +11,7 @@ from physlearn.config import option
 from physlearn.devices import device_option, threads_option
 from physlearn.errors import InputError
 from physlearn.experimenter.actions import ACTION_MODES
+from physlearn.experimenter.frame import QUESTION_FRAMES
 from physlearn.experimenter.learner import LearnerConfig
 from physlearn.experimenter.noisy_tv import NoisyTVConfig
 from physlearn.experimenter.questions import QUESTIONS
@@ -35,6 +36,13 @@ class ExperimenterConfig(RQNTrainingConfig):
         "none: the reward is about the whole setup; random: each episode asks one question (mass half the time), as "
         "the RQN's input, and the reward is about it only; or one question for every episode (mass, force:AB ..)",
         choices=QUESTION_MODES,
+    )
+    question_frame: str = option(
+        "none",
+        "none: the RQN sees the pucks as the world names them; canonical: for a force question on (X, Y) it sees and "
+        "acts in a relabelled world where X, Y are A, B (told force:AB), so one experiment serves every pair "
+        "(physlearn.experimenter.frame)",
+        choices=QUESTION_FRAMES,
     )
     held_out_every: int = option(
         5, "every this many-th setup (of the 3,645, shuffled once) is held out of training for the evaluation", min=2

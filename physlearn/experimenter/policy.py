@@ -6,7 +6,8 @@
 (int64), greedy. The policy feeds the frames to its learner before it acts, so pass every action's frames once,
 in order; (n, 22) is taken as one new frame per world. A skills-mode experimenter (the checkpoint's
 ``action_mode``, :mod:`.actions`) chooses a skill at the trial's first action and every ``skill_repeat``-th after and
-returns the primitive action it gives on the newest frame, so its actions are 0-5 like any policy's.
+returns the primitive action it gives on the newest frame, so its actions are 0-5 like any policy's. It sees and
+chooses in the puck frame it was trained in (the checkpoint's ``question_frame``, :mod:`.frame`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from physlearn.config import config_from_dict
 from physlearn.errors import InputError
 from physlearn.experimenter.actions import Choices, HeldChoice, from_meta
 from physlearn.experimenter.agent import ExperimenterWorlds
+from physlearn.experimenter.frame import NO_FRAME, check_frame
 from physlearn.experimenter.learner import FrozenLearner, LearnerConfig, load_learner
 from physlearn.experimenter.state import CONTEXT_SIZE
 from physlearn.runs import load_checkpoint
@@ -39,12 +41,15 @@ class ExperimenterPolicy:
         name: str = "experimenter",
         directed: bool = False,
         choices: Choices | None = None,
+        frame: str = NO_FRAME,
     ):
         self.network = network.eval()
         #: What its Q-values choose (primitive actions by default) and for how many actions each is held.
         self.held = HeldChoice(choices if choices is not None else Choices())
         #: Trained on questions (its reward was progress on the one asked): only then does it read the trial's.
         self.directed = directed
+        #: The ``question_frame`` it sees its worlds in (:mod:`.frame`).
+        self.frame = check_frame(frame)
         self.learner = learner
         self.episode_actions = episode_actions
         self.name = name
@@ -53,7 +58,7 @@ class ExperimenterPolicy:
         self._recent: np.ndarray | None = None
 
     def reset(self, n_worlds: int, questions: list | None = None) -> None:
-        self.worlds = ExperimenterWorlds(self.learner, n_worlds, self.episode_actions)
+        self.worlds = ExperimenterWorlds(self.learner, n_worlds, self.episode_actions, self.frame)
         self._questions = questions if self.directed else None
         self._recent = None
         self.held.reset()
@@ -79,7 +84,7 @@ class ExperimenterPolicy:
     def _greedy(self) -> np.ndarray:
         """The RQN's greedy choice per world on what it sees now (the newest action's frames and the context)."""
         q = self.network(torch.from_numpy(self.worlds.states(self._recent)))
-        return q.argmax(dim=1).numpy().astype(np.int64)
+        return self.worlds.world_choices(q.argmax(dim=1).numpy().astype(np.int64), self.held.choices.skills)
 
 
 def load_policy(checkpoint_path, name: str | None = None) -> ExperimenterPolicy:
@@ -96,4 +101,6 @@ def load_policy(checkpoint_path, name: str | None = None) -> ExperimenterPolicy:
     learner = load_learner(config_from_dict(LearnerConfig, config.get("learner", {})))
     label = name or f"experimenter ({config.get('reward', {}).get('kind', '?')})"
     directed = config.get("questions", "none") != "none"
-    return ExperimenterPolicy(network, learner, int(config.get("episode_actions", 60)), label, directed, choices)
+    frame = check_frame(meta.get("question_frame", NO_FRAME), str(checkpoint_path))
+    actions = int(config.get("episode_actions", 60))
+    return ExperimenterPolicy(network, learner, actions, label, directed, choices, frame)

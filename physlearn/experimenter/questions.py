@@ -15,7 +15,9 @@ from physlearn.world.setups import PAIR_NAMES
 
 #: The mass question's name; the force questions are ``force:AB`` .. ``force:CD`` in the setup's pair order.
 MASS = "mass"
-QUESTIONS = (MASS, *(f"force:{pair}" for pair in PAIR_NAMES))
+#: The force questions, one per pair in :data:`~physlearn.world.setups.PAIRS` order.
+FORCE_QUESTIONS = tuple(f"force:{pair}" for pair in PAIR_NAMES)
+QUESTIONS = (MASS, *FORCE_QUESTIONS)
 #: Width of a question's one-hot code (all zeros: no question, the undirected experimenter).
 QUESTION_CODE_SIZE = len(QUESTIONS)
 
@@ -40,6 +42,6 @@ def question_entropy(log_post: np.ndarray, space, question: str | None) -> float
     if question is None:
         return entropy_of(log_post)
     forces, heavy = marginals_of(log_post, space)
-    marginal = heavy if question == MASS else forces[QUESTIONS.index(question) - 1]
+    marginal = heavy if question == MASS else forces[FORCE_QUESTIONS.index(question)]
     with np.errstate(divide="ignore"):
         return entropy_of(np.log(marginal))

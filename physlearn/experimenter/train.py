@@ -64,7 +64,7 @@ class ExperimenterTrainer:
         )
         self.episode = EpisodeBatch(config.worlds, max_actions=None, rng=self.rng)
         install(self.episode, config.noisy_tv)
-        self.worlds = ExperimenterWorlds(self.learner, config.worlds, config.episode_actions)
+        self.worlds = ExperimenterWorlds(self.learner, config.worlds, config.episode_actions, config.question_frame)
         self.signal = build_reward(config.reward, config.worlds, self.learner, seed=config.seed)
         #: ``reward.baseline: passive``: the passive twins whose signal is subtracted from it (None: paid as it is).
         self.twin = build_baseline(config, self.learner)
@@ -106,8 +106,9 @@ class ExperimenterTrainer:
         for decision in range(self.choices.decisions(c.episode_actions)):
             choices = self.act(states, epsilon)
             rewards = np.zeros(c.worlds)
+            acting = self.worlds.world_choices(choices, self.choices.skills)  # the replay keeps the RQN's own
             for _ in range(min(self.choices.repeat, c.episode_actions - decision * self.choices.repeat)):
-                obs = self.episode.step(self.choices.actions(choices, obs)).obs
+                obs = self.episode.step(self.choices.actions(acting, obs)).obs
                 signal = np.array([self.signal.reward(m, i, obs[m]) for m, i in enumerate(self.worlds.inferences)])
                 rewards += signal if self.twin is None else self.twin.pay(signal)
                 held_frames += (obs[..., HELD].max(axis=-1) > 0.5).sum(axis=1)
@@ -145,6 +146,7 @@ class ExperimenterTrainer:
             self.config.episode_actions,
             f"experimenter ({self.config.reward.kind})",
             choices=self.choices,
+            frame=self.config.question_frame,
         )
 
     def evaluate(self) -> dict:
@@ -161,6 +163,7 @@ class ExperimenterTrainer:
             "hidden": self.config.agent.hidden,
             "context": CONTEXT_SIZE,
             **self.choices.meta(),
+            "question_frame": self.config.question_frame,
             "counters": {
                 "episodes": self.episodes,
                 "actions": self.actions,

@@ -62,12 +62,15 @@ def config_hash(identity: dict[str, Any]) -> str:
 #: doc), matched on the dotted key's last parts: ``reward.baseline`` is the experimenter's (and a judge's
 #: ``experimenter.reward.baseline``), ``agent.reward_baseline`` a judge's play stage's agent, ``perceivers`` the
 #: perceiving learner's (``learner.segments.perceivers``) and a judge's read stage's (one perceiver, as before),
-#: ``agent.skill_repeat`` a judge's agent's (read by the random_skills kind only, added with it).
+#: ``agent.skill_repeat`` a judge's agent's (read by the random_skills kind only, added with it), ``question_frame``
+#: the experimenter's (and a judge's ``experimenter.question_frame``) and ``agent.question_frame`` a judge's agent's.
 ADDED_KEYS: dict[str, Any] = {
     "reward.baseline": "none",
     "agent.reward_baseline": "",
     "perceivers": 1,
     "agent.skill_repeat": 6,
+    "question_frame": "none",
+    "agent.question_frame": "",
 }
 
 

@@ -91,6 +91,12 @@ class AgentSpec:
         "same world from the same start: physlearn.experimenter.baseline); '' the experimenter section's "
         "reward.baseline",
     )
+    question_frame: str = option(
+        "",
+        "experimenter with checkpoint '': none or canonical (for a force question it sees and acts with the asked "
+        "pair as A, B: physlearn.experimenter.frame); '' the experimenter section's question_frame; a checkpoint is "
+        "always played in the frame it was trained in",
+    )
 
     @property
     def trained_in_run(self) -> bool:
@@ -172,13 +178,23 @@ def check_specs(specs: list[AgentSpec]) -> None:
         if spec.kind in NEEDS_CHECKPOINT and not spec.checkpoint:
             raise InputError(f"{where}.checkpoint", f"kind {spec.kind} needs a checkpoint")
         trained_here = spec.kind == "experimenter" and spec.trained_in_run
-        trains = spec.reward or spec.questions != "none" or spec.reward_scale != 1.0 or spec.reward_baseline
+        trains = (
+            spec.reward
+            or spec.questions != "none"
+            or spec.reward_scale != 1.0
+            or spec.reward_baseline
+            or spec.question_frame
+        )
         if not trained_here and trains:
             raise InputError(
                 f"{where}.reward",
-                "reward, reward_scale and questions (and reward_baseline) train an experimenter with checkpoint '' "
-                "only",
+                "reward, reward_scale and questions (and reward_baseline, question_frame) train an experimenter with "
+                "checkpoint '' only",
             )
+        if trained_here and spec.question_frame:
+            from physlearn.experimenter.frame import check_frame
+
+            check_frame(spec.question_frame, f"{where}.question_frame")
         if trained_here and spec.reward_baseline:
             from physlearn.experimenter.rewards import BASELINES
 

@@ -101,6 +101,7 @@ def experimenter_training(
         learner=experimenter_learner(config),
         reward=reward,
         questions=spec.questions,
+        question_frame=spec.question_frame or base.question_frame,
         exclude_setups=[list(w) for w in worlds],
         threads=config.threads,
     )
@@ -109,6 +110,11 @@ def experimenter_training(
 def baseline_note(baseline: str) -> str:
     """The training note's words for a reward baseline: none for ``none``, what was subtracted for ``passive``."""
     return ", less a passive twin's" if baseline == "passive" else ""
+
+
+def frame_note(frame: str) -> str:
+    """The training note's words for a question frame: none for ``none``, what the agent saw for ``canonical``."""
+    return "" if frame == "none" else f" seen in the {frame} puck frame (the asked pair as A, B)"
 
 
 def training_identity(training: ExperimenterConfig) -> dict[str, Any]:
@@ -221,10 +227,11 @@ def training_notes(config: JudgeConfig) -> list[str]:
         if done is None:
             continue
         training = config.experimenter
+        frame = frame_note(spec.question_frame or training.question_frame)
         notes.append(
             f"Experimenter {spec.name}: reward {spec.reward or training.reward.kind} (scale {spec.reward_scale:g}"
             f"{baseline_note(spec.reward_baseline or training.reward.baseline)}), "
-            f"questions {spec.questions}; trained in the run against the judge's learner for {done['episodes']} "
+            f"questions {spec.questions}{frame}; trained in the run against the judge's learner for {done['episodes']} "
             f"episodes of {training.episode_actions} actions ({done['actions']:,} actions, {done['updates']:,} RQN "
             f"updates, {done['seconds']:g} s), never on these worlds"
             + (", cut by its time cap." if done.get("cut_by_cap") else ".")

@@ -35,6 +35,8 @@ def test_an_added_key_asked_as_before_is_no_difference_and_any_other_value_is():
     assert added_as_before("reward.baseline", "none") and not added_as_before("segments.contacts", True)
     assert added_as_before("learner.segments.perceivers", 1) and not added_as_before("perceivers", 8)
     assert not added_as_before("other.baseline", "none")  # matched on whole dotted parts, not any suffix
+    assert added_as_before("question_frame", "none") and added_as_before("experimenter.question_frame", "none")
+    assert added_as_before("agent.question_frame", "") and not added_as_before("question_frame", "canonical")
 
 
 def test_a_stage_made_before_the_key_resumes_and_a_key_not_listed_is_refused(tmp_path):

@@ -244,6 +244,8 @@ def test_a_run_with_a_true_z_learner_reports_one_resumes_and_refuses_another_con
         ("agents=[{name: x, kind: experimenter, reward: magic}]", "agents[0].reward: 'magic': choose from"),
         ("agents=[{name: x, kind: experimenter, reward: loss, questions: random}]", "agents[0].questions"),
         ("agents=[{name: x, kind: random, reward: id_progress}]", "agents[0].reward: reward, reward_scale and"),
+        ("agents=[{name: x, kind: experimenter, question_frame: odd}]", "agents[0].question_frame: 'odd' is not"),
+        ("agents=[{name: x, kind: passive, question_frame: canonical}]", "agents[0].reward: reward, reward_scale"),
         ("times=[0.001, 0.002]", "times: fall on frames [0, 0]"),
     ],
 )
@@ -373,6 +375,14 @@ def test_an_experimenter_trained_under_another_held_out_rule_or_reading_code_is_
     monkeypatch.setattr(judge_pretraining, constant, f"{getattr(judge_pretraining, constant)}, changed")
     with pytest.raises(InputError, match=f"another config: {key}"):
         pretrain_jobs(config, worlds)
+
+
+def test_an_agents_question_frame_or_else_the_sections_is_what_its_stage_trains_in(tmp_path):
+    config = _with_experimenter(tmp_path, "experimenter.question_frame=canonical")
+    assert experimenter_training(config, config.agents[1], [], tmp_path).question_frame == "canonical"
+    spec = dataclasses.replace(config.agents[1], question_frame="none")
+    training = experimenter_training(config, spec, [], tmp_path)
+    assert training.question_frame == "none" and training_identity(training)["question_frame"] == "none"
 
 
 def test_the_training_worlds_of_an_experimenter_exclude_the_judges_held_out_worlds(monkeypatch):
