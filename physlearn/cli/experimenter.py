@@ -89,7 +89,7 @@ def _evaluate(args) -> int:
 
     from physlearn.config import load_config
     from physlearn.experimenter.config import ExperimenterConfig
-    from physlearn.experimenter.play import evaluate_held_out
+    from physlearn.experimenter.play import check_held_out, evaluate_held_out
     from physlearn.experimenter.policy import load_policy
     from physlearn.runs import load_checkpoint, stop_at_once
 
@@ -99,6 +99,7 @@ def _evaluate(args) -> int:
         saved = Path(folder) / "config.yaml"
         saved.write_text(json.dumps(meta["config"]))
         config = load_config(ExperimenterConfig, saved, list(args.overrides))
+    check_held_out(meta, config, str(args.checkpoint))
     with stop_at_once():
         evaluation = evaluate_held_out(config, policy, policy.learner)
     print(json.dumps({"checkpoint": str(args.checkpoint), "evaluation": _means(evaluation)}), flush=True)

@@ -13,6 +13,7 @@ from functools import lru_cache
 import numpy as np
 
 from physlearn.envs.episodes import EpisodeBatch
+from physlearn.errors import InputError
 from physlearn.experimenter.actions import Choices, HeldChoice
 from physlearn.experimenter.agent import ExperimenterWorlds
 from physlearn.experimenter.learner import FrozenLearner
@@ -46,6 +47,23 @@ def is_held_out(setup: WorldSetup, every: int) -> bool:
     Not every ``every``-th in ``full_space()`` order: the heavy puck is that order's fastest index over its five
     choices, so at ``every`` 5 the held-out setups all had puck A heavy and training never did."""
     return _held_out_ranks()[full_space().index(setup)] % every == 0
+
+
+def check_held_out(meta: dict, config, source: str) -> None:
+    """Refuse (one-line :class:`InputError` naming ``source``) to evaluate a checkpoint on held-out worlds that its
+    training may have drawn: one trained under another :data:`HELD_OUT_RULE` or another ``held_out_every`` than
+    ``config``'s. A checkpoint that records no rule (saved before it was recorded) is taken as trained under this
+    one."""
+    rule = meta.get("held_out_rule", HELD_OUT_RULE)
+    if rule != HELD_OUT_RULE:
+        raise InputError(source, f"was trained holding out {rule!r}, not {HELD_OUT_RULE!r}: its held-out worlds differ")
+    every = meta.get("config", {}).get("held_out_every", config.held_out_every)
+    if every != config.held_out_every:
+        raise InputError(
+            source,
+            f"was trained holding out every {every}-th setup, not every {config.held_out_every}-th: its "
+            "held-out worlds would include ones it trained on",
+        )
 
 
 def draw_setups(

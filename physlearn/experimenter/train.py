@@ -10,8 +10,8 @@ decision, its reward the sum of its actions', its discount per decision); the RQ
 (:class:`~physlearn.agents.trainer.RQNTrainer`) pays the updates it earned. An episode's end is a time limit (the
 last transition bootstraps). The run logs per round the reward per episode and the learner's identification at the
 episodes' end, saves the RQN in the agent checkpoint format (networks and optimiser; its metadata says the kind, the
-context width and the config), and ends with the trained policy, random and passive play on held-out worlds
-(``summary.json``).
+context width, the config, the held-out rule and the reading version), and ends with the trained policy, random and
+passive play on held-out worlds (``summary.json``).
 """
 
 from __future__ import annotations
@@ -31,10 +31,11 @@ from physlearn.experimenter.baseline import build_baseline
 from physlearn.experimenter.config import ExperimenterConfig
 from physlearn.experimenter.learner import load_learner
 from physlearn.experimenter.noisy_tv import install
-from physlearn.experimenter.play import draw_questions, draw_setups, evaluate_held_out
+from physlearn.experimenter.play import HELD_OUT_RULE, draw_questions, draw_setups, evaluate_held_out
 from physlearn.experimenter.policy import CHECKPOINT_KIND, ExperimenterPolicy
 from physlearn.experimenter.rewards import build_reward, learner_uncertainty
 from physlearn.experimenter.state import CONTEXT_SIZE
+from physlearn.inference.factory import READING_VERSION
 from physlearn.world.layout import HELD
 from physlearn.world.setups import WorldSetup
 from physlearn.world.start_states import sample_start
@@ -164,6 +165,9 @@ class ExperimenterTrainer:
             "context": CONTEXT_SIZE,
             **self.choices.meta(),
             "question_frame": self.config.question_frame,
+            # What it trained on that no config key says: the setups held out of it, and the learner's reading code.
+            "held_out_rule": HELD_OUT_RULE,
+            "reading_version": READING_VERSION,
             "counters": {
                 "episodes": self.episodes,
                 "actions": self.actions,

@@ -15,11 +15,12 @@ from physlearn.envs.episodes import EpisodeBatch
 from physlearn.errors import InputError
 from physlearn.experimenter import load_policy
 from physlearn.experimenter.noisy_tv import NoisyTVConfig, NoisyTVWorlds, install, noisy_tv_share
-from physlearn.experimenter.play import draw_questions, draw_setups, is_held_out
+from physlearn.experimenter.play import HELD_OUT_RULE, draw_questions, draw_setups, is_held_out
 from physlearn.experimenter.questions import QUESTIONS
 from physlearn.experimenter.state import CONTEXT_SIZE
+from physlearn.inference.factory import READING_VERSION
 from physlearn.observer.hypotheses import full_space
-from physlearn.runs import save_checkpoint
+from physlearn.runs import load_checkpoint, save_checkpoint
 from physlearn.world.constants import FRAMES_PER_ACTION
 from physlearn.world.cursor import N_ACTIONS, Action
 from physlearn.world.layout import CURSOR, HELD, POS, puck_view
@@ -172,6 +173,23 @@ def test_evaluate_replays_the_held_out_evaluation_of_a_checkpoint(trained, capsy
     assert set(evaluation) == {"experimenter", "random", "passive"}
     assert evaluation["passive"]["holding_share"] == 0.0  # the cursor never moves, so it never holds
     assert list(evaluation["random"]["curve"]) == ["4"]
+
+
+def test_the_checkpoint_records_its_held_out_rule_and_reading_and_evaluate_refuses_another_split(
+    trained, tmp_path, capsys
+):
+    tensors, meta = load_checkpoint(trained / "checkpoints" / "latest.pt")
+    assert meta["held_out_rule"] == HELD_OUT_RULE and meta["reading_version"] == READING_VERSION
+    other = save_checkpoint(tmp_path / "other", tensors, {**meta, "held_out_rule": "every k-th in order"})
+    args = ["--set", "eval_worlds=2", "--set", "eval_actions=4", "--set", "eval_checkpoints=[4]"]
+    asked = [
+        (str(other), args, "was trained holding out 'every k-th in order'"),
+        (str(trained / "checkpoints" / "latest.pt"), [*args, "--set", "held_out_every=3"], "every 5-th setup"),
+    ]
+    for checkpoint, overrides, why in asked:
+        assert main(["experimenter", "evaluate", checkpoint, *overrides]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"physlearn experimenter: error: {checkpoint}: ") and why in err and "\n" not in err
 
 
 def test_the_judge_plays_the_trained_experimenter_on_the_questions_it_asks(trained):
