@@ -23,8 +23,8 @@ sees fewer frames than the ideal one, which replays contacts too. Four additions
   zero). Encroaching, holding one puck near another, then shows the forces.
 - ``held_mass`` (with ``held``): the held puck is rolled and scored too. After each frame the world pulls it toward
   the cursor by an impulse of ``DRAG_IMPULSE_GAIN`` per metre, so its velocity changes by that over its mass: the
-  rollout gives it that pull under each setup's masses (:meth:`SegmentObserver._pull_held`), from the seen cursor
-  and its rolled position. Holding, dragging or shaking a puck then shows its mass, as people's shaking does
+  rollout gives it that pull under each setup's masses (:class:`~physlearn.inference.rollout.Pull`), from the seen
+  cursor and its rolled position. Holding, dragging or shaking a puck then shows its mass, as people's shaking does
   (measured on the headroom plays: docs/perceiving.md).
 - ``collisions``: each clean two-puck collision is read through the noise by the momentum balance of velocities
   fitted to the seen positions on each side (:mod:`physlearn.inference.collisions`, whose docstring derives it).
@@ -55,19 +55,20 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from numba import njit
 
 from physlearn.data.windows import INPUT_FRAMES
 from physlearn.inference.collisions import CollisionEvidence, PerceivedCollisions
 from physlearn.inference.config import SegmentConfig
 from physlearn.inference.history import FrameHistory
 from physlearn.inference.ideal import PosteriorReadings
-from physlearn.inference.rollout import SetupRollout
+from physlearn.inference.rollout import Pull, SetupRollout
 from physlearn.models.relational import RelationalPredictor
 from physlearn.models.world_latent import MASSES, all_latents, body_masses
 from physlearn.observer.hypotheses import full_space
 from physlearn.observer.posterior import Evidence, log_posterior_from, normalised
 from physlearn.world.constants import DRAG_IMPULSE_GAIN, N_PUCKS
-from physlearn.world.layout import CURSOR, HELD, POS, VEL, puck_view
+from physlearn.world.layout import CURSOR, HELD, POS, puck_view
 
 
 @dataclass(frozen=True)
@@ -88,18 +89,62 @@ class SegmentEvidence:
         return log_post[0] if log_post.ndim == 2 and len(log_post) == 1 else log_post
 
 
+@njit(cache=True)
+def segment_sums(predicted: np.ndarray, seen: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A segment's evidence: the squared errors' sum (H,) and each perceiver's noise dot (K, H) of the predicted
+    positions ``predicted`` (k, 4, 2, H) against ``seen`` (k + 1, 4, 4) float32, with ``noise`` (K, k, 8).
+
+    The errors are float32 differences taken to float64, and each sum runs frame by frame, puck coordinates
+    within, as :func:`segment_sums_reference`'s numpy reductions on its layout do, so the sums are theirs to the
+    bit (tests/inference/test_rollout.py) without the (H, k, 8) float64 copy and its strided einsum."""
+    k, n_pucks, _, setups = predicted.shape
+    perceivers = noise.shape[0]
+    sq_error = np.zeros(setups)
+    noise_dot = np.zeros((perceivers, setups))
+    error = np.empty(setups)
+    for t in range(k):
+        for i in range(n_pucks):
+            for c in range(2):
+                target = seen[t + 1, i, c]
+                for h in range(setups):
+                    error[h] = np.float64(predicted[t, i, c, h] - target)
+                    sq_error[h] += error[h] * error[h]
+                for n in range(perceivers):
+                    draw = noise[n, t, 2 * i + c]
+                    for h in range(setups):
+                        noise_dot[n, h] += error[h] * draw
+    return sq_error, noise_dot
+
+
+def segment_sums_reference(predicted: np.ndarray, seen: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`segment_sums` by tensor and numpy reductions (the segment observer's until wave 16): its reference."""
+    k, setups = len(predicted), predicted.shape[-1]
+    predicted = torch.from_numpy(predicted).permute(3, 0, 1, 2)  # (H, k, 4, 2)
+    error = (predicted - torch.from_numpy(seen)[1:, :, POS]).reshape(setups, k, -1).double().numpy()
+    return (error**2).sum(axis=(1, 2)), np.einsum("hkd,nkd->nh", error, noise)
+
+
 class SegmentObserver(PosteriorReadings):
     """The noisy-segment posterior over setups (:class:`~physlearn.inference.base.WorldInference`)."""
 
-    def __init__(self, model: RelationalPredictor, weights: torch.Tensor, config: SegmentConfig | None = None):
+    def __init__(
+        self,
+        model: RelationalPredictor,
+        weights: torch.Tensor,
+        config: SegmentConfig | None = None,
+        reference: bool = False,
+    ):
         self.model = model
+        #: Score by the straightforward tensor code (:meth:`SetupRollout.roll_segment_stepwise`,
+        #: :func:`segment_sums_reference`) that the compiled path must match to the bit: for tests and the bench.
+        self.reference = reference
         self.config = config or SegmentConfig()
         self.space = full_space()
         self.latents = torch.from_numpy(all_latents().copy())
         #: The free step under every setup at once (the model's ``free_step``, setups last).
         self.rollout = SetupRollout(self.latents)
         #: (4, H) each puck's body mass under each setup (the held puck's answer to the cursor's pull).
-        self.body_masses = body_masses(self.latents).T.contiguous()
+        self.body_masses = body_masses(self.latents).T.contiguous().numpy()
         self.reset()
 
     def reset(self) -> None:
@@ -163,42 +208,27 @@ class SegmentObserver(PosteriorReadings):
         Only the pucks' state is rolled (the free step reads nothing else), from the frame's, setups last
         (:class:`~physlearn.inference.rollout.SetupRollout`); every setup shares the frames' damping."""
         window = self.history.frames[start : start + k + 1]
-        seen = torch.from_numpy(puck_view(window).copy())  # (k + 1, 4, 4)
-        pos, vel = self.rollout.start(seen[0])
+        seen = puck_view(window).copy()  # (k + 1, 4, 4)
         # Without held and contacts a segment holds no held puck and drives none, so these change nothing there.
         held = window[:, HELD] > 0.5
-        damped = torch.from_numpy(self.history.damped(np.arange(start + 1, start + k + 1)))  # (k, 4), per step
-        predicted = torch.empty(k, N_PUCKS, 2, self.rollout.setups, dtype=seen.dtype)
-        cursor = torch.from_numpy(window[:, CURSOR].copy())  # (k + 1, 2)
-        pulls_held = self._reads_held_mass
-        for step in range(k):
-            if pulls_held:
-                self._pull_held(pos, vel, np.flatnonzero(held[step]), cursor[step])
-            pos, vel = self.rollout.step(pos, vel, damped[step])
-            moved = np.flatnonzero(driven if pulls_held else driven | held[step] | held[step + 1])
-            if len(moved):  # the cursor or a contact moves them: their state is the frame's
-                pos[moved] = seen[step + 1, moved][:, POS, None]
-                vel[moved] = seen[step + 1, moved][:, VEL, None]
-            predicted[step] = pos
-        h = self.rollout.setups
-        predicted = predicted.permute(3, 0, 1, 2)  # (H, k, 4, 2)
-        error = (predicted - seen[1:, :, POS]).reshape(h, k, -1).double().numpy()
-        self.sq_error += (error**2).sum(axis=(1, 2))
-        noise = self.rng.standard_normal((self.config.perceivers, *error.shape[1:]))  # each perceiver's own draws
-        self.noise_dot += np.einsum("hkd,nkd->nh", error, noise)
+        damped = self.history.damped(np.arange(start + 1, start + k + 1))  # (k, 4), per step
+        if self._reads_held_mass:  # the held pucks are pulled toward the cursor and rolled; the driven move as seen
+            moved = np.broadcast_to(driven, (k, N_PUCKS))
+            pull = Pull(held[:k], window[:k, CURSOR], self.body_masses, DRAG_IMPULSE_GAIN)
+        else:  # the held pucks move as seen, as the driven ones do
+            moved, pull = driven | held[:k] | held[1:], None
+        roll = self.rollout.roll_segment_stepwise if self.reference else self.rollout.roll_segment
+        predicted = roll(seen, damped, moved, pull)
+        noise = self.rng.standard_normal((self.config.perceivers, k, 2 * N_PUCKS))  # each perceiver's own draws
+        sq_error, noise_dot = (segment_sums_reference if self.reference else segment_sums)(predicted, seen, noise)
+        self.sq_error += sq_error
+        self.noise_dot += noise_dot
         self.frames_scored += k
 
     @property
     def _reads_held_mass(self) -> bool:
         """Whether held pucks are rolled under the cursor's pull and scored (``held_mass``, which needs ``held``)."""
         return self.config.held and self.config.held_mass
-
-    def _pull_held(self, pos: torch.Tensor, vel: torch.Tensor, pulled: np.ndarray, cursor: torch.Tensor) -> None:
-        """Give the held pucks ``pulled`` the cursor's impulse after a frame is recorded, as the world does
-        (``DRAG_IMPULSE_GAIN`` per metre to the cursor, over the puck's body mass under each setup), in ``vel``
-        (the rolled state, this segment's own, as the driven pucks' state is set in place)."""
-        if len(pulled):
-            vel[pulled] += DRAG_IMPULSE_GAIN * (cursor[None, :, None] - pos[pulled]) / self.body_masses[pulled, None]
 
     @property
     def collisions_read(self) -> int:
