@@ -148,12 +148,37 @@ def _shaking(vel: np.ndarray) -> bool:
     return bool((spans <= SHAKE_WINDOW).any())
 
 
-def code_period(frames: np.ndarray, start: int, end: int, puck: int, next_grab: int | None = None) -> ControlPeriod:
-    """Code one control period of ``frames`` (T, 22); ``next_grab`` bounds its follow-through window."""
-    pucks = puck_view(np.asarray(frames, dtype=np.float64))
-    pos, vel = pucks[..., POS], pucks[..., VEL]
+class _TrialKinematics:
+    """One trial's positions, velocities and centre distances (float64), and each held puck's approach speeds:
+    what every control period of the trial reads, computed once for all of them (a catch agent's trial has
+    about 200 periods, and each read the whole trial's distances again)."""
+
+    def __init__(self, frames: np.ndarray):
+        pucks = puck_view(np.asarray(frames, dtype=np.float64))
+        self.pos, self.vel = pucks[..., POS], pucks[..., VEL]
+        self.dist = _distances(self.pos)
+        self._approach: dict[int, np.ndarray] = {}
+
+    def approach(self, puck: int) -> np.ndarray:
+        """:func:`_approach_speeds` of ``puck``, computed once."""
+        if puck not in self._approach:
+            self._approach[puck] = _approach_speeds(self.pos, self.vel, puck)
+        return self._approach[puck]
+
+
+def code_period(
+    frames: np.ndarray,
+    start: int,
+    end: int,
+    puck: int,
+    next_grab: int | None = None,
+    kinematics: _TrialKinematics | None = None,
+) -> ControlPeriod:
+    """Code one control period of ``frames`` (T, 22); ``next_grab`` bounds its follow-through window;
+    ``kinematics``: the trial's, where :func:`code_trial` shares them between its periods."""
+    kinematics = kinematics or _TrialKinematics(frames)
+    vel, dist = kinematics.vel, kinematics.dist
     stop = min(len(frames), end + FOLLOW_THROUGH, next_grab if next_grab is not None else len(frames))
-    dist = _distances(pos)
     others = [j for j in range(N_PUCKS) if j != puck]
     hold = slice(start, end)
 
@@ -173,7 +198,7 @@ def code_period(frames: np.ndarray, start: int, end: int, puck: int, next_grab: 
     ) >= STICK_FRAMES
     touching = dist[:, puck] <= TOUCH_DISTANCE
     touching[:, puck] = False
-    approach = _approach_speeds(pos, vel, puck)
+    approach = kinematics.approach(puck)
     knocking = bool((touching[hold] & (approach[hold] >= KNOCK_SPEED)).any())
     release_speed = float(np.linalg.norm(vel[end - 1, puck])) if end < len(frames) else 0.0
     fast = release_speed >= FAST_RELEASE
@@ -208,7 +233,8 @@ def code_trial(frames: np.ndarray) -> list[ControlPeriod]:
     """Every control period of one trial (T, 22), coded."""
     periods = control_periods(np.asarray(frames))
     starts = [p[0] for p in periods[1:]] + [None]
-    return [code_period(frames, s, e, k, nxt) for (s, e, k), nxt in zip(periods, starts)]
+    kinematics = _TrialKinematics(frames) if periods else None
+    return [code_period(frames, s, e, k, nxt, kinematics) for (s, e, k), nxt in zip(periods, starts)]
 
 
 def tally(trials) -> dict:
