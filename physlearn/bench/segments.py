@@ -4,8 +4,12 @@ Both sides take the world's free step from one seen state under every setup, on 
 :class:`~physlearn.inference.rollout.SetupRollout` (the state as (4, 2, H)), and the model's own
 :meth:`~physlearn.models.relational.RelationalPredictor.free_step` on (H, 5, 22) windows, batch first, as the
 observer stepped before. Each counts setup-steps per CPU-second of this thread in alternating rounds of whole
-30-frame segments, and the medians are reported with their ratio. Also reported: the CPU-seconds the learner takes
-to read one 2,700-frame passive trial with its defaults (collisions, held pucks and contacts read).
+30-frame segments, and the medians are reported with their ratio. Then the judge's reading itself: one 2,700-frame
+passive trial read by the judge's learner (8 perceivers; collisions, held pucks and contacts read) through the
+compiled segment rollout and sums (:meth:`~physlearn.inference.rollout.SetupRollout.roll_segment`,
+:func:`~physlearn.inference.segments.segment_sums`) and through the tensor code they replaced
+(``SegmentObserver(reference=True)``), in alternating rounds, CPU-seconds of this thread each, with their ratio and
+whether the two read the same evidence to the bit.
 """
 
 from __future__ import annotations
@@ -40,6 +44,15 @@ def _measure(segment, seconds: float) -> float:
     return done / (time.thread_time() - start)
 
 
+def _read_trial(learner, frames: np.ndarray, reference: bool) -> float:
+    """CPU-seconds of this thread for ``learner`` to read ``frames`` afresh, by the compiled path or the reference."""
+    learner.reference = reference
+    learner.reset()
+    start = time.thread_time()
+    learner.observe(frames)
+    return time.thread_time() - start
+
+
 def run(args) -> int:
     seconds = args.seconds if args.seconds is not None else 2.0
     torch.set_num_threads(1)
@@ -47,7 +60,8 @@ def run(args) -> int:
     start = sample_start(rng)
     pucks = torch.from_numpy(np.concatenate([start.pos, start.vel], axis=1)).float()
     latents = torch.from_numpy(all_latents().copy())
-    learner = build_learner(JudgeConfig())  # the judge's default: the perceiving learner on a fresh model
+    config = JudgeConfig()  # the judge's default: the perceiving learner on a fresh model, as it reads trials
+    learner = build_learner(config, config.perceivers)
     h, model, rollout = len(latents), learner.model, SetupRollout(latents)
     damped = torch.zeros(4, dtype=torch.bool)
 
@@ -77,9 +91,12 @@ def run(args) -> int:
             first_runs.append(_measure(batch_first, seconds))
     last_rate, first_rate = statistics.median(last_runs), statistics.median(first_runs)
     frames = replay([TrialSpec(random_setup(rng), sample_start(rng), np.zeros(TRIAL_FRAMES // 5, dtype=np.int64))])
-    cpu = time.thread_time()
-    learner.observe(frames[0][:TRIAL_FRAMES])
-    read_seconds = time.thread_time() - cpu
+    compiled_reads, reference_reads, evidence = [], [], {}
+    for _ in range(ROUNDS):
+        for reference, times in ((False, compiled_reads), (True, reference_reads)):
+            times.append(_read_trial(learner, frames[0][:TRIAL_FRAMES], reference))
+            evidence[reference] = (learner.sq_error.tobytes(), learner.noise_dot.tobytes())
+    read_seconds, reference_seconds = statistics.median(compiled_reads), statistics.median(reference_reads)
     print_table(
         ["rollout", "setup-steps per CPU-second (median)", "rounds"],
         [
@@ -87,10 +104,12 @@ def run(args) -> int:
             ["batch first (free_step)", first_rate, ", ".join(f"{v:,.0f}" for v in first_runs)],
         ],
     )
-    scored = learner.frames_scored
+    scored, same = learner.frames_scored, evidence[False] == evidence[True]
     print(
-        f"one {TRIAL_FRAMES}-frame passive trial read by the perceiving learner: {read_seconds:.2f} CPU-s, "
-        f"{scored} frames scored"
+        f"one {TRIAL_FRAMES}-frame passive trial read by the judge's learner ({learner.config.perceivers} perceivers, "
+        f"{scored} frames scored), CPU-s (median of {ROUNDS} alternating rounds): compiled {read_seconds:.2f}, "
+        f"reference {reference_seconds:.2f}, ratio {reference_seconds / read_seconds:.2f}; the same evidence "
+        f"to the bit: {same}"
     )
     print_result(
         {
@@ -101,6 +120,9 @@ def run(args) -> int:
             "ms_per_step_setups_last": round(1e3 * h / last_rate, 3),
             "ms_per_step_batch_first": round(1e3 * h / first_rate, 3),
             "trial_read_cpu_s": round(read_seconds, 2),
+            "trial_read_reference_cpu_s": round(reference_seconds, 2),
+            "trial_read_ratio": round(reference_seconds / read_seconds, 2),
+            "trial_read_same_evidence": same,
             "trial_frames_scored": int(scored),
         }
     )

@@ -51,18 +51,19 @@ def _pushed_into_contact():
     return replay([TrialSpec(setup, start, np.array([int(a) for a in actions], dtype=np.int64))])[0]
 
 
-@pytest.mark.parametrize("held_mass", [True, False])
-def test_the_compiled_segment_rollout_and_sums_give_the_reference_evidence_to_the_bit(held_mass):
+@pytest.mark.parametrize(("held_mass", "perceivers"), [(True, 3), (False, 1)])
+def test_the_compiled_segment_rollout_and_sums_give_the_reference_evidence_to_the_bit(held_mass, perceivers):
     """The segment observer's compiled path (:meth:`SetupRollout.roll_segment`, :func:`segment_sums`) against the
     tensor code it replaced (``reference=True``), on all 3,645 setups (torch's rounding differs in a tensor's last
-    columns, so fewer setups would test less): the same evidence, bit for bit, held puck pulled or driven."""
+    columns, so fewer setups would test less): the same evidence, bit for bit, held puck pulled or driven, for the
+    judge's several perceivers and the experimenters' one."""
     frames = _pushed_into_contact()
     assert (frames[:, 2] > 0.5).sum() > 20  # A is held for a while
     torch.manual_seed(0)
     model_config = ModelConfig(kind="relational")
     model_config.relational.conditioned = True
     model = build_predictor(model_config)
-    config = SegmentConfig(perceivers=3, held_mass=held_mass)
+    config = SegmentConfig(perceivers=perceivers, held_mass=held_mass)
     readers = [SegmentObserver(model, torch.ones(4), config, reference=reference) for reference in (False, True)]
     for reader in readers:
         reader.observe(frames)
