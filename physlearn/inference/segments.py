@@ -148,6 +148,8 @@ class SegmentObserver(PosteriorReadings):
         self.reset()
 
     def reset(self) -> None:
+        #: (sigma, log posterior) of the evidence so far, or None: :meth:`log_probabilities`'s cache.
+        self._log_posterior: tuple[float, np.ndarray] | None = None
         self.history = FrameHistory()
         self.frames_seen = 0
         self.rng = np.random.default_rng(self.config.seed)
@@ -168,6 +170,7 @@ class SegmentObserver(PosteriorReadings):
         self.model.set_world(None)
 
     def observe(self, frames: np.ndarray) -> None:
+        self._log_posterior = None  # the evidence is about to change
         self.history.append(frames)
         self.frames_seen = len(self.history)
         k, last = self.config.segment_frames, len(self.history) - 1
@@ -244,5 +247,10 @@ class SegmentObserver(PosteriorReadings):
 
     def log_probabilities(self) -> np.ndarray:
         """The normalised log posterior (3645,) over the setups (``full_space`` order); with several perceivers,
-        each one's (K, 3645)."""
-        return self.evidence().log_posterior(self.config.sigma)
+        each one's (K, 3645). Computed once per ``observe`` (and sigma), a copy each call: z, the uncertainty and
+        the judgement all read it, and ``observe`` sets the model's world from z (its log-sum-exp over the setups
+        was a tenth of an experimenter's play)."""
+        sigma = self.config.sigma
+        if self._log_posterior is None or self._log_posterior[0] != sigma:
+            self._log_posterior = (sigma, self.evidence().log_posterior(sigma))
+        return self._log_posterior[1].copy()

@@ -81,3 +81,18 @@ def test_one_perceiver_is_the_default_and_the_option_is_bounded():
         from physlearn.config import load_config
 
         load_config(JudgeConfig, None, ["learner.segments.perceivers=0"])
+
+
+def test_the_cached_posterior_is_the_evidences_and_follows_each_observe(frames):
+    reader = _reader(2)
+    reader.observe(frames[:300])
+    sigma = reader.config.sigma
+    first = reader.log_probabilities()
+    first[:] = 0.0  # a caller's copy: the next reading is not changed by it
+    again = reader.log_probabilities()
+    assert np.array_equal(again, reader.evidence().log_posterior(sigma)) and not np.array_equal(again, first)
+    reader.observe(frames[300:])
+    later = reader.log_probabilities()
+    assert np.array_equal(later, reader.evidence().log_posterior(sigma)) and not np.array_equal(later, again)
+    reader.reset()
+    assert np.allclose(reader.log_probabilities(), -np.log(3645))  # back to the prior
