@@ -88,17 +88,19 @@ class SetupRollout:
         terms = _floats(N_PUCKS, pairs, 2, setups)
         factors = damping_factors(torch.from_numpy(np.asarray(damped)), torch.float32)[..., 0].numpy()  # (k, 4)
         predicted = np.empty((k, N_PUCKS, 2, setups), dtype=np.float32)
+        rel_array, squared_array, change_array = rel.numpy(), squared.numpy(), change.numpy()  # views, made once
+        inv_cube_rows, per_pair_rows = inv_cube[:, None], per_pair[None]  # step's broadcasts, made once
         for step in range(k):
             if pull is not None and pull.pulled[step].any():
                 _pull(pos, vel, pull.pulled[step], pull.cursor[step], pull.body_masses, np.float32(pull.gain))
-            _pair_offsets(pos, _FIRST_INDEX, _SECOND_INDEX, rel.numpy(), squared.numpy())
+            _pair_offsets(pos, _FIRST_INDEX, _SECOND_INDEX, rel_array, squared_array)
             torch.sqrt(squared, out=dist)
             torch.clamp(dist, min=MIN_DISTANCE, out=dist)
             torch.pow(dist, -3, out=inv_cube)
-            torch.mul(rel, inv_cube[:, None], out=per_pair)
-            torch.mul(self.signed, per_pair[None], out=terms)
+            torch.mul(rel, inv_cube_rows, out=per_pair)
+            torch.mul(self.signed, per_pair_rows, out=terms)
             torch.sum(terms, dim=1, out=change)
-            _advance(pos, vel, change.numpy(), factors[step], moved[step], seen[step + 1], _DT32, predicted[step])
+            _advance(pos, vel, change_array, factors[step], moved[step], seen[step + 1], _DT32, predicted[step])
         return predicted
 
     def roll_segment_stepwise(self, seen: np.ndarray, damped: np.ndarray, moved: np.ndarray, pull: Pull | None = None):
