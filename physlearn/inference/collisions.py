@@ -183,6 +183,33 @@ def _slope_weights(tau: np.ndarray) -> np.ndarray:
     return offsets / (DT * (offsets**2).sum())
 
 
+class _ContactTables:
+    """Per frame of a growing history: the centres (T, 4, 2) float64, which pairs touch (T, 4, 4), which pucks are
+    held (T, 4) and which are in free motion (T, 4: touching nothing, away from the walls, not held). Each frame's
+    rows are its own (elementwise), so they are computed once, for the frames added since the last call: the
+    history's tables were computed again at every action while a collision waited for its after-lines."""
+
+    def __init__(self) -> None:
+        self.pos = np.zeros((0, N_PUCKS, 2))
+        self.touching = np.zeros((0, N_PUCKS, N_PUCKS), dtype=bool)
+        self.held = np.zeros((0, N_PUCKS), dtype=bool)
+        self.clear = np.zeros((0, N_PUCKS), dtype=bool)
+
+    def extended(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The tables of ``frames`` (T, 22): the history so far, of which the frames seen before are a prefix."""
+        new = frames[len(self.pos) :]
+        if len(new):
+            pos = puck_view(new)[..., POS].astype(np.float64)
+            touching = _gaps(pos) < 2 * PUCK_RADIUS + TOUCH_SLOP
+            held = new[:, HELD] > 0.5
+            clear = ~(touching.any(axis=2) | _near_wall(pos) | held)
+            self.pos, self.touching, self.held, self.clear = (
+                np.concatenate([old, rows])
+                for old, rows in zip((self.pos, self.touching, self.held, self.clear), (pos, touching, held, clear))
+            )
+        return self.pos, self.touching, self.held, self.clear
+
+
 class PerceivedCollisions:
     """The clean two-puck collisions of one world's frames, each read once through perceptual noise.
 
@@ -202,6 +229,7 @@ class PerceivedCollisions:
         self.pending: list[tuple[int, int, int]] = []
         self.read: set[tuple[int, int, int]] = set()
         self.checked = 0  # frames searched for collision steps so far
+        self._tables = _ContactTables()
 
     def update(self, frames: np.ndarray, damped: np.ndarray) -> None:
         """Find the collisions in the new ``frames`` (T, 22, the world's frames so far; ``damped`` (T, 4) as
@@ -214,11 +242,7 @@ class PerceivedCollisions:
         self.checked = len(frames)
         if not self.pending:  # nothing to read: skip the contact tables over the whole history (every action)
             return
-        pos = puck_view(frames)[..., POS].astype(np.float64)
-        gaps = _gaps(pos)
-        touching = gaps < 2 * PUCK_RADIUS + TOUCH_SLOP
-        held = frames[:, HELD] > 0.5
-        clear = ~(touching.any(axis=2) | _near_wall(pos) | held)  # (T, 4): a puck in free motion in that frame
+        pos, touching, held, clear = self._tables.extended(frames)
         waiting = []
         factors = damping_factors(damped)
         for t, i, j in self.pending:
