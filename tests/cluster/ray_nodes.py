@@ -70,6 +70,7 @@ class LocalCluster:
     gcs_port: int = 0
     dashboard_port: int = 0
     ports_given: set[int] = field(default_factory=set)
+    node_dirs: list[Path] = field(default_factory=list)  # the working directories the worker nodes started in
 
     def __post_init__(self) -> None:
         env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_ADDRESS")}
@@ -115,6 +116,7 @@ class LocalCluster:
     def add_node(self, num_cpus: int, cwd: Path = REPO) -> None:
         """A worker node; ``cwd`` is its working directory (a test can check that nothing was written there)."""
         _, node_ports = self._node_port_args()
+        self.node_dirs.append(cwd)
         self._start(
             [
                 "start",
@@ -143,6 +145,21 @@ class LocalCluster:
             if any(temp in cmdline for temp in self.temp_dirs):
                 pids.append(int(proc.name))
         return pids
+
+    def processes(self) -> set[int]:
+        """These nodes' processes and every child of their raylets (the agents, each job's workers): a test that
+        leaves a worker running, or takes a node down, changes this set."""
+        nodes = set(self.pids())
+        children = set()
+        for proc in Path("/proc").iterdir():
+            try:
+                # the parent pid is the second field after the command name (which may hold spaces, so split at ")")
+                parent = int((proc / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+            if parent in nodes:
+                children.add(int(proc.name))
+        return nodes | children
 
     def stop(self) -> None:
         """Stop only these nodes' processes (SIGTERM, then SIGKILL), and remove their temp dirs."""

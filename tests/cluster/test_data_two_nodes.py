@@ -15,17 +15,17 @@ from under_test import subprocess_env
 
 
 def _worker_logs(temp_dir: str) -> list[Path]:
-    """Log files of the Python workers a node started (``worker-<id>-<job>-<pid>.out``)."""
+    """Log files of the Python workers a node started (``worker-<id>-<job>-<pid>.out``: a job's own workers)."""
     return list(Path(temp_dir).glob("session_*/logs/worker-*.out"))
 
 
 @pytest.mark.ray_cluster
-def test_data_generate_runs_its_tasks_on_the_second_node(local_cluster, tmp_path):
-    local_cluster.start_head(num_cpus=0)
-    local_cluster.add_node(num_cpus=2)
-    head_temp, node_temp = local_cluster.temp_dirs
+def test_data_generate_runs_its_tasks_on_the_second_node(two_nodes, tmp_path):
+    head_temp, node_temp = two_nodes.temp_dirs
+    # the cluster is shared: what counts is what this test's job started (each job starts workers of its own)
+    head_before, node_before = set(_worker_logs(head_temp)), set(_worker_logs(node_temp))
     out = tmp_path / "driver" / "train"
-    env = subprocess_env({**local_cluster.env, "RAY_ADDRESS": local_cluster.gcs_address})
+    env = subprocess_env({**two_nodes.env, "RAY_ADDRESS": two_nodes.gcs_address})
     tiny = ["trials=4", "frames_per_trial=60", "trials_per_shard=2", "workers=2"]
     args = [sys.executable, "-m", "physlearn", "data", "generate", "--config", "data/train", "--out", str(out)]
     args += ["--no-progress", *[a for t in tiny for a in ("--set", t)]]
@@ -40,4 +40,4 @@ def test_data_generate_runs_its_tasks_on_the_second_node(local_cluster, tmp_path
         with np.load(shard) as data:
             assert data["frames"].shape == (2, 60, 22) and np.isfinite(data["frames"]).all()
     # the tasks ran on the second node: it started Python workers, the CPU-less head started none
-    assert _worker_logs(node_temp) and not _worker_logs(head_temp)
+    assert set(_worker_logs(node_temp)) - node_before and not set(_worker_logs(head_temp)) - head_before

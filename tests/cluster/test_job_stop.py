@@ -1,5 +1,6 @@
-"""`ray job stop` against a private local head: the job's driver gets SIGTERM, saves what it has (here: the shards
-of a trial set finished so far) and exits 0 before Ray's grace period ends; re-running the command finishes the set.
+"""`ray job stop` against the cluster tests' shared local cluster (the shard tasks run on its second node): the job's
+driver gets SIGTERM, saves what it has (here: the shards of a trial set finished so far) and exits 0 before Ray's
+grace period ends; re-running the command finishes the set.
 """
 
 import json
@@ -16,9 +17,8 @@ from under_test import needs_checkout, subprocess_env
 
 @pytest.mark.ray_cluster
 @needs_checkout  # uploads the checkout as the working dir
-def test_ray_job_stop_leaves_a_resumable_data_set(local_cluster, tmp_path):
-    local_cluster.start_head(num_cpus=2)
-    address, env = local_cluster.dashboard_address, local_cluster.env
+def test_ray_job_stop_leaves_a_resumable_data_set(two_nodes, tmp_path):
+    address, env = two_nodes.dashboard_address, two_nodes.env
     out = tmp_path / "set"
     command = ["physlearn", "data", "generate", "--config", "data/train", "--out", str(out), "--set", "trials=40"]
     command += ["--set", "trials_per_shard=1", "--set", "frames_per_trial=905", "--set", "workers=1", "--no-progress"]

@@ -74,22 +74,20 @@ def submit(address: str, entrypoint: list[str], env: dict[str, str]):
 
 @pytest.mark.ray_cluster
 @needs_checkout  # uploads the checkout as the working dir
-def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(local_cluster, tmp_path):
+def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(fresh_two_nodes, tmp_path):
     # The job is the first on a fresh two-node cluster, as the recipes' clusters are: a head with no CPUs for tasks
     # (the driver runs there) and a node that joins it. Ray unpacks the working dir again when that node's first
     # worker starts, under the running driver, whose current directory then vanishes (issue 23, item 17: torch
     # asked for it when the first optimiser was built and the job failed on every fresh cluster).
-    local_cluster.start_head(num_cpus=0)
-    (tmp_path / "node").mkdir()
-    local_cluster.add_node(num_cpus=2, cwd=tmp_path / "node")
+    cluster = fresh_two_nodes
     run_dir = tmp_path / "storage" / "runs" / "main"  # STORAGE: the recipes' mounted volume
     entrypoint = ["physlearn", "run", "--no-progress"]
     entrypoint += [a for t in [*TINY, f"run_dir={run_dir}"] for a in ("--set", t)]
-    done = submit(local_cluster.dashboard_address, entrypoint, local_cluster.env)
+    done = submit(cluster.dashboard_address, entrypoint, cluster.env)
     assert done.returncode == 0, (done.stdout[-3000:], done.stderr[-3000:])
     job_id = re.search(r"raysubmit_\w+", done.stdout + done.stderr).group(0)
     status = ray_cli(
-        "job", "status", "--address", local_cluster.dashboard_address, job_id, env=local_cluster.env, timeout=180
+        "job", "status", "--address", cluster.dashboard_address, job_id, env=cluster.env, timeout=180
     )  # the CLI alone took over 60 s at a load of 100 on the 2 cores
     assert f"Job '{job_id}' succeeded" in status.stdout + status.stderr, status.stdout + status.stderr
     assert f"report: {run_dir / 'report.md'}" in done.stdout and "warning: run directory" not in done.stdout
@@ -105,7 +103,7 @@ def test_ray_job_submit_physlearn_run_leaves_the_report_on_the_storage_path(loca
     assert (catch / "checkpoints" / "latest.pt").exists() and (catch / "config.yaml").exists()
     assert json.loads((catch / "done.json").read_text())["actions"] >= 400  # the catch budget, spent
     # Every relative path would have landed in the job's working dir on the head, which Ray deletes: none did.
-    working_dirs = [p for temp in local_cluster.temp_dirs for p in Path(temp).glob("session_*/runtime_resources/*")]
+    working_dirs = [p for temp in cluster.temp_dirs for p in Path(temp).glob("session_*/runtime_resources/*")]
     assert working_dirs, "the head kept no runtime resources: the check below would pass vacuously"
     # (the uploaded package has a module folder physlearn/runs/ of its own: not a run's output)
     stray = [

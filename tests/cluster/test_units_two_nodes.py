@@ -34,15 +34,12 @@ def compare(driver: Path, env: dict) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.ray_cluster
-def test_units_run_on_another_node_and_their_results_land_on_the_driver(local_cluster, predictor_checkpoint, tmp_path):
-    driver, node = tmp_path / "driver", tmp_path / "node"
+def test_units_run_on_another_node_and_their_results_land_on_the_driver(two_nodes, predictor_checkpoint, tmp_path):
+    driver, node = tmp_path / "driver", two_nodes.node_dirs[0]
     (driver / "start").mkdir(parents=True)
-    node.mkdir()
     for suffix in (".pt", ".json"):
         shutil.copy(Path(predictor_checkpoint).with_suffix(suffix), driver / "start" / f"predictor{suffix}")
-    local_cluster.start_head(num_cpus=0)
-    local_cluster.add_node(num_cpus=2, cwd=node)
-    env = subprocess_env({**local_cluster.env, "RAY_ADDRESS": local_cluster.gcs_address})
+    env = subprocess_env({**two_nodes.env, "RAY_ADDRESS": two_nodes.gcs_address})
 
     first = compare(driver, env)
     assert first.returncode == 0, first.stderr[-3000:]
