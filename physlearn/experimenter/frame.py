@@ -21,6 +21,7 @@ world's own labels: only the RQN's view is relabelled.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cache
 
 import numpy as np
 
@@ -95,10 +96,19 @@ def relabel_latent(z: np.ndarray, order: Sequence[int]) -> np.ndarray:
     return out
 
 
+@cache
+def _skill_map(order: tuple[int, ...]) -> np.ndarray:
+    """:func:`physlearn.agents.skills.retargeted` of ``order``, built once per order (at most 24): it is asked for
+    every world at every decision."""
+    from physlearn.agents.skills import retargeted
+
+    table = retargeted(order)
+    table.flags.writeable = False  # shared between calls
+    return table
+
+
 def world_skills(skills: np.ndarray, orders: Sequence[Sequence[int]]) -> np.ndarray:
     """The skills (n,) the RQN chose in each world's frame, as they act in the world: puck k's skill aims at the
     world's puck ``orders[m][k]``."""
-    from physlearn.agents.skills import retargeted
-
     skills = np.asarray(skills, dtype=np.int64)
-    return np.array([retargeted(order)[s] for s, order in zip(skills, orders)], dtype=np.int64)
+    return np.array([_skill_map(tuple(order))[s] for s, order in zip(skills, orders)], dtype=np.int64)

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 from physlearn.config import config_to_dict
 from physlearn.errors import InputError
 from physlearn.experimenter.config import ExperimenterConfig
+from physlearn.experimenter.frame import NO_FRAME
 from physlearn.experimenter.learner import LearnerConfig
 from physlearn.experimenter.play import HELD_OUT_RULE
 from physlearn.experiments.config import CompareConfig, PretrainStageConfig
@@ -114,7 +115,7 @@ def baseline_note(baseline: str) -> str:
 
 def frame_note(frame: str) -> str:
     """The training note's words for a question frame: none for ``none``, what the agent saw for ``canonical``."""
-    return "" if frame == "none" else f" seen in the {frame} puck frame (the asked pair as A, B)"
+    return "" if frame == NO_FRAME else f" seen in the {frame} puck frame (the asked pair as A, B)"
 
 
 def training_identity(training: ExperimenterConfig) -> dict[str, Any]:
